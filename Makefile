@@ -1,0 +1,27 @@
+# rgtops: the two commands of the README, each doing its own set-up.
+#   make demo   — install (uv, locked) and run the demo mission
+#   make test   — install (uv, locked, with test tools) and run the whole test suite
+SHELL := /bin/bash
+export UV_PYTHON_DOWNLOADS := never
+PY ?= python3
+UV := $(PY) -m uv
+
+.venv/.synced: pyproject.toml uv.lock
+	@$(PY) -m uv --version >/dev/null 2>&1 || $(PY) -m pip install --quiet --disable-pip-version-check uv
+	$(UV) sync --locked --python $$($(PY) -c 'import sys; print(sys.executable)')
+	@touch $@
+
+.PHONY: demo test bench browser
+demo: .venv/.synced
+	.venv/bin/rgtops demo
+
+browser:
+	@command -v chromium >/dev/null 2>&1 || { command -v apt-get >/dev/null 2>&1 && \
+	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null) \
+	  || echo "chromium not installed: the browser checks will be skipped"; }
+
+test: .venv/.synced browser
+	.venv/bin/python -m pytest -n 2 --dist loadgroup -q
+
+bench: .venv/.synced
+	.venv/bin/python -m bench

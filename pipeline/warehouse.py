@@ -1,0 +1,237 @@
+"""The warehouse: Parquet partitions per table and date, atomic deterministic writes, a DuckDB catalog.
+
+Layout under the warehouse root::
+
+    <table>/date=YYYY-MM-DD/<part>.parquet    tables partitioned by UTC date
+    <table>/<part>.parquet                    tables with partition "none" (ingest_log, runs, ...)
+    catalog.duckdb                            one view per table, rebuilt after every write
+    quarantine/                               rejected input files with their reasons
+
+Writes go to a temporary file in the destination folder, are flushed and fsynced, then renamed over
+the target (``os.replace``), so a reader never sees half a file. The same table written twice gives the
+same bytes (fixed writer options, no timestamps in file metadata; the caller sorts rows). Every file
+written is checksummed into ``<table>/_checksums.json`` so that ``rgtops verify`` and readers can detect
+a corrupted partition.
+"""
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import hashlib
+import json
+import os
+import re
+import shutil
+import tempfile
+from pathlib import Path
+
+import duckdb
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from schemas import base as schemas
+
+CATALOG = "catalog.duckdb"
+_PART_RE = re.compile(r"^[A-Za-z0-9_.=-]+$")
+_DATE_RE = re.compile(r"^\d{4}-\d{2}-\d{2}$")
+
+
+class CorruptPartitionError(RuntimeError):
+    """A Parquet file's bytes no longer match the checksum recorded when it was written."""
+
+
+def _fsync_dir(path: Path) -> None:
+    with contextlib.suppress(OSError):
+        fd = os.open(path, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically (temp file in the same folder, fsync, rename)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+    _fsync_dir(path.parent)
+
+
+def parquet_bytes(table: pa.Table) -> bytes:
+    """Serialize deterministically: fixed compression, statistics, row-group size, no pandas metadata."""
+    sink = pa.BufferOutputStream()
+    pq.write_table(table, sink, compression="zstd", compression_level=3, row_group_size=1 << 20,
+                   write_statistics=True, use_dictionary=True, store_schema=True)
+    return sink.getvalue().to_pybytes()
+
+
+class Warehouse:
+    def __init__(self, root: str | os.PathLike):
+        self.root = Path(root).resolve()
+
+    # ---- paths -------------------------------------------------------------------------------
+    def table_dir(self, table: str) -> Path:
+        schemas.get(table)  # unknown table names are an error
+        return self.root / table
+
+    def partition_path(self, table: str, date: str | None, part: str = "data") -> Path:
+        if not _PART_RE.match(part) or part.startswith("."):
+            raise ValueError(f"invalid partition file name {part!r}")
+        spec = schemas.get(table)
+        base = self.table_dir(table)
+        if spec.partition == "date":
+            if date is None or not _DATE_RE.match(str(date)):
+                raise ValueError(f"table {table} is partitioned by date; got {date!r}")
+            base = base / f"date={date}"
+        return base / f"{part}.parquet"
+
+    @property
+    def quarantine_dir(self) -> Path:
+        return self.root / "quarantine"
+
+    # ---- checksums ---------------------------------------------------------------------------
+    def _checksum_file(self, table: str) -> Path:
+        return self.table_dir(table) / "_checksums.json"
+
+    def _load_checksums(self, table: str) -> dict[str, str]:
+        p = self._checksum_file(table)
+        return json.loads(p.read_text()) if p.exists() else {}
+
+    def _record_checksum(self, table: str, path: Path, digest: str | None) -> None:
+        sums = self._load_checksums(table)
+        rel = str(path.relative_to(self.table_dir(table)))
+        if digest is None:
+            sums.pop(rel, None)
+        else:
+            sums[rel] = digest
+        atomic_write_bytes(self._checksum_file(table), json.dumps(sums, indent=1, sort_keys=True).encode())
+
+    # ---- writes ------------------------------------------------------------------------------
+    def write(self, table: str, data: pa.Table, date: str | None = None, part: str = "data",
+              refresh: bool = True) -> Path:
+        """Conform ``data`` to the table's schema and write one partition file atomically."""
+        spec = schemas.get(table)
+        conformed = spec.conform(data)
+        path = self.partition_path(table, date, part)
+        blob = parquet_bytes(conformed)
+        with self.lock():
+            atomic_write_bytes(path, blob)
+            self._record_checksum(table, path, hashlib.sha256(blob).hexdigest())
+        if refresh:
+            self.refresh_catalog()
+        return path
+
+    def delete_partition(self, table: str, date: str | None, part: str = "data", refresh: bool = True) -> None:
+        path = self.partition_path(table, date, part)
+        with self.lock():
+            with contextlib.suppress(FileNotFoundError):
+                path.unlink()
+            self._record_checksum(table, path, None)
+        if refresh:
+            self.refresh_catalog()
+
+    @contextlib.contextmanager
+    def lock(self):
+        """Exclusive advisory lock on the warehouse metadata (checksums, catalog)."""
+        self.root.mkdir(parents=True, exist_ok=True)
+        with open(self.root / ".write.lock", "a+") as fh:
+            fcntl.flock(fh, fcntl.LOCK_EX)
+            try:
+                yield
+            finally:
+                fcntl.flock(fh, fcntl.LOCK_UN)
+
+    # ---- reads -------------------------------------------------------------------------------
+    def files(self, table: str, dates: list[str] | None = None) -> list[Path]:
+        base = self.table_dir(table)
+        if not base.exists():
+            return []
+        found = sorted(p for p in base.rglob("*.parquet") if not p.name.startswith("."))
+        if dates is not None:
+            wanted = {f"date={d}" for d in dates}
+            found = [p for p in found if p.parent.name in wanted]
+        return found
+
+    def verify_file(self, table: str, path: Path) -> None:
+        sums = self._load_checksums(table)
+        rel = str(path.relative_to(self.table_dir(table)))
+        digest = hashlib.sha256(path.read_bytes()).hexdigest()
+        if sums.get(rel) != digest:
+            raise CorruptPartitionError(
+                f"{path}: sha256 {digest[:12]}… does not match the recorded {str(sums.get(rel))[:12]}…")
+
+    def read(self, table: str, dates: list[str] | None = None, verify: bool = True) -> pa.Table:
+        """All rows of a table (optionally some dates), conformed to its schema; checksums checked."""
+        spec = schemas.get(table)
+        parts = []
+        for p in self.files(table, dates):
+            if verify:
+                self.verify_file(table, p)
+            t = pq.read_table(p)
+            t = t.drop_columns([c for c in t.column_names if c not in spec.schema.names])
+            parts.append(spec.conform(t))
+        if not parts:
+            return spec.empty()
+        return pa.concat_tables(parts)
+
+    def dates(self, table: str) -> list[str]:
+        base = self.table_dir(table)
+        if not base.exists():
+            return []
+        return sorted(p.name[5:] for p in base.iterdir() if p.is_dir() and p.name.startswith("date="))
+
+    # ---- catalog -----------------------------------------------------------------------------
+    def refresh_catalog(self) -> Path:
+        """Rebuild ``catalog.duckdb`` (one view per table) in a temp file and rename it into place."""
+        self.root.mkdir(parents=True, exist_ok=True)
+        target = self.root / CATALOG
+        with self.lock():
+            fd, tmp = tempfile.mkstemp(prefix=".tmp-catalog-", suffix=".duckdb", dir=self.root)
+            os.close(fd)
+            os.unlink(tmp)
+            try:
+                con = duckdb.connect(tmp)
+                for name, spec in schemas.all_tables().items():
+                    files = self.files(name)
+                    if files:
+                        lst = ", ".join("'" + str(f).replace("'", "''") + "'" for f in files)
+                        hive = "true" if spec.partition == "date" else "false"
+                        con.execute(f'CREATE VIEW "{name}" AS SELECT * FROM read_parquet([{lst}], '
+                                    f"hive_partitioning={hive}, union_by_name=true)")
+                    else:
+                        empty = spec.empty()  # noqa: F841  (referenced by name in the SQL)
+                        con.execute(f'CREATE TABLE "{name}" AS SELECT * FROM empty')
+                con.close()
+                os.replace(tmp, target)
+                wal = Path(tmp + ".wal")
+                if wal.exists():
+                    wal.unlink()
+            except BaseException:
+                with contextlib.suppress(FileNotFoundError):
+                    os.unlink(tmp)
+                raise
+        return target
+
+    def connect_readonly(self) -> duckdb.DuckDBPyConnection:
+        cat = self.root / CATALOG
+        if not cat.exists():
+            self.refresh_catalog()
+        return duckdb.connect(str(cat), read_only=True)
+
+    def quarantine(self, src: Path, reason: str, sha256: str) -> Path:
+        """Copy a rejected file to ``quarantine/<sha12>-<name>`` with a ``.reason.txt`` beside it."""
+        safe = re.sub(r"[^A-Za-z0-9_.-]", "_", src.name)[:120] or "file"
+        dest = self.quarantine_dir / f"{sha256[:12]}-{safe}"
+        self.quarantine_dir.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(src, dest)
+        atomic_write_bytes(dest.with_name(dest.name + ".reason.txt"), (reason + "\n").encode())
+        return dest
