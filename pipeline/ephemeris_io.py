@@ -1,0 +1,157 @@
+"""Ephemeris rows in memory: :class:`EphemerisArrays` and the one conversion every ephemeris parser uses.
+
+:func:`ephemeris_table` turns parsed states (calendar labels in a named time scale, positions/velocities in
+a named frame, SI units) into ``ephemeris`` rows: TT seconds since J2000.0 and UTC labels
+(:mod:`ops.timescales`), GCRF and ITRF states (:func:`ops.frames.transform_state`, IAU 2006/2000A
+CIO-based with IERS EOP). :func:`arrays_from_table` goes back from rows to arrays.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pyarrow as pa
+
+from ops import frames, timescales
+
+_NS_PER_S = 1_000_000_000
+
+
+@dataclass
+class EphemerisArrays:
+    """States of one object, sorted by time.
+
+    ``t_tt_s`` (N,) TT seconds since J2000.0; ``r_gcrf_m`` (N,3) m and ``v_gcrf_mps`` (N,3) m/s in GCRF;
+    ``r_itrf_m``/``v_itrf_mps`` the Earth-fixed state (velocity relative to ITRF) when known;
+    ``source`` lineage (file names, sha256, format, original frame and time scale)."""
+
+    object_id: str
+    t_tt_s: np.ndarray
+    r_gcrf_m: np.ndarray
+    v_gcrf_mps: np.ndarray
+    r_itrf_m: np.ndarray | None = None
+    v_itrf_mps: np.ndarray | None = None
+    source: dict = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return int(self.t_tt_s.shape[0])
+
+    @property
+    def epoch_utc(self) -> np.ndarray:
+        """UTC labels (datetime64[ns])."""
+        return timescales.tt_s_to_utc(self.t_tt_s)
+
+    def state(self, frame: str) -> tuple[np.ndarray, np.ndarray]:
+        """(r_m, v_mps) (N,3) in ``frame`` (GCRF, EME2000, ITRF, TEME or an alias)."""
+        name = frames.canonical_frame(frame)
+        if name == "GCRF":
+            return self.r_gcrf_m.copy(), self.v_gcrf_mps.copy()
+        if name == "ITRF" and self.r_itrf_m is not None:
+            return self.r_itrf_m.copy(), self.v_itrf_mps.copy()
+        return frames.transform_state(self.t_tt_s, self.r_gcrf_m, self.v_gcrf_mps, "GCRF", name)
+
+
+def civil_to_labels(year, month, day, hour, minute, sec) -> np.ndarray:
+    """Vectorized calendar fields → ``datetime64[ns]`` labels (proleptic Gregorian; scale is the caller's).
+
+    ``sec`` may be fractional and may be 60.x (leap second: carried into the next minute, as
+    :func:`ops.timescales.parse_iso` does). Days from civil: H. Hinnant's ``days_from_civil`` algorithm."""
+    y = np.asarray(year, dtype=np.int64) - (np.asarray(month) <= 2)
+    m = np.asarray(month, dtype=np.int64)
+    d = np.asarray(day, dtype=np.int64)
+    era = np.floor_divide(y, 400)
+    yoe = y - era * 400
+    mp = (m + 9) % 12
+    doy = (153 * mp + 2) // 5 + d - 1
+    doe = yoe * 365 + yoe // 4 - yoe // 100 + doy
+    days = era * 146097 + doe - 719468
+    sec_ns = np.round(np.asarray(sec, dtype=float) * _NS_PER_S).astype(np.int64)
+    ns = (days * 86400 + np.asarray(hour, dtype=np.int64) * 3600 + np.asarray(minute, dtype=np.int64) * 60) \
+        * _NS_PER_S + sec_ns
+    return ns.astype("datetime64[ns]")
+
+
+def ephemeris_table(object_id, labels, time_scale: str, r_m, v_mps, frame: str, *, fmt: str,
+                    source_file: str, source_sha256: str, orig_frame: str | None = None,
+                    orig_time_scale: str | None = None, orig_center: str = "EARTH", segment_index=0,
+                    source_line=None, acc_mps2=None, velocity_derived=False,
+                    t_tt_s=None) -> pa.Table:
+    """Rows of the ``ephemeris`` table from states in ``frame`` at labels in ``time_scale``.
+
+    ``labels`` datetime64 read in ``time_scale`` (UTC, TAI, TT, GPS), or pass ``t_tt_s`` directly;
+    ``r_m`` (N,3) m, ``v_mps`` (N,3) m/s (NaN allowed: then GCRF velocity is NaN too); ``frame`` one of
+    :data:`ops.frames.FRAMES` or an alias. GCRF and ITRF columns are both filled; when ``frame`` is
+    ITRF the ITRF columns are the given numbers. Rows are not sorted here (the service sorts)."""
+    r = np.asarray(r_m, dtype=float).reshape(-1, 3)
+    v = np.asarray(v_mps, dtype=float).reshape(-1, 3)
+    n = r.shape[0]
+    t = (np.asarray(t_tt_s, dtype=float) if t_tt_s is not None
+         else timescales.labels_to_tt_s(np.asarray(labels).astype("datetime64[ns]"), time_scale))
+    utc = timescales.tt_s_to_utc(t)
+    src = frames.canonical_frame(frame)
+    v_ok = np.where(np.isfinite(v), v, 0.0)
+    if src == "ITRF":
+        r_i, v_i = r, v
+        r_g, v_g = frames.transform_state(t, r, v_ok, "ITRF", "GCRF") if n else (r, v)
+    else:
+        r_g, v_g = frames.transform_state(t, r, v_ok, src, "GCRF") if n else (r, v)
+        r_i, v_i = frames.transform_state(t, r_g, v_g, "GCRF", "ITRF") if n else (r, v)
+    bad_v = ~np.isfinite(v).all(axis=1)
+    if bad_v.any():
+        v_g = v_g.copy()
+        v_g[bad_v] = np.nan
+        if src != "ITRF":
+            v_i = v_i.copy()
+            v_i[bad_v] = np.nan
+
+    def arr(x):
+        return pa.array(np.ascontiguousarray(x), type=pa.float64())
+
+    cols = {
+        "object_id": pa.array(np.broadcast_to(np.asarray(object_id, dtype=object), (n,)).tolist(), pa.string()),
+        "epoch_utc": pa.array(utc.astype("datetime64[ns]"), type=pa.timestamp("ns", tz="UTC")),
+        "epoch_tt_s": arr(t),
+        "x_m": arr(r_g[:, 0]), "y_m": arr(r_g[:, 1]), "z_m": arr(r_g[:, 2]),
+        "vx_mps": arr(v_g[:, 0]), "vy_mps": arr(v_g[:, 1]), "vz_mps": arr(v_g[:, 2]),
+        "x_itrf_m": arr(r_i[:, 0]), "y_itrf_m": arr(r_i[:, 1]), "z_itrf_m": arr(r_i[:, 2]),
+        "vx_itrf_mps": arr(v_i[:, 0]), "vy_itrf_mps": arr(v_i[:, 1]), "vz_itrf_mps": arr(v_i[:, 2]),
+    }
+    if acc_mps2 is not None:
+        a = np.asarray(acc_mps2, dtype=float).reshape(-1, 3)
+        for k, name in enumerate(("ax_orig_mps2", "ay_orig_mps2", "az_orig_mps2")):
+            cols[name] = pa.array(a[:, k], type=pa.float64(), from_pandas=True)  # NaN → null
+    cols["velocity_derived"] = pa.array(np.broadcast_to(np.asarray(velocity_derived, dtype=bool), (n,)))
+    cols["orig_frame"] = pa.array([orig_frame or frame] * n, pa.string())
+    cols["orig_time_scale"] = pa.array([orig_time_scale or time_scale] * n, pa.string())
+    cols["orig_center"] = pa.array([orig_center] * n, pa.string())
+    cols["format"] = pa.array([fmt] * n, pa.string())
+    cols["segment_index"] = pa.array(np.broadcast_to(np.asarray(segment_index, dtype=np.int32), (n,)))
+    if source_line is not None:
+        cols["source_line"] = pa.array(np.asarray(source_line, dtype=np.int64))
+    cols["source_file"] = pa.array([source_file] * n, pa.string())
+    cols["source_sha256"] = pa.array([source_sha256] * n, pa.string())
+    return pa.table(cols)
+
+
+def _col(t: pa.Table, name: str) -> np.ndarray:
+    return t.column(name).to_numpy(zero_copy_only=False).astype(float)
+
+
+def arrays_from_table(t: pa.Table, object_id: str | None = None) -> EphemerisArrays:
+    """``ephemeris`` rows of one object → :class:`EphemerisArrays` (sorted by ``epoch_tt_s``)."""
+    ids = sorted(set(t.column("object_id").to_pylist())) if t.num_rows else []
+    if object_id is None:
+        if len(ids) != 1:
+            raise ValueError(f"expected one object, found {len(ids)}: {', '.join(ids) or 'none'}")
+        object_id = ids[0]
+    tt = _col(t, "epoch_tt_s")
+    order = np.argsort(tt, kind="stable")
+    r = np.column_stack([_col(t, c) for c in ("x_m", "y_m", "z_m")])[order]
+    v = np.column_stack([_col(t, c) for c in ("vx_mps", "vy_mps", "vz_mps")])[order]
+    ri = np.column_stack([_col(t, c) for c in ("x_itrf_m", "y_itrf_m", "z_itrf_m")])[order]
+    vi = np.column_stack([_col(t, c) for c in ("vx_itrf_mps", "vy_itrf_mps", "vz_itrf_mps")])[order]
+    src = {}
+    for c in ("source_file", "source_sha256", "format", "orig_frame", "orig_time_scale"):
+        if c in t.column_names:
+            src[c] = sorted({x for x in t.column(c).to_pylist() if x is not None})
+    return EphemerisArrays(object_id, tt[order], r, v, ri, vi, src)

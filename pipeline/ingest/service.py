@@ -1,0 +1,314 @@
+"""The ingest service: files in, warehouse rows out, one ``ingest_log`` row per attempt, all-or-nothing per file.
+
+For each path, :func:`ingest_files`
+
+1. reads the bytes and their sha256; if that sha256 is already ``accepted`` in ``ingest_log`` the file is a
+   no-op for every data table (status ``duplicate``, only a log row is added);
+2. detects the format from the content (:func:`pipeline.ingest.registry.detect_format`);
+3. parses it (``parse`` never writes) and conforms every destination table to its schema — any failure so
+   far, an :class:`~pipeline.ingest.base.IngestError` or any other exception (turned into a reason naming
+   the file, and the line when known), rejects the file;
+4. on success writes the rows of each destination table, split by UTC date (the table's first timestamp/
+   date column, or ``ParseResult.meta["date_column"][table]``), one part file per source file named
+   ``src-<sha256[:16]>`` so that several files can share a date; then the ``ingest_log`` row;
+5. on rejection copies the file to ``quarantine/`` (:meth:`Warehouse.quarantine`) and writes only the
+   ``ingest_log`` row (``rejected``, reason, line): every other table stays byte-identical.
+
+Then it continues with the next file; the catalog is refreshed once at the end. The caller (``rgtops
+ingest``) exits non-zero if any file was rejected.
+"""
+from __future__ import annotations
+
+import datetime as _dt
+import hashlib
+import json
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.compute as pc
+
+from pipeline.ephemeris_io import EphemerisArrays, arrays_from_table
+from pipeline.ingest import registry
+from pipeline.ingest.base import IngestError, IngestOptions, ParseResult, SourceFile
+from schemas import base as schemas
+
+
+@dataclass
+class IngestOutcome:
+    path: str
+    name: str
+    sha256: str
+    status: str                      # accepted | rejected | duplicate
+    format: str | None = None
+    rows: int = 0
+    reason: str | None = None
+    line: int = 0
+    warnings: list[str] = field(default_factory=list)
+    object_ids: list[str] = field(default_factory=list)
+    tables: list[str] = field(default_factory=list)
+    quarantine_path: str | None = None
+    time_start_utc: object | None = None
+    time_end_utc: object | None = None
+
+
+def _now_utc() -> np.datetime64:
+    return np.datetime64(_dt.datetime.now(_dt.timezone.utc).replace(tzinfo=None), "ns")
+
+
+def _accepted_shas(warehouse) -> dict[str, np.datetime64]:
+    """sha256 → latest ingested_at_utc of its accepted rows."""
+    t = warehouse.read("ingest_log")
+    out: dict[str, np.datetime64] = {}
+    for sha, st, at in zip(t.column("sha256").to_pylist(), t.column("status").to_pylist(),
+                           t.column("ingested_at_utc").to_numpy(zero_copy_only=False)):
+        if st == "accepted":
+            at = np.datetime64(at, "ns")
+            if sha not in out or at > out[sha]:
+                out[sha] = at
+    return out
+
+
+def _date_column(spec, t: pa.Table, meta: dict) -> str | None:
+    if spec.partition != "date":
+        return None
+    override = (meta.get("date_column") or {}).get(spec.name)
+    if override:
+        return override
+    for f in spec.schema:
+        if pa.types.is_timestamp(f.type) or pa.types.is_date(f.type):
+            return f.name
+    raise ValueError(f"table {spec.name} is partitioned by date but has no timestamp/date column")
+
+
+def _split_by_date(spec, t: pa.Table, meta: dict) -> list[tuple[str | None, pa.Table]]:
+    """Conformed, deterministically ordered rows per partition date."""
+    t = spec.conform(t)
+    keys = [(k, "ascending") for k in ("object_id", "epoch_tt_s") if k in t.column_names]
+    dcol = _date_column(spec, t, meta)
+    if dcol and not keys:
+        keys = [(dcol, "ascending")]
+    if keys and t.num_rows:
+        t = t.take(pc.sort_indices(t, sort_keys=keys))
+    if dcol is None:
+        return [(None, t)]
+    c = t.column(dcol)
+    if pa.types.is_timestamp(c.type):
+        days = c.to_numpy(zero_copy_only=False).astype("datetime64[ns]").astype("datetime64[D]")
+    else:
+        days = c.to_numpy(zero_copy_only=False).astype("datetime64[D]")
+    if np.isnat(days).any():
+        raise ValueError(f"table {spec.name}: null {dcol} in {int(np.isnat(days).sum())} rows")
+    out = []
+    uniq = np.unique(days)
+    for d in uniq:
+        idx = np.flatnonzero(days == d)
+        out.append((str(d), t.take(pa.array(idx))))
+    return out
+
+
+def _log_row(o: IngestOutcome, size: int | None, at: np.datetime64) -> pa.Table:
+    ts = pa.timestamp("ns", tz="UTC")
+
+    def tsv(x):
+        if x is None:
+            return pa.nulls(1, ts)
+        return pa.array(np.array([x], dtype="datetime64[ns]"), type=ts)
+
+    span = None
+    if o.time_start_utc is not None and o.time_end_utc is not None:
+        span = float((np.datetime64(o.time_end_utc, "ns") - np.datetime64(o.time_start_utc, "ns"))
+                     / np.timedelta64(1, "ns")) / 1e9
+    return pa.table({
+        "sha256": [o.sha256], "file_name": [o.name], "file_path": [o.path],
+        "size_bytes": pa.array([size], pa.int64()), "format": [o.format], "status": [o.status],
+        "rows": pa.array([o.rows], pa.int64()), "tables": [",".join(o.tables) or None],
+        "object_ids": [",".join(o.object_ids) or None],
+        "time_start_utc": tsv(o.time_start_utc), "time_end_utc": tsv(o.time_end_utc),
+        "time_span_s": pa.array([span], pa.float64()),
+        "warnings": [json.dumps(o.warnings)], "reason": [o.reason], "line": pa.array([o.line], pa.int64()),
+        "quarantine_path": [o.quarantine_path], "ingested_at_utc": tsv(at),
+    })
+
+
+def _to_py_time(x):
+    if x is None:
+        return None
+    if isinstance(x, _dt.datetime):
+        if x.tzinfo is not None:
+            x = x.astimezone(_dt.timezone.utc).replace(tzinfo=None)
+        return np.datetime64(x, "ns")
+    return np.datetime64(x, "ns")
+
+
+def parse_bytes(data: bytes, name: str, path: str, options: IngestOptions) -> tuple[object, ParseResult]:
+    """Detect and parse; returns (format module, result). Raises IngestError for every failure."""
+    sha = hashlib.sha256(data).hexdigest()
+    src = SourceFile(name=name, path=path, sha256=sha)
+    mod = registry.detect_format(data[:registry.HEAD_BYTES], name)
+    if mod is None:
+        raise IngestError(name, 0, "format not recognised from the content",
+                          "one of: " + ", ".join(registry.known_formats()))
+    try:
+        res = mod.parse(data, src, options)
+    except IngestError as exc:
+        exc.format = mod.FORMAT
+        raise
+    except Exception as exc:  # a parser bug or an unforeseen input: still a clear one-line reason
+        tb = traceback.extract_tb(exc.__traceback__)
+        where = f" (in {Path(tb[-1].filename).name}:{tb[-1].lineno})" if tb else ""
+        err = IngestError(name, 0, f"{mod.FORMAT} parser failed, line unknown: "
+                          f"{type(exc).__name__}: {exc}{where}")
+        err.format = mod.FORMAT
+        raise err from exc
+    return mod, res
+
+
+def ingest_files(warehouse, paths, options: IngestOptions | None = None) -> list[IngestOutcome]:
+    """Ingest each path (see module docstring); returns one outcome per path, in order."""
+    options = options or IngestOptions()
+    accepted = _accepted_shas(warehouse)
+    outcomes = []
+    for p in paths:
+        p = Path(p)
+        at = _now_utc()
+        try:
+            data = p.read_bytes()
+        except OSError as exc:
+            o = IngestOutcome(str(p), p.name, "", "rejected", reason=f"{p.name}: cannot read: {exc.strerror}")
+            warehouse.write("ingest_log", _log_row(o, None, at),
+                            part=f"log-{str(at).replace(':', '').replace('-', '')}-unreadable", refresh=False)
+            outcomes.append(o)
+            continue
+        sha = hashlib.sha256(data).hexdigest()
+        o = IngestOutcome(str(p), p.name, sha, "accepted")
+        if sha in accepted:
+            o.status = "duplicate"
+            o.reason = f"same sha256 already accepted at {accepted[sha]}Z; nothing written"
+        else:
+            written: list[tuple[str, str | None, str]] = []
+            try:
+                mod, res = parse_bytes(data, p.name, str(p), options)
+                o.format = mod.FORMAT
+                o.warnings = list(res.warnings)
+                plan = []
+                for tname, t in sorted(res.tables.items()):
+                    if t.num_rows == 0:
+                        continue
+                    spec = schemas.get(tname)
+                    plan += [(tname, d, part) for d, part in _split_by_date(spec, t, res.meta)]
+                if not plan:
+                    raise IngestError(p.name, 0, "the file holds no rows to store")
+                o.tables = sorted({x[0] for x in plan})
+                o.rows = sum(x[2].num_rows for x in plan)
+                if "ephemeris" in res.tables and res.tables["ephemeris"].num_rows:
+                    o.object_ids = sorted(set(res.tables["ephemeris"].column("object_id").to_pylist()))
+                elif res.object_id:
+                    o.object_ids = [res.object_id]
+                o.time_start_utc = _to_py_time(res.time_start_utc)
+                o.time_end_utc = _to_py_time(res.time_end_utc)
+                part = f"src-{sha[:16]}"
+                try:
+                    for tname, d, tab in plan:
+                        warehouse.write(tname, tab, date=d, part=part, refresh=False)
+                        written.append((tname, d, part))
+                except BaseException:
+                    for tname, d, prt in written:  # undo the partial write of this file
+                        warehouse.delete_partition(tname, d, prt, refresh=False)
+                    raise
+            except Exception as exc:
+                if not isinstance(exc, IngestError):
+                    exc = IngestError(p.name, 0, f"{type(exc).__name__}: {exc}")
+                o.status, o.rows, o.tables, o.object_ids = "rejected", 0, [], []
+                o.format = o.format or getattr(exc, "format", None)
+                o.reason, o.line = str(exc), exc.line
+                o.quarantine_path = str(warehouse.quarantine(p, o.reason, sha))
+            else:
+                accepted[sha] = at
+        stamp = str(at).replace(":", "").replace("-", "").replace(".", "")
+        warehouse.write("ingest_log", _log_row(o, len(data), at), part=f"log-{stamp}-{sha[:12]}-{o.status}",
+                        refresh=False)
+        outcomes.append(o)
+    warehouse.refresh_catalog()
+    return outcomes
+
+
+# ---- reading ephemerides back ----------------------------------------------------------------------
+
+def _select_object(t: pa.Table, satellite: str | None, what: str) -> pa.Table:
+    ids = sorted(set(t.column("object_id").to_pylist()))
+    if satellite is None:
+        if len(ids) != 1:
+            raise ValueError(f"{what} holds {len(ids)} objects ({', '.join(ids) or 'none'}); name one")
+        satellite = ids[0]
+    if satellite not in ids:
+        raise ValueError(f"{what}: no ephemeris for {satellite!r}; objects: {', '.join(ids) or 'none'}")
+    return t.filter(pc.equal(t.column("object_id"), satellite))
+
+
+def _dedupe_epochs(t: pa.Table, rank: np.ndarray) -> pa.Table:
+    """Keep one row per epoch (to the microsecond): the one with the highest ``rank``; sorted by time."""
+    tt = t.column("epoch_tt_s").to_numpy(zero_copy_only=False)
+    key = np.round(tt * 1e6).astype(np.int64)
+    order = np.lexsort((-rank, key))
+    k = key[order]
+    first = np.ones(k.size, dtype=bool)
+    first[1:] = k[1:] != k[:-1]
+    return t.take(pa.array(order[first]))
+
+
+def read_ephemeris_file(path, satellite: str | None = None, profile: str | None = None) -> EphemerisArrays:
+    """Parse an ephemeris file without a warehouse (``rgtops nodes/roll/attitude --ephemeris FILE``).
+
+    Same detection and parsers as ingest; repeated epochs keep the later record in the file.
+    Raises :class:`IngestError` for a bad file, ``ValueError`` if the object cannot be chosen."""
+    p = Path(path)
+    data = p.read_bytes()
+    _, res = parse_bytes(data, p.name, str(p), IngestOptions(satellite=satellite, profile=profile))
+    t = res.tables.get("ephemeris")
+    if t is None or t.num_rows == 0:
+        raise IngestError(p.name, 0, "file holds no ephemeris rows")
+    t = _select_object(t, satellite, p.name)
+    t = _dedupe_epochs(t, np.arange(t.num_rows))
+    arr = arrays_from_table(t)
+    arr.source.setdefault("path", str(p))
+    return arr
+
+
+def load_ephemeris(warehouse, satellite: str, start_tt_s: float | None = None,
+                   end_tt_s: float | None = None) -> EphemerisArrays:
+    """Stored states of ``satellite`` in [start_tt_s, end_tt_s] (TT s since J2000.0), sorted by time.
+
+    Several accepted files may hold the same epoch: the row from the most recently ingested file
+    (latest ``ingest_log.ingested_at_utc`` of its sha256; ties broken by sha256) wins, per epoch (epochs
+    compared to the microsecond). Raises ``ValueError`` when nothing is stored for it."""
+    from ops import timescales
+
+    dates = None
+    if start_tt_s is not None or end_tt_s is not None:
+        have = warehouse.dates("ephemeris")
+        lo = str(timescales.tt_s_to_utc(np.array([start_tt_s]))[0].astype("datetime64[D]")) \
+            if start_tt_s is not None else None
+        hi = str(timescales.tt_s_to_utc(np.array([end_tt_s]))[0].astype("datetime64[D]")) \
+            if end_tt_s is not None else None
+        dates = [d for d in have if (lo is None or d >= lo) and (hi is None or d <= hi)]
+    t = warehouse.read("ephemeris", dates)
+    t = _select_object(t, satellite, "warehouse")
+    tt = t.column("epoch_tt_s").to_numpy(zero_copy_only=False)
+    m = np.ones(tt.size, dtype=bool)
+    if start_tt_s is not None:
+        m &= tt >= start_tt_s
+    if end_tt_s is not None:
+        m &= tt <= end_tt_s
+    t = t.filter(pa.array(m))
+    if t.num_rows == 0:
+        raise ValueError(f"no stored ephemeris for {satellite!r} in the requested interval")
+    when = _accepted_shas(warehouse)
+    shas = t.column("source_sha256").to_pylist()
+    order = sorted(set(shas), key=lambda s: (when.get(s, np.datetime64(0, "ns")), s))
+    rank_of = {s: i for i, s in enumerate(order)}
+    rank = np.array([rank_of[s] for s in shas])
+    t = _dedupe_epochs(t, rank)
+    return arrays_from_table(t, satellite)
