@@ -1,0 +1,37 @@
+"""``rgtops run --date YYYY-MM-DD [--through YYYY-MM-DD] [--mission FILE]`` — the daily batch."""
+from __future__ import annotations
+
+from pipeline import config as cfgmod
+from pipeline import runner
+from pipeline.cli import UserError
+from pipeline.cli.output import add_format_option, emit_rows, resolve_format
+
+
+def register(sub, common) -> None:
+    p = sub.add_parser("run", parents=[common], help="run the daily batch for a date or a range")
+    p.add_argument("--date", required=True, help="first UTC day (YYYY-MM-DD)")
+    p.add_argument("--through", help="last UTC day (inclusive)")
+    p.add_argument("--force", action="store_true", help="re-run stages even when inputs are unchanged")
+    p.add_argument("--stage", action="append", dest="stages", help="run only this stage (repeatable)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    cfgmod.add_mission_options(p)
+    add_format_option(p)
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    try:
+        cfg = cfgmod.load_mission(args.mission, args.sets)
+        dates = runner.dates_between(args.date, args.through)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    try:
+        outcomes = runner.run_batch(args.warehouse, dates, cfg, force=args.force, stages=args.stages,
+                                    progress=None if args.quiet else runner.print_progress)
+    except runner.RunLockedError as exc:
+        raise UserError(str(exc)) from None
+    if args.format:
+        emit_rows(["date", "stage", "status", "reason", "message", "duration_s"],
+                  [[o.date, o.stage, o.status, o.reason, o.message, round(o.duration_s, 3)] for o in outcomes],
+                  resolve_format(args.format))
+    return runner.exit_status(outcomes)

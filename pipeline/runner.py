@@ -1,0 +1,257 @@
+"""The daily batch: the stage graph over dates — idempotent, resumable, locked, recorded.
+
+Stage order (each a module of ``pipeline/stages/`` following ``pipeline/stages/base.py``)::
+
+    nodes → orbit_fit → prediction → roll_profile → roll_polynomials → attitude → maneuver_plan
+          → coverage → products → report
+
+For every (date, stage) the runner computes a fingerprint: the stage's name and ``VERSION``, the
+mission-config hash, and the sha256 of every warehouse file of the stage's ``INPUTS`` tables inside the
+stage's input window (``INPUT_DAYS``, default the day before to the day after). A stage whose last
+recorded run has status ``ok`` with the same fingerprint, and whose outputs are still intact
+(checksums match), is **skipped**; otherwise it runs and the ``runs`` row says why (first run, which
+inputs changed, config changed, forced, previous run failed or was interrupted). Since stage writes
+are atomic and deterministic, a run killed at any point and started again produces the same bytes as
+an uninterrupted one.
+
+Only one batch runs on a warehouse at a time (``.run.lock``, non-blocking: a second run stops with a
+message naming the holder). A stage that raises is recorded ``failed`` with the exception text; the
+stages that depend on its outputs then report ``no_input``; independent stages still run. The batch
+exit status is 0 when every stage is ok/skipped, 3 when some products could not be made (partial or
+no input), 1 when a stage failed.
+"""
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import datetime as dt
+import fcntl
+import hashlib
+import importlib
+import json
+import os
+import sys
+import time
+import traceback
+import uuid
+from pathlib import Path
+
+import pyarrow as pa
+
+from pipeline import config as cfgmod
+from pipeline.stages.base import StageContext, StageResult
+from pipeline.warehouse import CorruptPartitionError, Warehouse
+from schemas import base as schemas
+
+STAGES = ["nodes", "orbit_fit", "prediction", "roll_profile", "roll_polynomials", "attitude",
+          "maneuver_plan", "coverage", "products", "report"]
+DEFAULT_INPUT_DAYS = (-1, 1)
+
+
+class RunLockedError(RuntimeError):
+    pass
+
+
+@dataclasses.dataclass
+class StageOutcome:
+    stage: str
+    date: str
+    status: str
+    reason: str
+    message: str
+    duration_s: float
+    rows: int = 0
+
+
+def available_stages() -> list:
+    mods = []
+    for name in STAGES:
+        try:
+            mods.append(importlib.import_module(f"pipeline.stages.{name}"))
+        except ModuleNotFoundError as exc:
+            if exc.name != f"pipeline.stages.{name}":
+                raise
+    return mods
+
+
+def _shift(date: str, days: int) -> str:
+    return (dt.date.fromisoformat(date) + dt.timedelta(days=days)).isoformat()
+
+
+def stage_inputs(wh: Warehouse, stage, date: str) -> list[tuple[str, str, str]]:
+    """[(table, file relative to the table folder, sha256)] the stage reads for ``date``."""
+    lo, hi = DEFAULT_INPUT_DAYS
+    windows = getattr(stage, "INPUT_DAYS", {})
+    out = []
+    for table in stage.INPUTS:
+        spec = schemas.get(table)
+        sums = wh._load_checksums(table)
+        if spec.partition == "date":
+            a, b = windows.get(table, (lo, hi))
+            wanted = {f"date={_shift(date, k)}" for k in range(a, b + 1)}
+            items = [(k, v) for k, v in sums.items() if k.split("/")[0] in wanted]
+        else:
+            items = list(sums.items())
+        out.extend((table, k, v) for k, v in sorted(items))
+    return out
+
+
+def fingerprint(stage, inputs, config_sha: str) -> str:
+    h = hashlib.sha256()
+    h.update(f"{stage.NAME}:{getattr(stage, 'VERSION', 1)}:{config_sha}\n".encode())
+    for row in inputs:
+        h.update(("\t".join(row) + "\n").encode())
+    return h.hexdigest()
+
+
+def _last_run(wh: Warehouse, stage: str, date: str, satellite: str) -> dict | None:
+    path = wh.partition_path("runs", date, part=f"stage-{stage}")
+    if not path.exists():
+        return None
+    rows = wh.read("runs", dates=[date]).to_pylist()
+    rows = [r for r in rows if r["stage"] == stage and r["satellite"] == satellite]
+    return rows[-1] if rows else None
+
+
+def _outputs_intact(wh: Warehouse, stage, date: str) -> bool:
+    for table in stage.OUTPUTS:
+        try:
+            for p in wh.files(table, [date] if schemas.get(table).partition == "date" else None):
+                wh.verify_file(table, p)
+        except CorruptPartitionError:
+            return False
+    return True
+
+
+def _why(prev: dict | None, fp: str, inputs, config_sha: str, force: bool, intact: bool) -> str | None:
+    """None when the stage can be skipped, else the reason it must run."""
+    if force:
+        return "forced (--force)"
+    if prev is None:
+        return "first run for this date"
+    if prev["status"] not in ("ok",):
+        return f"previous run ended {prev['status']}"
+    if not intact:
+        return "an output partition failed its checksum"
+    if prev["inputs_sha256"] == fp:
+        return None
+    if prev["config_sha256"] != config_sha:
+        return "mission config changed"
+    old = {(t, f): s for t, f, s in json.loads(prev["inputs_json"] or "[]")}
+    new = {(t, f): s for t, f, s in inputs}
+    changed = sorted({f"{t}/{f}" for (t, f) in set(old) | set(new) if old.get((t, f)) != new.get((t, f))})
+    if changed:
+        return "inputs changed: " + ", ".join(changed[:6]) + (" …" if len(changed) > 6 else "")
+    return "stage version changed"
+
+
+def _record(wh: Warehouse, run_id: str, stage, date: str, satellite: str, result: StageResult, reason: str,
+            inputs, fp: str, config_sha: str, started: float, ended: float) -> None:
+    path = wh.partition_path("runs", date, part=f"stage-{stage.NAME}")
+    old = wh.read("runs", dates=[date]).to_pylist() if path.exists() else []
+    old = [r for r in old if r["stage"] == stage.NAME]
+    row = dict(run_id=run_id, stage=stage.NAME, date=date, satellite=satellite, status=result.status,
+               reason=reason, message=result.message, warnings_json=json.dumps(result.warnings),
+               inputs_json=json.dumps([list(i) for i in inputs]), inputs_sha256=fp, config_sha256=config_sha,
+               outputs_json=json.dumps(result.outputs), rows=int(result.rows),
+               started_utc=dt.datetime.fromtimestamp(started, dt.timezone.utc),
+               ended_utc=dt.datetime.fromtimestamp(ended, dt.timezone.utc), duration_s=ended - started)
+    table = pa.Table.from_pylist(old + [row], schema=schemas.get("runs").schema)
+    wh.write("runs", table, date=date, part=f"stage-{stage.NAME}", refresh=False)
+
+
+@contextlib.contextmanager
+def run_lock(wh: Warehouse):
+    wh.root.mkdir(parents=True, exist_ok=True)
+    path = wh.root / ".run.lock"
+    fh = open(path, "a+")
+    try:
+        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        fh.seek(0)
+        holder = fh.read().strip()
+        fh.close()
+        raise RunLockedError(f"another batch holds {path} ({holder or 'unknown holder'}); try again when it ends")
+    fh.seek(0)
+    fh.truncate()
+    fh.write(f"pid {os.getpid()} since {dt.datetime.now(dt.timezone.utc).isoformat(timespec='seconds')}\n")
+    fh.flush()
+    try:
+        yield
+    finally:
+        fcntl.flock(fh, fcntl.LOCK_UN)
+        fh.close()
+
+
+def run_stage(wh: Warehouse, stage, date: str, cfg: dict, satellite: str, run_id: str,
+              force: bool = False, failed_tables: set | None = None) -> StageOutcome:
+    """Run (or skip) one stage for one date and record it. The one code path of CLI, tests and Airflow."""
+    config_sha = cfgmod.config_hash(cfg)
+    inputs = stage_inputs(wh, stage, date)
+    fp = fingerprint(stage, inputs, config_sha)
+    prev = _last_run(wh, stage.NAME, date, satellite)
+    reason = _why(prev, fp, inputs, config_sha, force, _outputs_intact(wh, stage, date))
+    if reason is None:
+        return StageOutcome(stage.NAME, date, "skipped", "inputs, config and outputs unchanged", "", 0.0)
+    started = time.time()
+    blocked = sorted(set(stage.INPUTS) & (failed_tables or set()))
+    if blocked:
+        result = StageResult("no_input", message=f"upstream stage failed for {', '.join(blocked)}")
+    else:
+        ctx = StageContext(date=date, config=cfg, warehouse=wh, satellite=satellite)
+        try:
+            result = stage.run(ctx)
+        except Exception as exc:  # a stage failure is recorded, never a traceback on the console
+            tb = traceback.format_exception_only(type(exc), exc)[-1].strip()
+            result = StageResult("failed", message=tb)
+    ended = time.time()
+    _record(wh, run_id, stage, date, satellite, result, reason, inputs, fp, config_sha, started, ended)
+    return StageOutcome(stage.NAME, date, result.status, reason, result.message, ended - started, result.rows)
+
+
+def dates_between(first: str, last: str | None) -> list[str]:
+    d0 = dt.date.fromisoformat(first)
+    d1 = dt.date.fromisoformat(last) if last else d0
+    if d1 < d0:
+        raise ValueError(f"--through {last} is before --date {first}")
+    return [(d0 + dt.timedelta(days=k)).isoformat() for k in range((d1 - d0).days + 1)]
+
+
+def run_batch(warehouse: str | Path, dates: list[str], cfg: dict, *, force: bool = False,
+              stages: list[str] | None = None, progress=None) -> list[StageOutcome]:
+    """Run the stage graph for each date in order, under the warehouse run lock."""
+    wh = Warehouse(warehouse)
+    satellite = cfg["mission"]["satellite"]
+    run_id = uuid.uuid4().hex[:12]
+    mods = [m for m in available_stages() if stages is None or m.NAME in stages]
+    outcomes: list[StageOutcome] = []
+    with run_lock(wh):
+        for date in dates:
+            failed: set[str] = set()
+            for stage in mods:
+                out = run_stage(wh, stage, date, cfg, satellite, run_id, force, failed)
+                if out.status in ("failed", "no_input"):
+                    failed.update(stage.OUTPUTS)
+                outcomes.append(out)
+                if progress:
+                    progress(out)
+            wh.refresh_catalog()
+    return outcomes
+
+
+def exit_status(outcomes: list[StageOutcome]) -> int:
+    statuses = {o.status for o in outcomes}
+    if "failed" in statuses:
+        return 1
+    if statuses & {"partial", "no_input"}:
+        return 3
+    return 0
+
+
+def print_progress(out: StageOutcome, stream=None) -> None:
+    stream = stream or sys.stderr
+    mark = {"ok": "ok", "skipped": "--", "partial": "~~", "no_input": "..", "failed": "!!"}.get(out.status, "??")
+    line = f"[{mark}] {out.date} {out.stage:<17} {out.status:<9} {out.duration_s:6.2f} s  {out.message or out.reason}"
+    stream.write(line[:200] + "\n")
+    stream.flush()
+

@@ -1,0 +1,186 @@
+"""Stage ``report``: the daily HTML summary and the index across days (``reports/<date>/summary.html``).
+
+Sections: batch status and warnings; inputs received and gaps; orbit-fit residuals; ground-track error
+history and predicted drift against the control band; next maneuver; roll profile and fit error per
+segment; yaw-regime timeline with β′; coverage to date; products released and their verification (a
+failed product in red). Everything comes from warehouse tables; the page is self-contained.
+"""
+from __future__ import annotations
+
+import datetime as dt
+import json
+
+import numpy as np
+
+from pipeline.stages.base import StageContext, StageResult
+from pipeline.warehouse import atomic_write_bytes
+from products.html import render, svg
+from schemas import base as schemas
+
+NAME = "report"
+VERSION = 1
+OUTPUTS: list[str] = []
+_WANTED = ["ingest_log", "ephemeris", "orbit_fit", "ground_track_error", "node_crossings", "maneuver_plan",
+           "roll_profile", "roll_polynomials", "attitude_quaternions", "coverage_summary", "products"]
+# ``runs`` is read for the status line but is not an input: the report's own run record would
+# otherwise change its fingerprint on every invocation.
+INPUT_DAYS = {t: (-30, 0) for t in ("ground_track_error",)}
+
+
+def _known(names):
+    have = schemas.all_tables()
+    return [n for n in names if n in have]
+
+
+INPUTS = _known(_WANTED)
+
+
+def _rows(wh, table: str, dates=None) -> list[dict]:
+    if table not in schemas.all_tables():
+        return []
+    try:
+        return wh.read(table, dates=dates).to_pylist()
+    except Exception:  # a missing or unreadable table shows as empty on the page, with the stage status
+        return []
+
+
+def _hours(epochs, day0: dt.datetime) -> np.ndarray:
+    return np.array([(e - day0).total_seconds() / 3600.0 for e in epochs])
+
+
+def _fmt(v):
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    if isinstance(v, dt.datetime):
+        return v.strftime("%Y-%m-%dT%H:%M:%S") + "Z"
+    if isinstance(v, (list, dict)):
+        s = json.dumps(v)
+        return s if len(s) < 80 else s[:77] + "…"
+    return v
+
+
+def _table_section(title, rows, columns=None, note=None, empty=None, bad=None):
+    if rows and columns is None:
+        columns = [c for c in rows[0] if c not in ("source_sha256", "inputs_json", "coefficients")][:12]
+    out = []
+    for r in rows:
+        d = {c: _fmt(r.get(c)) for c in columns or []}
+        d["_class"] = "bad" if bad and bad(r) else ""
+        out.append(d)
+    return {"title": title, "rows": out, "columns": columns or [], "plots": [], "note": note, "empty": empty}
+
+
+def _day_rows(rows, key, day0, day1):
+    return [r for r in rows if r.get(key) is not None and day0 <= r[key] < day1]
+
+
+def build_context(ctx: StageContext) -> dict:
+    wh, date, cfg = ctx.warehouse, ctx.date, ctx.config
+    day0 = dt.datetime.fromisoformat(date).replace(tzinfo=dt.timezone.utc)
+    day1 = day0 + dt.timedelta(days=1)
+    prev = (day0 - dt.timedelta(days=1)).date().isoformat()
+    runs = _rows(wh, "runs", [date])
+    latest = {}
+    for r in runs:
+        latest[r["stage"]] = r
+    stages = [{"stage": k, "status": v["status"]} for k, v in latest.items()]
+    warnings = sorted({w for r in latest.values() for w in json.loads(r["warnings_json"] or "[]")})
+    sections = []
+
+    # inputs received and gaps
+    logs = _rows(wh, "ingest_log")
+    eph = [r for r in _rows(wh, "ephemeris", [prev]) if r.get("object_id") == ctx.satellite]
+    note = None
+    if eph:
+        t = np.sort(np.array([r["epoch_tt_s"] for r in eph]))
+        gaps = np.diff(t)
+        note = (f"GPS ephemeris for {prev} (the fit day): {len(t)} epochs, step {np.median(gaps):.0f} s, "
+                f"largest gap {gaps.max():.0f} s" if len(t) > 1 else f"{len(t)} epoch")
+    else:
+        note = f"no GPS ephemeris for {prev}: the orbit fit and everything after it could not be made"
+        warnings.append(note)
+    sections.append(_table_section("Inputs received", logs[-20:],
+                                   [c for c in ("file_name", "format", "status", "rows", "reason") if logs and c in logs[0]],
+                                   note=note, bad=lambda r: r.get("status") == "rejected"))
+
+    # orbit fit
+    fit = _rows(wh, "orbit_fit", [date])
+    sections.append(_table_section("Orbit fit to GPS data", fit, empty="no orbit fit for this date"))
+
+    # ground-track error history and predicted drift
+    gte = _rows(wh, "ground_track_error")
+    sec = _table_section("Ground-track error at ascending nodes", [], empty="no node crossings yet")
+    errcol = next((c for c in ("error_m", "grid_error_m", "gt_error_m") if gte and c in gte[0]), None)
+    if gte and errcol:
+        band = float(cfg["control"]["band_m"])
+        series = []
+        for src in sorted({r.get("source", "ephemeris") for r in gte}):
+            rs = sorted((r for r in gte if r.get("source", "ephemeris") == src), key=lambda r: r["epoch_utc"])
+            series.append({"x": [(r["epoch_utc"] - day0).total_seconds() / 86400 for r in rs],
+                           "y": [r[errcol] for r in rs], "label": src, "markers": True})
+        sec["plots"].append(svg.line_plot(series, title="ground-track error (east positive)",
+                                          xlabel=f"days from {date}", ylabel="error at equator [m]",
+                                          hbands=[(-band, band)]))
+    sections.append(sec)
+
+    # maneuvers
+    man = _rows(wh, "maneuver_plan", [date])
+    sections.append(_table_section("Next maneuver", man, empty="no maneuver planned in the horizon"))
+
+    # roll
+    roll = _rows(wh, "roll_profile", [date])
+    sec = _table_section("Roll profile and polynomial fit", _rows(wh, "roll_polynomials", [date]),
+                         empty="no roll polynomial set for this date")
+    if roll:
+        sec["plots"].append(svg.line_plot([{"x": _hours([r["epoch_utc"] for r in roll], day0),
+                                            "y": [r["roll_arcsec"] for r in roll], "label": "roll (1 Hz truth)"}],
+                                          title="commanded roll", xlabel="hours (UTC)", ylabel="roll [arcsec]"))
+    sections.append(sec)
+
+    # attitude
+    att = _rows(wh, "attitude_quaternions", [date])
+    sec = _table_section("Yaw regime and Sun beta angle", [], empty="no attitude for this date")
+    if att:
+        h = _hours([r["epoch_utc"] for r in att], day0)
+        sec["plots"].append(svg.line_plot([{"x": h, "y": [r["beta_prime_deg"] for r in att], "label": "β′"},
+                                           {"x": h, "y": [r["yaw_deg"] for r in att], "label": "yaw"}],
+                                          title="β′ and yaw regime", xlabel="hours (UTC)", ylabel="deg"))
+    sections.append(sec)
+
+    # coverage
+    sections.append(_table_section("Coverage to date", _rows(wh, "coverage_summary", [date]),
+                                   empty="no coverage summary"))
+    # products
+    prods = _rows(wh, "products", [date])
+    sections.append(_table_section("Products and their verification", prods,
+                                   ["kind", "path", "verified", "released", "verification", "crc32"],
+                                   bad=lambda r: not r.get("verified"), empty="no products rendered"))
+    return {"mission": cfg["mission"]["name"], "satellite": ctx.satellite, "date": date, "stages": stages,
+            "warnings": warnings, "sections": sections}
+
+
+def _index(ctx: StageContext) -> str:
+    wh = ctx.warehouse
+    days = []
+    for d in sorted(p.name for p in (wh.root / "reports").iterdir() if p.is_dir()):
+        runs = {r["stage"]: r for r in _rows(wh, "runs", [d])}
+        prods = _rows(wh, "products", [d])
+        problems = [f"{k} {v['status']}" for k, v in runs.items() if v["status"] not in ("ok", "skipped")]
+        problems += [f"{p['kind']} refused" for p in prods if not p.get("verified")]
+        days.append({"date": d, "ok": sum(v["status"] == "ok" for v in runs.values()),
+                     "released": sum(bool(p.get("released")) for p in prods), "problems": "; ".join(problems)})
+    return render.render_index({"mission": ctx.config["mission"]["name"], "satellite": ctx.satellite, "days": days})
+
+
+def run(ctx: StageContext) -> StageResult:
+    if not ctx.config["products"]["html"]:
+        return StageResult("ok", message="HTML disabled by products.html = false")
+    html = render.render_daily(build_context(ctx))
+    out = ctx.warehouse.root / "reports" / ctx.date / "summary.html"
+    atomic_write_bytes(out, html.encode("utf-8"))
+    index = ctx.warehouse.root / "reports" / "index.html"
+    atomic_write_bytes(index, _index(ctx).encode("utf-8"))
+    problems = render.check_html(html)
+    status = "ok" if not problems else "failed"
+    return StageResult(status, rows=1, message=f"report {out.relative_to(ctx.warehouse.root)}" +
+                       (f"; {'; '.join(problems)}" if problems else ""), outputs=[str(out), str(index)])

@@ -1,0 +1,94 @@
+"""Inline SVG line plots for the HTML pages (no JavaScript, no network, no plotting library).
+
+Text is escaped here (``xml.sax.saxutils.escape``) because the templates insert the SVG with ``|safe``.
+"""
+from __future__ import annotations
+
+import math
+from xml.sax.saxutils import escape
+
+import numpy as np
+
+PALETTE = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"]
+
+
+def _ticks(lo: float, hi: float, n: int = 5) -> list[float]:
+    if not math.isfinite(lo) or not math.isfinite(hi) or hi <= lo:
+        return [lo]
+    raw = (hi - lo) / n
+    mag = 10 ** math.floor(math.log10(raw))
+    step = min((s * mag for s in (1, 2, 2.5, 5, 10) if s * mag >= raw), default=raw)
+    start = math.ceil(lo / step) * step
+    return [start + k * step for k in range(int((hi - start) / step) + 1)]
+
+
+def _fmt(v: float) -> str:
+    return f"{v:.4g}"
+
+
+def line_plot(series: list[dict], *, title: str, xlabel: str, ylabel: str, width: int = 720,
+              height: int = 260, hbands: list[tuple[float, float]] | None = None,
+              step: bool = False) -> str:
+    """``series``: [{"x": array, "y": array, "label": str}] (x numeric, e.g. hours). Returns an <svg>."""
+    pad_l, pad_r, pad_t, pad_b = 64, 16, 28, 40
+    xs = [np.asarray(s["x"], float) for s in series if len(s["x"])]
+    ys = [np.asarray(s["y"], float) for s in series if len(s["y"])]
+    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" role="img" '
+           f'aria-label="{escape(title)}" viewBox="0 0 {width} {height}">',
+           f'<rect width="{width}" height="{height}" fill="#fff"/>',
+           f'<text x="{width / 2}" y="16" text-anchor="middle" font-size="13" font-family="sans-serif">{escape(title)}</text>']
+    finite_y = [y[np.isfinite(y)] for y in ys]
+    if not xs or not any(len(y) for y in finite_y):
+        out.append(f'<text x="{width / 2}" y="{height / 2}" text-anchor="middle" font-size="12" '
+                   'font-family="sans-serif" fill="#666">no data</text></svg>')
+        return "".join(out)
+    x0, x1 = min(float(np.nanmin(x)) for x in xs), max(float(np.nanmax(x)) for x in xs)
+    allv = np.concatenate([y for y in finite_y if len(y)])
+    y0, y1 = float(allv.min()), float(allv.max())
+    for lo, hi in hbands or []:
+        y0, y1 = min(y0, lo), max(y1, hi)
+    if x1 == x0:
+        x1 = x0 + 1
+    if y1 == y0:
+        y0, y1 = y0 - 1, y1 + 1
+    margin = 0.05 * (y1 - y0)
+    y0, y1 = y0 - margin, y1 + margin
+    pw, ph = width - pad_l - pad_r, height - pad_t - pad_b
+
+    def sx(v):
+        return pad_l + (v - x0) / (x1 - x0) * pw
+
+    def sy(v):
+        return pad_t + (1 - (v - y0) / (y1 - y0)) * ph
+
+    for lo, hi in hbands or []:
+        out.append(f'<rect x="{pad_l}" y="{sy(hi):.1f}" width="{pw}" height="{max(sy(lo) - sy(hi), 0):.1f}" '
+                   'fill="#2ca02c" fill-opacity="0.08" stroke="#2ca02c" stroke-dasharray="4 3"/>')
+    for t in _ticks(y0, y1):
+        out.append(f'<line x1="{pad_l}" x2="{pad_l + pw}" y1="{sy(t):.1f}" y2="{sy(t):.1f}" stroke="#eee"/>'
+                   f'<text x="{pad_l - 6}" y="{sy(t) + 4:.1f}" text-anchor="end" font-size="10" '
+                   f'font-family="sans-serif">{_fmt(t)}</text>')
+    for t in _ticks(x0, x1):
+        out.append(f'<text x="{sx(t):.1f}" y="{pad_t + ph + 14}" text-anchor="middle" font-size="10" '
+                   f'font-family="sans-serif">{_fmt(t)}</text>')
+    out.append(f'<rect x="{pad_l}" y="{pad_t}" width="{pw}" height="{ph}" fill="none" stroke="#999"/>')
+    for k, s in enumerate(series):
+        x, y = np.asarray(s["x"], float), np.asarray(s["y"], float)
+        if len(x) > 2000:  # thin for the page, keeping extremes per bucket
+            idx = np.linspace(0, len(x) - 1, 2000).astype(int)
+            x, y = x[idx], y[idx]
+        good = np.isfinite(x) & np.isfinite(y)
+        pts = " ".join(f"{sx(a):.1f},{sy(b):.1f}" for a, b in zip(x[good], y[good]))
+        color = PALETTE[k % len(PALETTE)]
+        if s.get("markers"):
+            out.extend(f'<circle cx="{sx(a):.1f}" cy="{sy(b):.1f}" r="2" fill="{color}"/>'
+                       for a, b in zip(x[good], y[good]))
+        else:
+            out.append(f'<polyline fill="none" stroke="{color}" stroke-width="1.3" points="{pts}"/>')
+        out.append(f'<text x="{pad_l + 8 + 150 * k}" y="{pad_t + 14}" font-size="11" font-family="sans-serif" '
+                   f'fill="{color}">{escape(str(s.get("label", "")))}</text>')
+    out.append(f'<text x="{pad_l + pw / 2}" y="{height - 6}" text-anchor="middle" font-size="11" '
+               f'font-family="sans-serif">{escape(xlabel)}</text>')
+    out.append(f'<text transform="translate(14,{pad_t + ph / 2}) rotate(-90)" text-anchor="middle" '
+               f'font-size="11" font-family="sans-serif">{escape(ylabel)}</text></svg>')
+    return "".join(out)
