@@ -142,10 +142,10 @@ def quat_conjugate(q) -> np.ndarray:
 
 
 def quat_angle_rad(a, b) -> np.ndarray:
-    """Rotation angle (rad) between two attitudes, in [0, π]."""
-    d = np.abs(np.sum(np.asarray(a, float) * np.asarray(b, float), axis=-1))
-    na = np.linalg.norm(a, axis=-1) * np.linalg.norm(b, axis=-1)
-    return 2.0 * np.arccos(np.clip(d / na, 0.0, 1.0))
+    """Rotation angle (rad, [0, π]) between two attitudes: ``2 atan2(|vec(d)|, |d_w|)`` with
+    ``d = a ⊗ b⁻¹`` (well conditioned at small angles, unlike ``acos(a·b)``)."""
+    d = quat_multiply_shuster(np.asarray(a, float), quat_conjugate(b))
+    return 2.0 * np.arctan2(np.linalg.norm(d[..., :3], axis=-1), np.abs(d[..., 3]))
 
 
 def quat_axis(axis: int, angle_rad) -> np.ndarray:
