@@ -161,17 +161,25 @@ def _record(wh: Warehouse, run_id: str, stage, date: str, satellite: str, result
 
 
 @contextlib.contextmanager
-def run_lock(wh: Warehouse):
+def run_lock(wh: Warehouse, wait_s: float = 0.0):
+    """Exclusive batch lock on the warehouse; ``wait_s`` > 0 waits for it (Airflow), else fails at once."""
     wh.root.mkdir(parents=True, exist_ok=True)
     path = wh.root / ".run.lock"
     fh = open(path, "a+")
-    try:
-        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
-        fh.seek(0)
-        holder = fh.read().strip()
-        fh.close()
-        raise RunLockedError(f"another batch holds {path} ({holder or 'unknown holder'}); try again when it ends")
+    deadline = time.monotonic() + wait_s
+    while True:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            break
+        except BlockingIOError:
+            if time.monotonic() < deadline:
+                time.sleep(0.5)
+                continue
+            fh.seek(0)
+            holder = fh.read().strip()
+            fh.close()
+            raise RunLockedError(f"another batch holds {path} ({holder or 'unknown holder'}); "
+                                 "try again when it ends") from None
     fh.seek(0)
     fh.truncate()
     fh.write(f"pid {os.getpid()} since {dt.datetime.now(dt.timezone.utc).isoformat(timespec='seconds')}\n")
