@@ -1,0 +1,25 @@
+"""``rgtops demo`` — build the demo mission's inputs in the real formats, ingest them, run its days."""
+from __future__ import annotations
+
+from pipeline import config as cfgmod
+from pipeline.cli import UserError
+
+
+def register(sub, common) -> None:
+    p = sub.add_parser("demo", parents=[common], help="run the built-in demo mission end to end")
+    p.add_argument("--days", type=int, help="number of daily batches (default mission.days)")
+    cfgmod.add_mission_options(p)
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from pipeline.demo import run_demo
+
+    sets = list(args.sets)
+    if args.days:
+        sets.append(f"mission.days={args.days}")
+    try:
+        cfg = cfgmod.load_mission(args.mission, sets)
+    except cfgmod.ConfigError as exc:
+        raise UserError(str(exc)) from None
+    return run_demo(args.warehouse, cfg)
