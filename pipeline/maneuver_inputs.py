@@ -1,0 +1,112 @@
+"""Mission config → inputs of the Lee et al. planner (``ops/maneuvers.py``), shared by ``rgtops plan`` and
+the ``maneuver_plan`` stage. SI out; the config's km keys are converted here.
+
+Keys used: ``[spacecraft]`` mass_kg, area_m2, cd, thrust_n, isp_s; ``[orbit]`` inclination_deg,
+eccentricity, argp_deg (the ideal frozen orbit), repeat_revs, repeat_days (ideal SMA when
+``maneuver.ideal_sma_m = 0``: the mean SMA whose eq. 1 shift is 2π·days/revs); ``[atmosphere]`` model,
+density_kgpm3 (eq. 14 decay when model = "constant"); ``[maneuver]`` (see demo.toml).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ops import maneuvers as mv
+
+
+class PlanInputError(ValueError):
+    """The mission config cannot drive the planner (names the key)."""
+
+
+@dataclass(frozen=True)
+class PlanInputs:
+    ideal_sma_m: float
+    ecc: float
+    argp_rad: float
+    inc_rad: float
+    mass_kg: float
+    area_m2: float
+    cd: float
+    thrust_n: float
+    isp_s: float
+    band_m: float
+    restart_m: float
+    west_turn_m: float | None
+    burn_mode: str
+    initial_sma_m: float
+    initial_ecc: float
+    initial_argp_rad: float
+    initial_offset_m: float
+    target_offset_m: float
+    n_burns: int
+    spacing_revs: int
+    track_spacing_m: float
+    atmosphere_model: str
+    density_kgpm3: float
+
+    def decay_mps(self, sma_m: float | None = None) -> float:
+        """Eq. 14 decay at ``sma_m`` (default: ideal) for a constant-density atmosphere."""
+        if self.atmosphere_model != "constant":
+            raise PlanInputError(f"atmosphere.model = {self.atmosphere_model!r}: the analytic planner needs "
+                                 "a density; use atmosphere.model = \"constant\" with atmosphere.density_kgpm3, "
+                                 "give the decay explicitly, or run the maneuver_plan stage (decay fitted to "
+                                 "the predicted ephemeris)")
+        return float(mv.decay_rate_mps(sma_m or self.ideal_sma_m, self.area_m2, self.mass_kg, self.cd,
+                                       self.density_kgpm3))
+
+
+def plan_inputs(cfg: dict) -> PlanInputs:
+    sc, orb, atm, man = cfg["spacecraft"], cfg["orbit"], cfg["atmosphere"], cfg["maneuver"]
+    inc = math.radians(orb["inclination_deg"])
+    ecc = float(orb["eccentricity"])
+    a_id = float(man["ideal_sma_m"])
+    if a_id <= 0:
+        revs, days = int(orb["repeat_revs"]), int(orb["repeat_days"])
+        if revs <= 0 or days <= 0:
+            raise PlanInputError("maneuver.ideal_sma_m = 0 needs orbit.repeat_revs and orbit.repeat_days > 0")
+        shift = 2 * math.pi * days / revs
+        a_id = mv.ideal_sma_for_shift(shift, ecc, inc, guess_m=mv.RE_M + 1e3 * float(orb["altitude_km"]))
+    for key, v in (("spacecraft.mass_kg", sc["mass_kg"]), ("spacecraft.thrust_n", sc["thrust_n"]),
+                   ("spacecraft.isp_s", sc["isp_s"]), ("maneuver.band_km", man["band_km"])):
+        if not v > 0:
+            raise PlanInputError(f"{key} must be > 0, got {v}")
+    if man["burn_mode"] not in ("hohmann_pair", "apsis"):
+        raise PlanInputError(f"maneuver.burn_mode {man['burn_mode']!r}: expected hohmann_pair or apsis")
+    a0 = float(man["initial_sma_m"]) or a_id
+    wt = float(man["west_turn_km"])
+    return PlanInputs(
+        ideal_sma_m=a_id, ecc=ecc, argp_rad=math.radians(orb["argp_deg"]), inc_rad=inc,
+        mass_kg=float(sc["mass_kg"]), area_m2=float(sc["area_m2"]), cd=float(sc["cd"]),
+        thrust_n=float(sc["thrust_n"]), isp_s=float(sc["isp_s"]),
+        band_m=1e3 * float(man["band_km"]), restart_m=1e3 * float(man["restart_offset_km"]),
+        west_turn_m=None if wt == 0 else 1e3 * wt, burn_mode=man["burn_mode"],
+        initial_sma_m=a0, initial_ecc=float(man["initial_eccentricity"]),
+        initial_argp_rad=math.radians(man["initial_argp_deg"]),
+        initial_offset_m=1e3 * float(man["initial_offset_km"]), target_offset_m=1e3 * float(man["target_offset_km"]),
+        n_burns=int(man["acquisition_burns"]), spacing_revs=int(man["burn_spacing_revs"]),
+        track_spacing_m=1e3 * float(man["track_spacing_km"]),
+        atmosphere_model=str(atm["model"]), density_kgpm3=float(atm["density_kgpm3"]))
+
+
+def maintenance_from_config(cfg: dict, decay_mps: float | None = None) -> mv.MaintenancePlan:
+    p = plan_inputs(cfg)
+    dec = p.decay_mps() if decay_mps is None else decay_mps
+    try:
+        return mv.plan_maintenance(p.ideal_sma_m, p.ecc, p.inc_rad, p.argp_rad, dec, p.band_m, p.restart_m,
+                                   p.mass_kg, p.thrust_n, p.isp_s, west_turn_m=p.west_turn_m, mode=p.burn_mode)
+    except ValueError as exc:
+        raise PlanInputError(str(exc)) from None
+
+
+def acquisition_from_config(cfg: dict, decay_mps: float | None = None) -> mv.AcquisitionPlan:
+    p = plan_inputs(cfg)
+    dec = p.decay_mps(0.5 * (p.initial_sma_m + p.ideal_sma_m)) if decay_mps is None else decay_mps
+    if p.n_burns < 1 or p.spacing_revs < 1:
+        raise PlanInputError("maneuver.acquisition_burns and maneuver.burn_spacing_revs must be >= 1")
+    try:
+        return mv.plan_acquisition(p.initial_sma_m, p.initial_ecc, p.initial_argp_rad, p.inc_rad,
+                                   p.initial_offset_m, p.ideal_sma_m, p.ecc, p.argp_rad, p.target_offset_m,
+                                   p.n_burns, p.spacing_revs, dec, p.mass_kg, p.thrust_n, p.isp_s,
+                                   track_spacing_m=p.track_spacing_m)
+    except ValueError as exc:
+        raise PlanInputError(str(exc)) from None
