@@ -1,0 +1,124 @@
+"""The rgtops reference-track CSV, version 1 (defined in ``schemas/reference_track.py``)::
+
+    # rgtops reference track v1
+    track_id,epoch_utc,lat_deg,lon_deg,h_m
+    1,2026-09-12T21:40:01Z,0.02795892825175546,-0.1318471781239014,0
+
+Rules: line 1 exactly ``# rgtops reference track v1``; further ``#`` comment lines allowed before the
+column line, which is exactly ``track_id,epoch_utc,lat_deg,lon_deg,h_m``; ``track_id`` an integer ≥ 0 with
+each track's rows consecutive in along-track order; ``epoch_utc`` ISO 8601 UTC (or day of year) or empty,
+increasing within a track where given; ``lat_deg`` in [-90, 90]; ``lon_deg`` in [-180, 360) (stored wrapped
+to [-180, 180)); ``h_m`` ellipsoidal metres (empty = 0). Earth-fixed ITRF XYZ on the WGS84 ellipsoid via
+``ops.geodesy``. ``cycle`` is null. :func:`write_csv` writes the format (the demo mission uses it).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ops import timescales
+from pipeline.ingest.base import IngestError, IngestOptions, ParseResult, SourceFile
+from pipeline.ingest.kml_rgt import MAX_COORDINATES, build_table
+from schemas import reference_track as rts
+
+FORMAT = "rgtops_reftrack_csv"
+
+
+def detect(head: bytes, name: str) -> bool:
+    return head.lstrip(b"\xef\xbb\xbf").startswith(rts.CSV_MAGIC.encode())
+
+
+def parse(data: bytes, source: SourceFile, options: IngestOptions | None = None) -> ParseResult:
+    fname = source.name
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        raise IngestError(fname, data[:e.start].count(b"\n") + 1, "not UTF-8 text (corrupted)",
+                          rts.CSV_COLUMNS) from None
+    lines = text.splitlines()
+    if not lines or lines[0].rstrip() != rts.CSV_MAGIC:
+        raise IngestError(fname, 1, "first line is not the format line", rts.CSV_MAGIC)
+    k = 1
+    while k < len(lines) and lines[k].startswith("#"):
+        k += 1
+    if k >= len(lines) or lines[k].strip() != rts.CSV_COLUMNS:
+        raise IngestError(fname, k + 1, "column line missing or different", rts.CSV_COLUMNS)
+    tid, lat, lon, h, ep = [], [], [], [], []
+    seen_done: set[int] = set()
+    last_track = None
+    last_ep: np.datetime64 | None = None
+    for j in range(k + 1, len(lines)):
+        ln = j + 1
+        s = lines[j].strip()
+        if not s or s.startswith("#"):
+            continue
+        f = s.split(",")
+        if len(f) != 5:
+            raise IngestError(fname, ln, f"{len(f)} fields instead of 5", rts.CSV_COLUMNS)
+        try:
+            t = int(f[0])
+            if t < 0:
+                raise ValueError
+        except ValueError:
+            raise IngestError(fname, ln, f"track_id {f[0]!r} is not an integer >= 0", "e.g. 1") from None
+        try:
+            la, lo = float(f[2]), float(f[3])
+            hh = float(f[4]) if f[4].strip() else 0.0
+        except ValueError:
+            raise IngestError(fname, ln, "lat_deg/lon_deg/h_m not numbers", "decimal degrees, metres") from None
+        if not (math.isfinite(la) and math.isfinite(lo) and math.isfinite(hh)) or abs(la) > 90.0 \
+                or not -180.0 <= lo < 360.0:
+            raise IngestError(fname, ln, f"lat {la} / lon {lo} / h {hh} out of range",
+                              "lat in [-90, 90], lon in [-180, 360), finite h")
+        if t != last_track:
+            if t in seen_done:
+                raise IngestError(fname, ln, f"track {t} resumes after another track",
+                                  "each track's rows consecutive")
+            if last_track is not None:
+                seen_done.add(last_track)
+            last_track, last_ep = t, None
+        e = np.datetime64("NaT", "ns")
+        if f[1].strip():
+            try:
+                e = timescales.parse_iso(f[1].strip())
+            except ValueError as err:
+                raise IngestError(fname, ln, str(err), "YYYY-MM-DDThh:mm:ss[.f]Z or empty") from None
+            if last_ep is not None and e <= last_ep:
+                raise IngestError(fname, ln, f"epoch {f[1].strip()} not after the previous epoch of track {t}",
+                                  "increasing epochs within a track")
+            last_ep = e
+        tid.append(t)
+        lat.append(la)
+        lon.append(lo)
+        h.append(hh)
+        ep.append(e)
+        if len(tid) > MAX_COORDINATES:
+            raise IngestError(fname, ln, f"more than {MAX_COORDINATES:,} points: refused (size limit)",
+                              f"at most {MAX_COORDINATES:,} rows")
+    if not tid:
+        raise IngestError(fname, len(lines), "no data rows", rts.CSV_COLUMNS)
+    n = len(tid)
+    epa = np.array(ep, "datetime64[ns]")
+    t = build_table(np.array(tid), [None] * n, ["vertex"] * n, lon, lat, h, epa, source)
+    has = epa[~np.isnat(epa)]
+    return ParseResult(tables={"reference_track": t}, warnings=[],
+                       object_id=None, time_start_utc=has.min() if len(has) else None,
+                       time_end_utc=has.max() if len(has) else None,
+                       meta={"tracks": sorted(set(tid)), "points": n,
+                             "part": rts.part_name(tid, source.sha256)})
+
+
+def write_csv(track_id, lat_deg, lon_deg, h_m=None, epoch_utc=None, comments=()) -> bytes:
+    """Write the v1 format. ``epoch_utc``: datetime64 array (NaT = no epoch) or None; coordinates in
+    degrees and metres; ``repr`` precision so a round trip is exact."""
+    n = len(lat_deg)
+    h = np.zeros(n) if h_m is None else np.asarray(h_m, float)
+    ep = None if epoch_utc is None else np.asarray(epoch_utc, "datetime64[ns]")
+    out = [rts.CSV_MAGIC]
+    out += [c if c.startswith("#") else "# " + c for c in comments]
+    out.append(rts.CSV_COLUMNS)
+    for i in range(n):
+        e = "" if ep is None or np.isnat(ep[i]) else timescales.format_iso_utc(ep[i], 6)[0]
+        out.append(f"{int(track_id[i])},{e},{float(lat_deg[i])!r},{float(lon_deg[i])!r},{float(h[i])!r}")
+    return ("\n".join(out) + "\n").encode()
