@@ -24,3 +24,50 @@ def warehouse(tmp_path):
     from pipeline.warehouse import Warehouse
 
     return Warehouse(tmp_path / "wh")
+
+
+DEMO_DAYS = 2
+
+
+def _demo_cfg():
+    from pipeline import config as cfgmod
+
+    return cfgmod.load_mission(None, [f"mission.days={DEMO_DAYS}"])
+
+
+@pytest.fixture(scope="session")
+def demo_ingested(tmp_path_factory):
+    """A warehouse with the demo mission's generated inputs ingested (no batch run yet).
+
+    Returns (warehouse root, config, list of run dates). Tests copy it before changing it."""
+    from pipeline.demo import generate_inputs
+    from pipeline.ingest.base import IngestOptions
+    from pipeline.ingest.service import ingest_files
+    from pipeline.warehouse import Warehouse
+
+    import numpy as np
+
+    cfg = _demo_cfg()
+    root = tmp_path_factory.mktemp("demo") / "wh"
+    wh = Warehouse(root)
+    inputs = generate_inputs(root / "demo_inputs", cfg)
+    outcomes = ingest_files(wh, [str(p) for p in inputs.files], IngestOptions(satellite=cfg["mission"]["satellite"]))
+    assert all(o.status == "accepted" for o in outcomes), [(o.name, o.reason) for o in outcomes]
+    start = np.datetime64(cfg["mission"]["start_date"])
+    dates = [str(start + np.timedelta64(k, "D")) for k in range(DEMO_DAYS)]
+    return root, cfg, dates
+
+
+def snapshot(root, skip=("runs", "ingest_log", "catalog.duckdb", ".run.lock", ".write.lock", "reports")):
+    """{relative path: bytes} of every table partition and product under a warehouse root."""
+    from pathlib import Path
+
+    out = {}
+    root = Path(root)
+    for p in sorted(root.rglob("*")):
+        rel = p.relative_to(root)
+        if p.is_file() and rel.parts[0] not in skip and not p.name.startswith(".") and rel.parts[0] != "demo_inputs":
+            if p.name == "_checksums.json" and rel.parts[0] in skip:
+                continue
+            out[str(rel)] = p.read_bytes()
+    return out

@@ -1,0 +1,113 @@
+"""The daily batch is boring: same inputs → same bytes; a SIGKILL mid-run resumes to the same outputs;
+a late file re-runs what it feeds and the runs table says why; two runs cannot interleave."""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from conftest import snapshot
+from pipeline import runner
+from pipeline.warehouse import Warehouse
+
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("demo")]
+
+
+def _copy(src: Path, dst: Path) -> Path:
+    shutil.copytree(src, dst)
+    return dst
+
+
+def test_rerun_changes_no_byte(demo_ingested, tmp_path):
+    src, cfg, dates = demo_ingested
+    root = _copy(src, tmp_path / "wh")
+    first = runner.run_batch(root, dates[:1], cfg)
+    assert runner.exit_status(first) in (0, 3), [(o.stage, o.status, o.message) for o in first]
+    before = snapshot(root)
+    again = runner.run_batch(root, dates[:1], cfg)
+    assert {o.status for o in again} == {"skipped"}, [(o.stage, o.status, o.reason) for o in again]
+    forced = runner.run_batch(root, dates[:1], cfg, force=True)
+    assert all(o.status != "failed" for o in forced)
+    after = snapshot(root)
+    assert sorted(before) == sorted(after)
+    changed = [k for k in before if before[k] != after[k]]
+    assert not changed, f"re-running {dates[0]} changed {changed}"
+
+
+def test_sigkill_then_resume_matches_uninterrupted(demo_ingested, tmp_path):
+    src, cfg, dates = demo_ingested
+    ref = _copy(src, tmp_path / "ref")
+    runner.run_batch(ref, dates[:1], cfg)
+    victim = _copy(src, tmp_path / "victim")
+    cmd = [sys.executable, "-m", "pipeline.cli", "run", "--warehouse", str(victim), "--date", dates[0],
+           "--set", f"mission.days={cfg['mission']['days']}", "--quiet"]
+    proc = subprocess.Popen(cmd, cwd=Path(__file__).resolve().parents[1], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    # kill once at least one stage has recorded its run, i.e. in the middle of the batch
+    deadline = time.time() + 120
+    runs_dir = victim / "runs" / f"date={dates[0]}"
+    while time.time() < deadline and proc.poll() is None:
+        if runs_dir.exists() and len(list(runs_dir.glob("stage-*.parquet"))) >= 2:
+            break
+        time.sleep(0.05)
+    killed_mid_run = proc.poll() is None
+    if killed_mid_run:
+        os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    print(f"SIGKILL sent mid-run: {killed_mid_run}; stages recorded before the kill: "
+          f"{sorted(p.stem for p in runs_dir.glob('stage-*.parquet'))}")
+    resumed = runner.run_batch(victim, dates[:1], cfg)
+    assert all(o.status != "failed" for o in resumed), [(o.stage, o.message) for o in resumed]
+    a, b = snapshot(ref), snapshot(victim)
+    assert sorted(a) == sorted(b)
+    assert [k for k in a if a[k] != b[k]] == []
+
+
+def test_late_gps_file_reruns_and_says_why(demo_ingested, tmp_path):
+    from pipeline.ingest.base import IngestOptions
+    from pipeline.ingest.service import ingest_files
+
+    src, cfg, dates = demo_ingested
+    wh = Warehouse(tmp_path / "wh")
+    opts = IngestOptions(satellite=cfg["mission"]["satellite"])
+    late = src / "demo_inputs" / f"gps_{dates[0].replace('-', '')}.sp3"  # the fit day of dates[1]
+    early = [str(p) for p in sorted((src / "demo_inputs").iterdir()) if p.name != late.name]
+    assert all(o.status == "accepted" for o in ingest_files(wh, early, opts))
+    first = runner.run_batch(wh.root, dates[1:2], cfg)
+    fit = next(o for o in first if o.stage == "orbit_fit")
+    assert fit.status == "no_input", (fit.status, fit.message)
+    assert runner.exit_status(first) == 3
+    assert ingest_files(wh, [str(late)], opts)[0].status == "accepted"
+    second = runner.run_batch(wh.root, dates[1:2], cfg)
+    fit2 = next(o for o in second if o.stage == "orbit_fit")
+    assert fit2.status == "ok", fit2.message
+    assert "inputs changed: ephemeris/" in fit2.reason, fit2.reason
+    rows = [r for r in wh.read("runs", [dates[1]]).to_pylist() if r["stage"] == "orbit_fit"]
+    assert [r["status"] for r in rows] == ["no_input", "ok"] and rows[-1]["reason"] == fit2.reason
+    print("runs table says:", rows[-1]["reason"])
+
+
+def test_two_runs_cannot_interleave(tmp_path):
+    wh = Warehouse(tmp_path / "wh")
+    with runner.run_lock(wh):
+        with pytest.raises(runner.RunLockedError, match="another batch holds"):
+            with runner.run_lock(wh):
+                pass
+
+
+def test_missing_gps_gives_clear_status_not_silent_success(tmp_path):
+    from pipeline import config as cfgmod
+
+    cfg = cfgmod.load_mission()
+    outcomes = runner.run_batch(tmp_path / "empty", ["2025-10-01"], cfg)
+    by = {o.stage: o for o in outcomes}
+    assert runner.exit_status(outcomes) == 3
+    assert by["orbit_fit"].status == "no_input" and by["orbit_fit"].message
+    assert json.dumps([o.status for o in outcomes]).count("ok") < len(outcomes)
