@@ -191,7 +191,7 @@ def ingest_files(warehouse, paths, options: IngestOptions | None = None) -> list
             written: list[tuple[str, str | None, str]] = []
             try:
                 mod, res = parse_bytes(data, p.name, str(p), options)
-                o.format = mod.FORMAT
+                o.format = res.meta.get("format", mod.FORMAT)
                 o.warnings = list(res.warnings)
                 plan = []
                 for tname, t in sorted(res.tables.items()):
