@@ -183,5 +183,35 @@ ROLL_POLYNOMIAL_SET = register_load_type(
     min_repeat=1, max_repeat=32,
     doc="Piecewise polynomial roll angle (arcsec, positive tilts the boresight toward -Y_o).")
 
-# QUATERNION_TABLE: added here by the attitude engineer (register_load_type("QUATERNION_TABLE", ...)).
-# MANEUVER_COMMANDS: added here by the maneuver engineer (register_load_type("MANEUVER_COMMANDS", ...)).
+# Quaternion table (attitude; GLAS memo "Pointing at Targets of Opportunity" step 5): one record per
+# commanded epoch, q = q_B_GCRF scalar last (DESIGN.md "Quaternions"), q_w >= 0. Between records the
+# on-board controller interpolates by SLERP; the writer keeps every target/slew epoch and nominal epochs
+# every [attitude] load_step_s (products/uplink/quaternion.py).
+QUATERNION_TABLE = register_load_type(
+    "QUATERNION_TABLE",
+    [LoadColumn("epoch_utc", "UTC", "utc", "commanded epoch"),
+     LoadColumn("q_x", "1", "sci16", "q_B_GCRF vector part x"),
+     LoadColumn("q_y", "1", "sci16", "q_B_GCRF vector part y"),
+     LoadColumn("q_z", "1", "sci16", "q_B_GCRF vector part z"),
+     LoadColumn("q_w", "1", "sci16", "q_B_GCRF scalar part (>= 0)"),
+     LoadColumn("mode", "1", "str", "nominal | target | slew | no_roll")],
+    doc="Command quaternions GCRF -> body (scalar last), SLERP between records.")
+# ---------------------------------------------------------------------------------------------------
+# Maneuver commands (maneuvers; ops/maneuvers.py, products/uplink/maneuver.py). One record per burn, in
+# ignition order. The thruster fires from ignition_utc for duration_s (a finite burn centred on the
+# planned impulse epoch); dv_*_mps is the impulsive velocity change in the local orbital frame named by
+# ``frame`` (RTN: R radial out, T transverse along-track in the orbit plane, N along the orbit normal).
+MANEUVER_COMMANDS = register_load_type(
+    "MANEUVER_COMMANDS",
+    [LoadColumn("burn", "1", "int", "burn number in the load, 1-based, consecutive"),
+     LoadColumn("maneuver_id", "1", "str", "maneuver the burn belongs to"),
+     LoadColumn("ignition_utc", "UTC", "utc", "thruster on (UTC)"),
+     LoadColumn("duration_s", "s", "fixed3", "burn duration, SI seconds (Lee et al. 1997 eq. 34)"),
+     LoadColumn("frame", "1", "str", "local orbital frame of the dv components: RTN"),
+     LoadColumn("dv_r_mps", "m/s", "sci16", "velocity change, radial"),
+     LoadColumn("dv_t_mps", "m/s", "sci16", "velocity change, transverse"),
+     LoadColumn("dv_n_mps", "m/s", "sci16", "velocity change, normal"),
+     LoadColumn("arg_lat_deg", "deg", "fixed6", "argument of latitude at the impulse epoch"),
+     LoadColumn("thrust_n", "N", "fixed4", "commanded thrust"),
+     LoadColumn("fuel_kg", "kg", "fixed6", "planned propellant (eq. 33)")],
+    doc="Orbit maneuver burns (Lee et al. 1997 planner, TMLA Hohmann pairs).")
