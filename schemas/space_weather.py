@@ -25,7 +25,9 @@ Columns
   ``burst_adjusted``, ``smoothed_13month_p50`` ...). Empty fields in the file are nulls, never zeros.
 
 Partition: ``date`` at **year** granularity — all rows of a year go to ``date=YYYY-01-01``
-(:func:`partition_date`), so SW-All.csv (1957-2041) is 85 files rather than 24 888.
+(:func:`partition_date`), so SW-All.csv (1957-2041) is 85 files rather than 24 888. The parsers fill
+``year_start_utc`` and name it in ``ParseResult.meta["date_column"]`` (``INGEST_META``), which the
+ingest service uses as the partition date.
 """
 from __future__ import annotations
 
@@ -36,11 +38,15 @@ from schemas.base import BOOL, DATE, F64, I32, STR, TS_UTC, col, lineage_cols, t
 STATUSES = ("observed", "interpolated", "predicted_daily", "predicted_monthly")
 SOURCES = ("celestrak_csv", "celestrak_cssi", "drao", "gfz", "msafe")
 
+INGEST_META = {"date_column": {"space_weather": "year_start_utc"}}
+
 AP_3H_COLS = [f"ap_3h_{i}" for i in range(1, 9)]
 KP_3H_COLS = [f"kp_3h_{i}" for i in range(1, 9)]
 
 SPACE_WEATHER = table("space_weather", 1, [
     col("date_utc", DATE, "day", scale="UTC", doc="UT day described (1st of month for monthly rows)",
+        nullable=False),
+    col("year_start_utc", DATE, "day", scale="UTC", doc="1 January of date_utc's year: the partition key",
         nullable=False),
     col("source", STR, doc="dataset: " + ", ".join(SOURCES), nullable=False),
     col("status", STR, doc="one of " + ", ".join(STATUSES), nullable=False),

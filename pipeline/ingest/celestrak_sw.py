@@ -73,6 +73,7 @@ def build_table(cols: dict[str, list], source: SourceFile, source_name: str) -> 
     """Rows (column lists) → a ``space_weather`` table conformed to the schema, sorted by date."""
     n = len(cols["date_utc"])
     cols = dict(cols)
+    cols["year_start_utc"] = [_dt.date(d.year, 1, 1) for d in cols["date_utc"]]
     cols["source"] = [source_name] * n
     cols["source_file"] = [source.name] * n
     cols["source_sha256"] = [source.sha256] * n
@@ -180,7 +181,7 @@ def _parse_csv(text: str, source: SourceFile) -> ParseResult:
     start, end = _span(t)
     return ParseResult(tables={"space_weather": t}, warnings=[], object_id=None, time_start_utc=start,
                        time_end_utc=end, meta={"dialect": "csv", "status_counts": counts,
-                                               "partition": "year"})
+                                               "partition": "year", **sws.INGEST_META})
 
 
 _UPDATED_RE = re.compile(r"^UPDATED\s+(\d{4})\s+(\w{3})\s+(\d{1,2})\s+(\d{2}):(\d{2}):(\d{2})")
@@ -312,4 +313,4 @@ def _parse_cssi(text: str, source: SourceFile) -> ParseResult:
     start, end = _span(t)
     return ParseResult(tables={"space_weather": t}, warnings=warnings, time_start_utc=start,
                        time_end_utc=end, meta={"dialect": "cssi", "status_counts": counts,
-                                               "blocks": blocks_seen, "partition": "year"})
+                                               "blocks": blocks_seen, "partition": "year", **sws.INGEST_META})

@@ -28,7 +28,7 @@ import numpy as np
 
 from pipeline.ingest.base import IngestError, IngestOptions, ParseResult, SourceFile
 from pipeline.ingest.celestrak_sw import build_table
-from schemas import space_weather as sws  # noqa: F401
+from schemas import space_weather as sws
 
 FORMAT = "drao_fluxtable"
 HEADER = "fluxdate    fluxtime    fluxjulian    fluxcarrington  fluxobsflux  fluxadjflux  fluxursi"
@@ -165,7 +165,7 @@ def parse(data: bytes, source: SourceFile, options: IngestOptions | None = None)
     end = np.datetime64(order[-1], "ns") + np.timedelta64(1, "D")
     return ParseResult(tables={"space_weather": t}, warnings=warnings, time_start_utc=start, time_end_utc=end,
                        meta={"readings": n_readings, "days": len(order), "missing_days": missing,
-                             "rule": "reading nearest 20:00 UT", "partition": "year"})
+                             "rule": "reading nearest 20:00 UT", "partition": "year", **sws.INGEST_META})
 
 
 def _running_median(order: list, med: np.ndarray, width: int) -> np.ndarray:

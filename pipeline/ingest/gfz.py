@@ -101,5 +101,5 @@ def parse(data: bytes, source: SourceFile, options: IngestOptions | None = None)
     start = np.datetime64(out["date_utc"][0], "ns")
     end = np.datetime64(out["date_utc"][-1], "ns") + np.timedelta64(1, "D")
     return ParseResult(tables={"space_weather": t}, warnings=warnings, time_start_utc=start, time_end_utc=end,
-                       meta={"days": t.num_rows, "partition": "year",
+                       meta={"days": t.num_rows, "partition": "year", **sws.INGEST_META,
                              "d_flags": sorted(set(out["kp_definitive_code"]))})

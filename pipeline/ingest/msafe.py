@@ -17,6 +17,7 @@ import numpy as np
 
 from pipeline.ingest.base import IngestError, IngestOptions, ParseResult, SourceFile
 from pipeline.ingest.celestrak_sw import build_table
+from schemas import space_weather as sws
 
 FORMAT = "msafe_monthly"
 TITLE = "ESTIMATES OF 13-MONTH SMOOTH SOLAR ACTIVITY"
@@ -77,4 +78,4 @@ def parse(data: bytes, source: SourceFile, options: IngestOptions | None = None)
     return ParseResult(tables={"space_weather": t}, warnings=["MSAFE forecast: 50 % level stored; 95 %/5 % "
                                                               "levels not stored"],
                        time_start_utc=np.datetime64(d[0], "ns"), time_end_utc=np.datetime64(d[-1], "ns"),
-                       meta={"months": len(d), "level": "50%", "partition": "year"})
+                       meta={"months": len(d), "level": "50%", "partition": "year", **sws.INGEST_META})

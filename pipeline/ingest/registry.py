@@ -22,6 +22,7 @@ FORMAT_MODULES = [
     "drao",
     "gfz",
     "msafe",
+    "jb2008",         # SOLFSMY / DTCFILE: recognised only to be refused (JB2008 indices unused)
     "solfsmy",
     "dtc",
     "kml_rgt",
