@@ -1,0 +1,160 @@
+"""GLAS roll (ops/roll.py) against an independent geometric computation written here from first principles.
+
+Independent path: for each epoch the boresight is parametrized by β (DESIGN.md: b = cos β · n − sin β · Y_o,
+with n the geodetic nadir found here by Bowring's iteration, not ERFA), the ray ρ + d·b is intersected with
+the ellipsoid-plus-topography surface by a secant iteration on the geodetic height, the intersection's
+signed cross-track distance to the reference track (a scipy CubicSpline of the track in time, closest point
+by Newton) is computed, and β is found by bisection where that distance is zero. No interpolation-by-pointer,
+no moving window, no atan2 of c*.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.interpolate import CubicSpline
+
+from ops import timescales as ts
+from ops.roll import ARCSEC_PER_RAD, STATUS_NO_TRACK, STATUS_OK, roll_profile
+from ops.scenarios import glas_scenario
+
+A = 6378137.0
+F = 1 / 298.257223563
+E2 = F * (2 - F)
+
+
+def topo_m(lat_deg, lon_deg):
+    """Smooth ice-sheet-like topography: 3 km domes over both polar caps plus a gentle ±400 m wave."""
+    lat, lon = np.deg2rad(lat_deg), np.deg2rad(lon_deg)
+    return (3000.0 * np.exp(-((np.abs(lat_deg) - 80.0) / 9.0) ** 2)
+            + 400.0 * np.cos(lat) * np.sin(3 * lon) * np.cos(2 * lat))
+
+
+def geodetic_bowring(p):
+    """Geodetic lat, lon (rad), h (m) by fixed-point iteration on the latitude (Bowring 1976 form)."""
+    x, y, z = p[:, 0], p[:, 1], p[:, 2]
+    r_xy = np.hypot(x, y)
+    lat = np.arctan2(z, r_xy * (1 - E2))
+    for _ in range(6):
+        nrad = A / np.sqrt(1 - E2 * np.sin(lat) ** 2)
+        h = r_xy / np.cos(lat) - nrad
+        lat = np.arctan2(z, r_xy * (1 - E2 * nrad / (nrad + h)))
+    nrad = A / np.sqrt(1 - E2 * np.sin(lat) ** 2)
+    h = r_xy / np.cos(lat) - nrad
+    return lat, np.arctan2(y, x), h
+
+
+def surface_height_residual(p):
+    lat, lon, h = geodetic_bowring(p)
+    return h - topo_m(np.rad2deg(lat), np.rad2deg(lon))
+
+
+def independent_roll(rho, vel, t_epoch, track_t, track_xyz):
+    """β (rad) per epoch, by the ray-surface intersection and bisection described in the module docstring."""
+    lat, lon, _ = geodetic_bowring(rho)
+    n = -np.stack([np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)], axis=1)
+    vh = vel - np.sum(vel * n, axis=1)[:, None] * n           # horizontal part of the inertial velocity
+    xo = vh / np.linalg.norm(vh, axis=1)[:, None]
+    yo = np.cross(n, xo)
+    spline = CubicSpline(track_t, track_xyz, axis=0)
+    dspline = spline.derivative()
+
+    def cross_track(beta):
+        b = np.cos(beta)[:, None] * n - np.sin(beta)[:, None] * yo
+        d0 = np.full(beta.size, 5.0e5)
+        d1 = d0 + 1.0e5
+        f0 = surface_height_residual(rho + d0[:, None] * b)
+        f1 = surface_height_residual(rho + d1[:, None] * b)
+        for _ in range(12):                                   # secant on the height along the ray
+            d2 = d1 - f1 * (d1 - d0) / np.where(f1 != f0, f1 - f0, 1.0)
+            d0, f0 = d1, f1
+            d1 = d2
+            f1 = surface_height_residual(rho + d1[:, None] * b)
+        p = rho + d1[:, None] * b
+        # start at the track time of the epoch (the two orbits fly abeam within a second: a global nearest
+        # neighbour would jump to where ascending and descending passes of other revs cross)
+        s = t_epoch.astype(float).copy()
+        for _ in range(6):                                    # closest point on the spline: Newton
+            g, dg = spline(s), dspline(s)
+            ddg = dspline.derivative()(s)
+            num = np.sum((g - p) * dg, axis=1)
+            den = np.sum(dg * dg, axis=1) + np.sum((g - p) * ddg, axis=1)
+            s = s - num / den
+        g, dg = spline(s), dspline(s)
+        up = np.cross(dg, g)                                  # any side-normal, same side for all β
+        return np.sum((p - g) * up, axis=1) / np.linalg.norm(up, axis=1)
+
+    lo = np.full(rho.shape[0], -np.deg2rad(0.6))
+    hi = np.full(rho.shape[0], np.deg2rad(0.6))
+    flo = cross_track(lo)
+    for _ in range(48):
+        mid = 0.5 * (lo + hi)
+        fm = cross_track(mid)
+        same = np.sign(fm) == np.sign(flo)
+        lo, flo = np.where(same, mid, lo), np.where(same, fm, flo)
+        hi = np.where(same, hi, mid)
+    return 0.5 * (lo + hi)
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    t0, _ = ts.utc_day_bounds_tt_s("2025-10-01")
+    return glas_scenario(t0, 86400.0, 1.0, topography=topo_m)
+
+
+def test_roll_matches_independent_ray_intersection_full_day(scenario):
+    sc = scenario
+    rp = roll_profile(sc.t_tt_s, sc.r_cur_gcrf_m, sc.v_cur_gcrf_mps, sc.track_itrf_m,
+                      gcrf_to_itrf=sc.gcrf_to_itrf)
+    assert np.all(rp.status == STATUS_OK)
+    r = rp.roll_arcsec
+    zc = np.flatnonzero(np.sign(r[1:]) != np.sign(r[:-1]))
+    assert zc.size >= 20, "the scenario crosses the reference track ~2x per rev"
+    # a sample over the whole day plus every second within ±30 s of every crossover
+    pick = set(range(0, sc.t_tt_s.size, 97))
+    for z in zc:
+        pick.update(range(max(z - 30, 0), min(z + 31, sc.t_tt_s.size)))
+    k = np.array(sorted(pick))
+    rho = np.einsum("nij,nj->ni", sc.gcrf_to_itrf[k], sc.r_cur_gcrf_m[k])
+    vel = np.einsum("nij,nj->ni", sc.gcrf_to_itrf[k], sc.v_cur_gcrf_mps[k])
+    tt = sc.t_tt_s - sc.t_tt_s[0]
+    beta = independent_roll(rho, vel, tt[k], tt, sc.track_itrf_m) * ARCSEC_PER_RAD
+    d = r[k] - beta
+    near = np.isin(k, np.concatenate([np.arange(z - 30, z + 31) for z in zc]))
+    print(f"\nroll vs independent ray/ellipsoid+topography intersection: {k.size} epochs, "
+          f"max |diff| {np.max(np.abs(d)):.2e} arcsec (crossover windows {np.max(np.abs(d[near])):.2e}), "
+          f"roll range {np.nanmin(r):.1f}..{np.nanmax(r):.1f} arcsec, {zc.size} crossovers, "
+          f"target h up to {np.nanmax(rp.target_h_m):.0f} m, propagation {sc.force}")
+    # issue 4 acceptance: < 0.05 arcsec (0.15 m on the ground from 590 km) everywhere incl. crossovers
+    assert np.max(np.abs(d)) < 0.05
+    # the topography matters: ignoring it would shift the roll by far more than the tolerance
+    assert np.nanmax(rp.target_h_m) > 2500.0
+
+
+def test_sign_rule_positive_roll_tilts_toward_minus_y(scenario):
+    sc = scenario
+    k = np.arange(0, sc.t_tt_s.size, 600)
+    rp = roll_profile(sc.t_tt_s[k], sc.r_cur_gcrf_m[k], sc.v_cur_gcrf_mps[k], sc.track_itrf_m,
+                      gcrf_to_itrf=sc.gcrf_to_itrf[k])
+    rho = np.einsum("nij,nj->ni", sc.gcrf_to_itrf[k], sc.r_cur_gcrf_m[k])
+    vel = np.einsum("nij,nj->ni", sc.gcrf_to_itrf[k], sc.v_cur_gcrf_mps[k])
+    lat, lon, _ = geodetic_bowring(rho)
+    n = -np.stack([np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)], axis=1)
+    vh = np.cross(np.cross(n, vel), n)                        # memo eq. 1
+    H = np.cross(n, vh)                                       # memo eq. 5
+    product = -np.sum((rp.target_itrf_m - rho) * H, axis=1)   # memo eq. 6
+    ok = np.abs(rp.roll_arcsec) > 1.0
+    assert np.all(np.sign(product[ok]) == np.sign(rp.roll_arcsec[ok]))   # memo eq. 7
+
+
+def test_epochs_beyond_the_track_are_flagged_not_extrapolated(scenario):
+    sc = scenario
+    part = slice(20000, 30000)
+    rp = roll_profile(sc.t_tt_s[19000:31000], sc.r_cur_gcrf_m[19000:31000], sc.v_cur_gcrf_mps[19000:31000],
+                      sc.track_itrf_m[part], gcrf_to_itrf=sc.gcrf_to_itrf[19000:31000])
+    st = rp.status
+    # before the track starts the satellite is behind its first point, after its end past its last:
+    # no_track, or roll_limit when re-acquisition finds only a far rev of the track; never a roll
+    assert np.all(st[:900] != STATUS_OK) and np.all(st[-900:] != STATUS_OK)
+    assert st[-990] == STATUS_NO_TRACK and np.any(st[:900] == STATUS_NO_TRACK)
+    assert np.all(st[1100:10900] == STATUS_OK)
+    assert np.all(np.isnan(rp.roll_arcsec[st != STATUS_OK]))
