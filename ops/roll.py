@@ -293,7 +293,9 @@ def roll_profile(t_tt_s, r_gcrf_m, v_gcrf_mps, track_itrf_m, *, gcrf_to_itrf: np
     ellipsoid (topography included). Returns a :class:`RollProfile`; rows whose status is not ``ok``
     carry NaN roll and target. The window is acquired at the first epoch (nearest track point flown in
     the same direction, O(M)) and re-acquired at most every ``reacquire_every`` epochs while the track
-    is lost (status not ``ok``), so a profile that is ``ok`` throughout costs O(N + M).
+    is lost (status not ``ok``), so a profile that is ``ok`` throughout costs O(N + M). After losing
+    the track (epochs beyond its ends), re-acquisition can lock onto another rev of the same track
+    where revs converge near the poles within the roll limit: give a track that covers the epochs.
     """
     t = np.atleast_1d(np.asarray(t_tt_s, float))
     geo = roll_geometry(t, r_gcrf_m, v_gcrf_mps, gcrf_to_itrf)
