@@ -100,18 +100,20 @@ def _spacecraft(cfg):
     return Spacecraft(mass_kg=sc["mass_kg"], area_m2=sc["area_m2"], cd=sc["cd"])
 
 
-def _write(path: Path, text: str) -> Path:
-    atomic_write_bytes(path, text.encode("ascii"))
+def _write(path: Path, text: str | bytes) -> Path:
+    atomic_write_bytes(path, text if isinstance(text, bytes) else text.encode("ascii"))
     return path
 
 
-def reference_track_csv(t_tt_s, r_gcrf_m, track_id: str = "DEMO-RGT") -> str:
+def reference_track_csv(t_tt_s, r_gcrf_m, track_id: int = 1) -> bytes:
+    """Sub-satellite points (geodetic, height 0) as the rgtops reference-track CSV v1."""
+    from pipeline.ingest.reftrack_csv import write_csv
+
     r_itrf = frames.transform_position(t_tt_s, r_gcrf_m, "GCRF", "ITRF")
     lat, lon, _ = geodesy.ecef_to_geodetic(r_itrf)
-    utc = ts.format_iso_utc(ts.tt_s_to_utc(t_tt_s), digits=3)
-    lines = ["# rgtops reference track v1", "track_id,epoch_utc,lat_deg,lon_deg,h_m"]
-    lines += [f"{track_id},{u},{la:.9f},{lo:.9f},0.0" for u, la, lo in zip(utc, np.rad2deg(lat), np.rad2deg(lon))]
-    return "\n".join(lines) + "\n"
+    n = len(t_tt_s)
+    return write_csv(np.full(n, track_id), np.rad2deg(lat), np.rad2deg(lon), np.zeros(n), ts.tt_s_to_utc(t_tt_s),
+                     comments=("rgtops demo mission reference ground track (20x20 EGM2008 + Sun/Moon, no drag)",))
 
 
 def flux_csv(first_day: str, last_day: str) -> str:
