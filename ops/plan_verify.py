@@ -1,0 +1,270 @@
+"""Maintenance planning from a predicted ephemeris, and verification of a plan by numerical propagation.
+
+Pure computation (numpy, ``ops.propagator``, ``ops.frames``), SI units, GCRF states, TT seconds.
+
+Planning from a prediction (:func:`plan_from_prediction`)
+---------------------------------------------------------
+The mean elements of Lee et al. 1997 are replaced by what the prediction shows:
+- the secular SMA decay ȧ from the osculating SMA (``ops.maneuvers.decay_rate_from_ephemeris``);
+- the ascending-node offsets d_k from the reference grid ``lon_k = lon_ref - k·DLONG`` (TMLA mode 2
+  error, ``ops.nodes.ground_track_error``; east positive, metres along the equator), fitted as
+  ``d_k = d0 + v k + κ k²/2`` with the drift acceleration κ = -R_e (dS/da) ȧ P_n fixed by the decay
+  and the eq. 12 slope dS/da (Lee section 4.2: the parabola);
+- the band-edge epoch: the first revolution where the parabola reaches the east restart point; there
+  the drift is set to the cycle's initial drift -sqrt(2 κ W) by Δa from eq. 13, ΔV by eq. 25; burns
+  as a TMLA Hohmann pair (ascending node + next descending node) or at an apsis (Lee eqs. 26-30).
+
+Verification (:func:`verify_plan`)
+----------------------------------
+The burns are applied in ``ops.propagator.propagate`` (impulsive, RTN, at their node / argument-of-
+latitude events) over the planned cycle; the ascending-node offsets of the propagated orbit give the
+simulated band extremes, compared with the band; the eccentricity vector averaged over one nodal
+period before the first burn and after the last gives the simulated Δe, compared with eqs. 26-27.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ops import frames, geodesy
+from ops import maneuvers as mv
+from ops.nodes import ground_track_error
+from ops.propagator import ForceModel, ImpulsiveBurn, Spacecraft, propagate
+
+
+def _node_lons_deg(events, kind="ascending_node"):
+    hits = [e for e in events if e.kind == kind]
+    if not hits:
+        return np.empty(0), np.empty(0)
+    t = np.array([e.t_tt_s for e in hits])
+    r = np.array([e.r_m for e in hits])
+    v = np.array([e.v_mps for e in hits])
+    ri, _ = frames.transform_state(t, r, v, "GCRF", "ITRF")
+    return t, np.degrees(np.arctan2(ri[:, 1], ri[:, 0]))
+
+
+def node_offsets_m(events, lon_ref_deg: float, dlong_deg: float, rev0: int = 0):
+    """(t_tt_s, rev, offset_m) of the ascending nodes among propagator events: revs counted rev0, rev0+1,
+    ... from the first node; offset = TMLA mode-2 error against lon_ref - rev·DLONG (east positive, m)."""
+    t, lon = _node_lons_deg(events)
+    rev = rev0 + np.arange(t.size)
+    return t, rev, ground_track_error(lon, rev, lon_ref_deg, dlong_deg).error_m
+
+
+def mean_ecc_vector(t_tt_s, r_m, v_mps, mu_m3ps2: float = mv.MU_M3PS2) -> tuple[float, float]:
+    """Osculating (e_x, e_y) (e cos ω, e sin ω, GCRF node) averaged over the samples given (use one nodal
+    period of evenly spaced samples: the J2 short-period terms at u and 3u average out)."""
+    r = np.asarray(r_m, float)
+    v = np.asarray(v_mps, float)
+    h = np.cross(r, v)
+    evec = np.cross(v, h) / mu_m3ps2 - r / np.linalg.norm(r, axis=1)[:, None]
+    node = np.cross(np.array([0.0, 0.0, 1.0]), h)
+    node /= np.linalg.norm(node, axis=1)[:, None]
+    hhat = h / np.linalg.norm(h, axis=1)[:, None]
+    ex = np.einsum("ij,ij->i", evec, node)
+    ey = np.einsum("ij,ij->i", evec, np.cross(hhat, node))
+    return float(ex.mean()), float(ey.mean())
+
+
+def arg_lat_rad(r_m, v_mps) -> np.ndarray:
+    r = np.atleast_2d(np.asarray(r_m, float))
+    v = np.atleast_2d(np.asarray(v_mps, float))
+    h = np.cross(r, v)
+    node = np.cross(np.array([0.0, 0.0, 1.0]), h)
+    node /= np.linalg.norm(node, axis=1)[:, None]
+    hhat = h / np.linalg.norm(h, axis=1)[:, None]
+    return np.mod(np.arctan2(np.einsum("ij,ij->i", np.cross(node, r), hhat), np.einsum("ij,ij->i", r, node)), 2 * np.pi)
+
+
+@dataclass
+class PlannedBurn:
+    """A burn of a plan placed on the prediction: an event-relative schedule for the propagator plus the
+    sizing of ops.maneuvers."""
+    burn: mv.Burn
+    t_tt_s: float                 # predicted impulse epoch
+    event: object                 # propagator event kind the burn is tied to
+    n: int                        # occurrence of ``event`` counted from the plan start
+
+
+@dataclass
+class PredictionPlan:
+    t0_tt_s: float
+    decay: mv.DecayFit
+    sma_m: float
+    nodal_period_s: float
+    offset0_m: float              # fitted offset at the first node of the prediction
+    drift0_m_per_rev: float
+    kappa_m_per_rev2: float
+    rev_edge: float | None        # revs after the first node when the restart point is reached
+    t_edge_tt_s: float | None
+    edge: str                     # east | west | none
+    required_drift_m_per_rev: float
+    delta_sma_m: float
+    dv_mps: float
+    cycle_revs: float
+    cycle_s: float
+    pred_offset_min_m: float
+    pred_offset_max_m: float
+    burns: list[PlannedBurn] = field(default_factory=list)
+    fit_rms_m: float = float("nan")
+    message: str = ""
+
+
+def plan_from_prediction(t_tt_s, r_m, v_mps, events, lon_ref_deg: float, dlong_deg: float, rev0: int,
+                         band_m: float, restart_m: float, west_turn_m: float | None, horizon_s: float,
+                         mass_kg: float, thrust_n: float, isp_s: float, mode: str = "hohmann_pair",
+                         ecc: float | None = None, argp_rad: float | None = None) -> PredictionPlan:
+    """Next maintenance maneuver from a predicted ephemeris (GCRF samples) and its propagator events
+    (ascending/descending nodes): see the module docstring. ``ecc``/``argp_rad``: the frozen values
+    (default: the prediction's orbit-averaged ones)."""
+    t = np.asarray(t_tt_s, float)
+    dec = mv.decay_rate_from_ephemeris(t, r_m, v_mps)
+    if dec.decay_mps >= 0:
+        raise ValueError(f"predicted SMA does not decay ({dec.decay_m_per_day:.3f} m/day): no drag-driven plan")
+    tn, rev, d = node_offsets_m(events, lon_ref_deg, dlong_deg, rev0)
+    if tn.size < 4:
+        raise ValueError("the prediction has fewer than 4 ascending nodes")
+    r0, v0 = np.asarray(r_m, float), np.asarray(v_mps, float)
+    h = np.cross(r0[0], v0[0])
+    inc = math.acos(h[2] / np.linalg.norm(h))
+    P = float(np.mean(np.diff(tn)))
+    k = np.arange(tn.size, dtype=float)
+    nper = max(8, int(round(P / np.median(np.diff(t)))))
+    ex_m, ey_m = mean_ecc_vector(t[:nper], r0[:nper], v0[:nper])
+    e_now = math.hypot(ex_m, ey_m)
+    ecc = e_now if ecc is None else ecc
+    argp = math.atan2(ey_m, ex_m) if argp_rad is None else argp_rad
+    lin = mv.linearize_drift(dec.sma_mean_m, ecc, inc)
+    kappa = -mv.RE_M * lin.dS_da_rad_per_rev_per_m * dec.decay_mps * P
+    # d_k - κk²/2 = d0 + v k (least squares)
+    A = np.stack([np.ones_like(k), k], axis=1)
+    (d0, v), *_ = np.linalg.lstsq(A, d - 0.5 * kappa * k ** 2, rcond=None)
+    rms = float(np.sqrt(np.mean((d - (d0 + v * k + 0.5 * kappa * k ** 2)) ** 2)))
+    west = -restart_m if west_turn_m is None else west_turn_m
+    width = restart_m - west
+    v_req = -math.sqrt(2 * kappa * width)
+    cycle_revs = 2 * -v_req / kappa
+    # first k > 0 with d(k) = restart (parabola), or a west excursion past the band
+    kmax = horizon_s / P
+    ks = np.linspace(0.0, kmax, int(kmax * 20) + 2)
+    dk = d0 + v * ks + 0.5 * kappa * ks ** 2
+    rev_edge, edge = None, "none"
+    if dk[0] >= restart_m:
+        rev_edge, edge = 0.0, "east"
+    else:
+        up = np.nonzero((dk[1:] >= restart_m) & (dk[:-1] < restart_m))[0]
+        down = np.nonzero(dk < -band_m)[0]
+        if up.size and (not down.size or up[0] < down[0]):
+            j = up[0]
+            rev_edge = float(ks[j] + (restart_m - dk[j]) / (dk[j + 1] - dk[j]) * (ks[j + 1] - ks[j]))
+            edge = "east"
+        elif down.size:
+            rev_edge, edge = float(ks[down[0]]), "west"
+    out = PredictionPlan(float(t[0]), dec, dec.sma_mean_m, P, float(d0), float(v), float(kappa), rev_edge,
+                         None if rev_edge is None else float(tn[0] + rev_edge * P), edge, v_req, 0.0, 0.0,
+                         cycle_revs, cycle_revs * P, float(np.min(dk)), float(np.max(dk)), fit_rms_m=rms)
+    if edge == "none":
+        out.message = (f"no maneuver needed in the {horizon_s / 86400:.1f}-day horizon: offset "
+                       f"{d0:.0f} m, drift {v:.2f} m/rev, acceleration {kappa:.3f} m/rev²")
+        return out
+    if edge == "west":
+        out.message = (f"the track leaves the band to the west after {rev_edge:.1f} revs: the orbit is too high; "
+                       "no raising maneuver (a lowering or a new bias is needed)")
+        return out
+    n_node = int(math.ceil(rev_edge - 1e-9))          # ascending node index (0 = first of the prediction)
+    v_edge = v + kappa * n_node
+    a_edge = dec.sma_mean_m + dec.decay_mps * (tn[0] + n_node * P - dec.t_ref_tt_s)
+    lin_e = mv.linearize_drift(a_edge, ecc, inc)
+    da = float(lin_e.delta_sma_m(-(v_req - v_edge) / mv.RE_M))
+    t_imp = float(tn[0] + n_node * P)
+    bs = mv.maintenance_burns(da, a_edge, mass_kg, thrust_n, isp_s, ecc, argp, inc, mode, frozen_ecc=ecc,
+                              t_offset_s=t_imp - t[0])
+    desc_first = next((e.kind for e in events if e.kind in ("ascending_node", "descending_node")), "") == "descending_node"
+    planned = []
+    if mode == "hohmann_pair":
+        planned.append(PlannedBurn(bs[0], t_imp, "ascending_node", n_node + 1))
+        planned.append(PlannedBurn(bs[1], t_imp + 0.5 * P, "descending_node", n_node + 1 + int(desc_first)))
+    else:
+        u_deg = bs[0].arg_lat_deg
+        u0 = math.degrees(float(arg_lat_rad(r0[0], v0[0])[0]))
+        # occurrences of u = u_deg from the start: one per rev; the first comes before the first node if u0 < u_deg
+        n_u = n_node + (2 if u0 < u_deg else 1)
+        planned.append(PlannedBurn(bs[0], t_imp + u_deg / 360.0 * P, ("argument_of_latitude", u_deg), n_u))
+    out.burns = planned
+    out.delta_sma_m = da
+    out.dv_mps = float(sum(b.dv_t_mps for b in bs))
+    # predicted extremes: before the edge, the parabola; after, the cycle between restart and west turn
+    pre = dk[ks <= rev_edge]
+    out.pred_offset_min_m = float(min(pre.min(), west))
+    out.pred_offset_max_m = float(max(pre.max(), restart_m, d0 + v * n_node + 0.5 * kappa * n_node ** 2))
+    out.message = (f"maintenance at rev {n_node} of the prediction (offset {restart_m:.0f} m reached): "
+                   f"Δa {da:.1f} m, ΔV {out.dv_mps:.4f} m/s, cycle {out.cycle_s / 86400:.2f} days")
+    return out
+
+
+@dataclass
+class PlanVerification:
+    passed: bool
+    status: str                   # passed | failed
+    sim_offset_min_m: float
+    sim_offset_max_m: float
+    pred_offset_min_m: float
+    pred_offset_max_m: float
+    band_m: float
+    sim_dex: float
+    sim_dey: float
+    pred_dex: float
+    pred_dey: float
+    burn_epochs_tt_s: list[float]
+    node_t_tt_s: np.ndarray
+    node_offset_m: np.ndarray
+    message: str
+
+
+def verify_plan(t0_tt_s: float, r0_m, v0_mps, plan: PredictionPlan, span_s: float, force: ForceModel,
+                spacecraft: Spacecraft, lon_ref_deg: float, dlong_deg: float, rev0: int, band_m: float,
+                ecc_tol: float = 1e-5, step_s: float = 60.0) -> PlanVerification:
+    """Propagate from (t0, r0, v0) GCRF over ``span_s`` with the plan's burns at their events and check:
+    every ascending-node offset inside ±band_m, and the orbit-averaged e-vector change across the burns
+    within ``ecc_tol`` of eqs. 26-27."""
+    burns = [ImpulsiveBurn.at_event(pb.event, pb.n, (pb.burn.dv_r_mps, pb.burn.dv_t_mps, pb.burn.dv_n_mps))
+             for pb in plan.burns]
+    t_out = t0_tt_s + np.arange(0.0, span_s + step_s / 2, step_s)
+    tr = propagate(t0_tt_s, r0_m, v0_mps, t_out, force=force, spacecraft=spacecraft, burns=burns,
+                   events=("ascending_node", "descending_node") + tuple(
+                       pb.event for pb in plan.burns if isinstance(pb.event, tuple)))
+    tn, rev, d = node_offsets_m(tr.events, lon_ref_deg, dlong_deg, rev0)
+    epochs = [b.t_tt_s for b in tr.burns]
+    P = plan.nodal_period_s
+    if epochs:
+        before = (tr.t_tt_s >= epochs[0] - P) & (tr.t_tt_s < epochs[0])
+        after = (tr.t_tt_s > epochs[-1]) & (tr.t_tt_s <= epochs[-1] + P)
+        if before.sum() < 8:                 # burn within the first period: average one period later on the free arc
+            before = (tr.t_tt_s < epochs[0])
+        exb, eyb = mean_ecc_vector(tr.t_tt_s[before], tr.r_m[before], tr.v_mps[before])
+        exa, eya = mean_ecc_vector(tr.t_tt_s[after], tr.r_m[after], tr.v_mps[after])
+        sdx, sdy = exa - exb, eya - eyb
+    else:
+        sdx = sdy = 0.0
+    e0x = e0y = 0.0
+    pdx = pdy = 0.0
+    if plan.burns:
+        b0 = plan.burns[0].burn
+        # the burns' e_after are cumulative from the plan's e vector; Δe = last e_after - e before
+        k = math.sqrt(b0.sma_before_m / mv.MU_M3PS2)
+        e0x = b0.ex_after - 2 * math.cos(math.radians(b0.arg_lat_deg)) * k * b0.dv_t_mps
+        e0y = b0.ey_after - 2 * math.sin(math.radians(b0.arg_lat_deg)) * k * b0.dv_t_mps
+        pdx, pdy = plan.burns[-1].burn.ex_after - e0x, plan.burns[-1].burn.ey_after - e0y
+    in_band = bool(d.size) and bool(np.all(np.abs(d) <= band_m))
+    e_ok = math.hypot(sdx - pdx, sdy - pdy) <= ecc_tol
+    n_ok = len(epochs) == len(plan.burns)
+    passed = in_band and e_ok and n_ok
+    msg = (f"{'passed' if passed else 'failed'}: {d.size} nodes, offsets {d.min():.0f}..{d.max():.0f} m "
+           f"(band ±{band_m:.0f} m, predicted {plan.pred_offset_min_m:.0f}..{plan.pred_offset_max_m:.0f} m); "
+           f"Δe simulated ({sdx:.2e}, {sdy:.2e}) vs predicted ({pdx:.2e}, {pdy:.2e})"
+           + ("" if n_ok else f"; {len(epochs)} of {len(plan.burns)} burns applied")) if d.size else "failed: no nodes"
+    return PlanVerification(passed, "passed" if passed else "failed", float(d.min()) if d.size else float("nan"),
+                            float(d.max()) if d.size else float("nan"), plan.pred_offset_min_m,
+                            plan.pred_offset_max_m, band_m, sdx, sdy, pdx, pdy, epochs, tn, d, msg)

@@ -1,0 +1,66 @@
+"""A maintenance plan made from a prediction of a real orbit (Sentinel-3A, IDS DORIS SP3, first state)
+is verified by numerical propagation with its burns: the ground track stays in its band over the whole
+planned cycle and the eccentricity vector moves as eqs. 26-27 predict. Modest force model (J2 + a
+constant density) so it runs in about a second; the predicted and simulated band edges are printed."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ops import geodesy
+from ops import plan_verify as pv
+from ops.propagator import ForceModel, Spacecraft, propagate
+
+SP3 = "ephemeris/sp3/ssas3a20.b18358.e19003.DG_.sp3"
+BAND_M, RESTART_M = 1000.0, 800.0
+
+
+@pytest.fixture(scope="module")
+def scenario(data_dir):
+    from pipeline.ingest import sp3
+    from pipeline.ingest.base import IngestOptions, SourceFile
+
+    p = data_dir / SP3
+    t = sp3.parse(p.read_bytes(), SourceFile(p.name, str(p), ""), IngestOptions()).tables["ephemeris"]
+    t0 = t["epoch_tt_s"][0].as_py()
+    r0 = np.array([t[c][0].as_py() for c in ("x_m", "y_m", "z_m")])
+    v0 = np.array([t[c][0].as_py() for c in ("vx_mps", "vy_mps", "vz_mps")])
+    force = ForceModel.from_dict({"gravity": {"model": "j2"}, "drag": {"model": "constant", "density_kgpm3": 1e-12}})
+    sc = Spacecraft(970.0, 4.0, 2.2, isp_s=220.0)
+    # the "prediction": two days, 60 s, node events
+    pred = propagate(t0, r0, v0, t0 + np.arange(0.0, 2 * 86400.0 + 1, 60.0), force=force, spacecraft=sc,
+                     events=("ascending_node", "descending_node"))
+    # reference grid: DLONG = the node shift of the first revolutions (the orbit starts on the ideal SMA),
+    # grid longitude 600 m west of the first node (the track starts 600 m east of the reference)
+    _, lon = pv._node_lons_deg(pred.events)
+    dlong = -float(np.mean(geodesy.wrap_lon_deg(np.diff(lon[:3]))))
+    lon_ref = float(lon[0] - 600.0 / geodesy.equatorial_arc_m(1.0))
+    return dict(t0=t0, r0=r0, v0=v0, force=force, sc=sc, pred=pred, dlong=dlong, lon_ref=lon_ref)
+
+
+@pytest.mark.parametrize("mode", ["hohmann_pair", "apsis"])
+def test_maintenance_plan_verified_by_propagation(scenario, mode):
+    s = scenario
+    pred = s["pred"]
+    plan = pv.plan_from_prediction(pred.t_tt_s, pred.r_m, pred.v_mps, pred.events, s["lon_ref"], s["dlong"], 0,
+                                   BAND_M, RESTART_M, None, 10 * 86400.0, 970.0, 4.45, 220.0, mode=mode)
+    print(f"\n[{mode}] {plan.message}; decay {plan.decay.decay_m_per_day:.2f} m/day, offset fit rms {plan.fit_rms_m:.2f} m")
+    assert plan.edge == "east" and plan.burns
+    span = plan.t_edge_tt_s - s["t0"] + plan.cycle_s
+    ver = pv.verify_plan(s["t0"], s["r0"], s["v0"], plan, span, s["force"], s["sc"], s["lon_ref"], s["dlong"], 0,
+                         BAND_M)
+    print(f"[{mode}] predicted band edges {plan.pred_offset_min_m:.1f} .. {plan.pred_offset_max_m:.1f} m; "
+          f"simulated {ver.sim_offset_min_m:.1f} .. {ver.sim_offset_max_m:.1f} m over {ver.node_offset_m.size} nodes")
+    print(f"[{mode}] {ver.message}")
+    # all burns applied at their events, within one minute of the predicted impulse epochs
+    assert len(ver.burn_epochs_tt_s) == len(plan.burns)
+    for pb, t in zip(plan.burns, ver.burn_epochs_tt_s):
+        assert abs(t - pb.t_tt_s) < 60.0
+    assert ver.passed, ver.message
+    # the simulated west turn lies within 10 % of the band width of the predicted one (the parabola);
+    # κ comes from the fitted decay and the eq. 12 slope, so this checks section 4.2's model too
+    assert abs(ver.sim_offset_min_m - plan.pred_offset_min_m) < 0.1 * 2 * BAND_M
+    # the track returns east at the end of the planned cycle (last node within 25 % of W of restart)
+    assert abs(ver.node_offset_m[-1] - RESTART_M) < 0.25 * 1600.0
