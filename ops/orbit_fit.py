@@ -1,0 +1,179 @@
+"""Batch least-squares orbit determination from GPS-derived positions (ops.propagator dynamics).
+
+Estimated parameters: the GCRF state (r, v) at ``epoch_tt_s`` and, when the force model has drag,
+a drag scale factor k (density multiplied by k, ``Spacecraft.drag_scale``). Observations: GCRF positions
+[m] at TT epochs, equal weights.
+
+Algorithm (Gauss-Newton, Montenbruck & Gill, *Satellite Orbits*, sect. 8.1, eqs. 8.15-8.22 without a
+priori information; Tapley, Schutz & Born, *Statistical Orbit Determination*, sect. 4.3):
+
+1. propagate the current estimate to every observation epoch (both sides of the epoch);
+2. the design matrix H = ∂r(t_j)/∂x by one-sided finite differences — one extra propagation per
+   parameter (δr = 1 m, δv = 1 mm/s, δk = 0.05);
+3. solve the column-scaled linear least-squares problem H Δx = y − r(x) (numpy lstsq, SVD);
+4. edit: after the first iteration, a point is rejected when one of its x/y/z residuals exceeds
+   ``outlier_sigma`` times that axis's RMS over the accepted points (re-evaluated every iteration, so
+   points come back when the orbit improves);
+5. converged when the RMS changes by less than ``convergence_m`` and the position correction is below
+   10·``convergence_m``.
+
+Fails with :class:`OrbitFitError` (a ``ValueError``) when there are too few points, when the RMS grows
+beyond 100 km and keeps growing (divergence) or when ``max_iterations`` pass without convergence.
+Residuals are reported per axis in GCRF x/y/z and in the radial/along-track/cross-track (RTN) frame of
+the fitted orbit at each observation.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from ops import propagator as prop
+
+
+class OrbitFitError(ValueError):
+    """The batch fit could not produce an orbit (too few points, divergence, no convergence)."""
+
+    def __init__(self, reason: str, history: list | None = None):
+        super().__init__(reason)
+        self.reason = reason
+        self.history = history or []
+
+
+@dataclass
+class OrbitFitResult:
+    epoch_tt_s: float
+    r_gcrf_m: np.ndarray
+    v_gcrf_mps: np.ndarray
+    drag_scale: float
+    iterations: int
+    n_points: int
+    n_used: int
+    n_rejected: int
+    rms_m: float                         # 3-D RMS of the accepted residuals
+    rms_xyz_m: np.ndarray                # (3,) per GCRF axis
+    rms_rtn_m: np.ndarray                # (3,) radial, along-track, cross-track
+    residuals_gcrf_m: np.ndarray         # (N, 3) observed − computed, all points
+    residuals_rtn_m: np.ndarray          # (N, 3)
+    used: np.ndarray                     # (N,) bool
+    estimate_drag_scale: bool
+    status: str = "converged"
+    history: list = field(default_factory=list)   # RMS per iteration [m]
+    covariance: np.ndarray | None = None          # formal covariance of the parameters (scaled by σ²)
+
+
+def rtn_basis(r_m, v_mps) -> np.ndarray:
+    """(N, 3, 3) rows R = r/|r|, T = N × R, N = r × v/|r × v| (radial, along-track, cross-track)."""
+    r = np.atleast_2d(r_m)
+    v = np.atleast_2d(v_mps)
+    R = r / np.linalg.norm(r, axis=1)[:, None]
+    h = np.cross(r, v)
+    N = h / np.linalg.norm(h, axis=1)[:, None]
+    T = np.cross(N, R)
+    return np.stack([R, T, N], axis=1)
+
+
+def to_rtn(d_gcrf, r_ref_m, v_ref_mps) -> np.ndarray:
+    """Vectors (N, 3) in GCRF → radial/along/cross components in the RTN frame of the reference state."""
+    B = rtn_basis(r_ref_m, v_ref_mps)
+    return np.einsum("nij,nj->ni", B, np.atleast_2d(d_gcrf))
+
+
+def _positions(epoch, x, t_obs, force, sc, space_weather, with_drag, integrator):
+    s = replace(sc, drag_scale=float(x[6])) if with_drag else sc
+    tr = prop.propagate(epoch, x[:3], x[3:6], t_obs, force, s, space_weather=space_weather,
+                        integrator=integrator)
+    return tr.r_m, tr.v_mps
+
+
+def fit_orbit(t_obs_tt_s, r_obs_gcrf_m, epoch_tt_s: float, r0_gcrf_m, v0_gcrf_mps,
+              force: "prop.ForceModel", spacecraft: "prop.Spacecraft", *, estimate_drag_scale: bool = True,
+              max_iterations: int = 10, outlier_sigma: float = 4.0, convergence_m: float = 1e-3,
+              min_points: int = 20, space_weather=None, integrator: str = "numba") -> OrbitFitResult:
+    """Fit the GCRF state at ``epoch_tt_s`` (initial guess r0, v0) and optionally the drag scale.
+
+    t_obs_tt_s (N,) TT s; r_obs_gcrf_m (N, 3) m. ``outlier_sigma`` ≤ 0 disables editing.
+    Returns :class:`OrbitFitResult`; raises :class:`OrbitFitError`."""
+    t = np.asarray(t_obs_tt_s, float)
+    y = np.asarray(r_obs_gcrf_m, float)
+    ok = np.all(np.isfinite(y), axis=1) & np.isfinite(t)
+    t, y = t[ok], y[ok]
+    with_drag = bool(estimate_drag_scale) and force.drag_model != "none"
+    n_par = 7 if with_drag else 6
+    if t.size < max(min_points, 2 * n_par):
+        raise OrbitFitError(f"too few observations for an orbit fit: {t.size} (need {max(min_points, 2 * n_par)})")
+    x = np.concatenate([np.asarray(r0_gcrf_m, float).reshape(3), np.asarray(v0_gcrf_mps, float).reshape(3),
+                        [float(spacecraft.drag_scale)]])
+    steps = np.array([1.0, 1.0, 1.0, 1e-3, 1e-3, 1e-3, 0.05])
+    used = np.ones(t.size, bool)
+    history: list[float] = []
+    prev_rms = np.inf
+    cov = None
+    for it in range(1, max_iterations + 1):
+        rc, _ = _positions(epoch_tt_s, x, t, force, spacecraft, space_weather, with_drag, integrator)
+        res = y - rc
+        if it > 1 and outlier_sigma and outlier_sigma > 0:
+            ax_rms = np.sqrt(np.mean(res[used] ** 2, axis=0))
+            used = np.all(np.abs(res) <= outlier_sigma * ax_rms[None, :], axis=1)
+            if used.sum() < max(min_points, 2 * n_par):
+                raise OrbitFitError(f"outlier editing left {used.sum()} points (of {t.size})", history)
+        rms = float(np.sqrt(np.mean(np.sum(res[used] ** 2, axis=1))))
+        history.append(rms)
+        if not np.isfinite(rms) or (it > 1 and rms > 1e5 and rms > history[-2]):
+            raise OrbitFitError(f"orbit fit diverged: RMS {rms:.3g} m at iteration {it}", history)
+        H = np.empty((t.size, 3, n_par))
+        for k in range(n_par):
+            xk = x.copy()
+            xk[k] += steps[k]
+            rk, _ = _positions(epoch_tt_s, xk, t, force, spacecraft, space_weather, with_drag, integrator)
+            H[:, :, k] = (rk - rc) / steps[k]
+        A = H[used].reshape(-1, n_par)
+        b = res[used].reshape(-1)
+        scale = np.linalg.norm(A, axis=0)
+        scale[scale == 0] = 1.0
+        dxs, *_ = np.linalg.lstsq(A / scale, b, rcond=None)
+        dx = dxs / scale
+        try:
+            sigma2 = float(b @ b) / max(b.size - n_par, 1)
+            cov = np.linalg.inv((A / scale).T @ (A / scale)) / np.outer(scale, scale) * sigma2
+        except np.linalg.LinAlgError:
+            cov = None
+        x[:n_par] += dx
+        if abs(prev_rms - rms) < convergence_m and np.linalg.norm(dx[:3]) < 10 * convergence_m:
+            break
+        prev_rms = rms
+    else:
+        raise OrbitFitError(f"orbit fit did not converge in {max_iterations} iterations "
+                            f"(RMS history {', '.join(f'{h:.4g}' for h in history)} m)", history)
+    # final residuals at the solution
+    rc, vc = _positions(epoch_tt_s, x, t, force, spacecraft, space_weather, with_drag, integrator)
+    res = y - rc
+    rtn = to_rtn(res, rc, vc)
+    r_used = res[used]
+    return OrbitFitResult(
+        epoch_tt_s=float(epoch_tt_s), r_gcrf_m=x[:3].copy(), v_gcrf_mps=x[3:6].copy(),
+        drag_scale=float(x[6]) if with_drag else float(spacecraft.drag_scale), iterations=it,
+        n_points=int(t.size), n_used=int(used.sum()), n_rejected=int((~used).sum()),
+        rms_m=float(np.sqrt(np.mean(np.sum(r_used ** 2, axis=1)))),
+        rms_xyz_m=np.sqrt(np.mean(r_used ** 2, axis=0)), rms_rtn_m=np.sqrt(np.mean(rtn[used] ** 2, axis=0)),
+        residuals_gcrf_m=res, residuals_rtn_m=rtn, used=used, estimate_drag_scale=with_drag,
+        history=history, covariance=cov)
+
+
+def initial_state_from_ephemeris(t_tt_s, r_gcrf_m, v_gcrf_mps, epoch_tt_s: float):
+    """Initial guess at ``epoch_tt_s``: the tabulated state interpolated (Hermite with velocities, or
+    Lagrange order 8 on positions) — only inside the table; else the nearest sample (its own epoch
+    is then returned)."""
+    from ops.interpolation import interpolate_states
+
+    t = np.asarray(t_tt_s, float)
+    if t[0] <= epoch_tt_s <= t[-1]:
+        method = "hermite" if v_gcrf_mps is not None else "lagrange"
+        r, v = interpolate_states(t, r_gcrf_m, v_gcrf_mps, np.array([epoch_tt_s]), method)
+        return float(epoch_tt_s), r[0], v[0]
+    k = int(np.argmin(np.abs(t - epoch_tt_s)))
+    if v_gcrf_mps is None:
+        from ops.interpolation import lagrange
+        _, v = lagrange(t, r_gcrf_m, t[k:k + 1], min(9, t.size))
+        return float(t[k]), np.asarray(r_gcrf_m)[k], v[0]
+    return float(t[k]), np.asarray(r_gcrf_m)[k], np.asarray(v_gcrf_mps)[k]

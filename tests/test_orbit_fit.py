@@ -1,0 +1,96 @@
+"""Batch least-squares orbit fit (ops.orbit_fit).
+
+- Synthetic truth (J2 + constant-density drag, drag scale 1.3): positions with 1 m white noise and 10
+  gross outliers; the fit from a guess 100 m / 0.1 m/s off recovers the state and drag scale within
+  the noise's formal uncertainty and rejects exactly the outliers.
+- Failures: too few points, and non-convergence, raise OrbitFitError.
+- Real data: the Sentinel-3A DORIS orbit (IDS/CNES SP3): fit 2018-12-25, predict 2018-12-26 with
+  EGM2008 40x40 + Harris-Priester + Sun/Moon, and print the along-track error after 24 h.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ops import propagator as prop
+from ops import timescales
+from ops.elements import keplerian_to_cartesian
+from ops.orbit_fit import OrbitFitError, fit_orbit, initial_state_from_ephemeris, to_rtn
+
+T0 = 6.0e8
+
+
+@pytest.fixture(scope="module")
+def synthetic():
+    force = prop.ForceModel(gravity_model="j2", drag_model="constant", density_kgpm3=5e-13)
+    sc_true = prop.Spacecraft(500.0, 5.0, 2.2, drag_scale=1.3)
+    r0, v0 = keplerian_to_cartesian(6378137.0 + 450e3, 1.2e-3, np.radians(94.0), 0.3, np.radians(90), 0.2)
+    t = T0 - 86400.0 + np.arange(0, 86400.0 + 1, 60.0)
+    tr = prop.propagate(T0, r0, v0, t, force, sc_true)
+    rng = np.random.default_rng(42)
+    y = tr.r_m + rng.normal(0.0, 1.0, tr.r_m.shape)
+    bad = rng.choice(t.size, 10, replace=False)
+    y[bad] += rng.normal(0, 200.0, (10, 3)) + 100.0
+    return force, r0, v0, t, y, bad
+
+
+def test_synthetic_truth_recovered_within_noise(synthetic):
+    force, r0, v0, t, y, bad = synthetic
+    guess_sc = prop.Spacecraft(500.0, 5.0, 2.2, drag_scale=1.0)
+    f = fit_orbit(t, y, T0, r0 + [100.0, -60.0, 40.0], v0 + [0.1, -0.05, 0.08], force, guess_sc,
+                  outlier_sigma=4.0)
+    dr = np.linalg.norm(f.r_gcrf_m - r0)
+    dv = np.linalg.norm(f.v_gcrf_mps - v0)
+    sig = np.sqrt(np.diag(f.covariance))
+    print(f"synthetic: {f.iterations} iterations, RMS {f.rms_m:.3f} m (1.73 m expected), |dr| {dr:.3f} m "
+          f"(sigma {np.linalg.norm(sig[:3]):.3f}), |dv| {dv * 1e3:.4f} mm/s, drag scale {f.drag_scale:.4f} "
+          f"+- {sig[6]:.4f} (truth 1.3), rejected {f.n_rejected}")
+    assert set(np.nonzero(~f.used)[0]) == set(bad)
+    # 3-D RMS of unit white noise per axis is sqrt(3); 1441 points pin it to a few %
+    assert abs(f.rms_m - np.sqrt(3)) < 0.1
+    # state and drag scale within 5 formal sigma (a chi-square tail of ~1e-5 for 7 parameters)
+    assert np.all(np.abs(f.r_gcrf_m - r0) < 5 * sig[:3])
+    assert np.all(np.abs(f.v_gcrf_mps - v0) < 5 * sig[3:6])
+    assert abs(f.drag_scale - 1.3) < 5 * sig[6]
+    assert dr < 1.0        # 1 m noise over 1441 points: the epoch position is known to decimetres
+    assert np.allclose((f.rms_rtn_m ** 2).sum(), f.rms_m ** 2, rtol=1e-9)
+
+
+def test_failures_raise_orbit_fit_error(synthetic):
+    force, r0, v0, t, y, bad = synthetic
+    sc = prop.Spacecraft(500.0, 5.0, 2.2)
+    with pytest.raises(OrbitFitError, match="too few"):
+        fit_orbit(t[:10], y[:10], T0, r0, v0, force, sc)
+    with pytest.raises(OrbitFitError, match="did not converge"):
+        fit_orbit(t, y, T0, r0 + 2000.0, v0 + 2.0, force, sc, max_iterations=2)
+
+
+@pytest.mark.slow
+def test_sentinel3a_fit_one_day_predict_next(data_dir):
+    from pipeline.ingest.service import read_ephemeris_file
+
+    e = read_ephemeris_file(data_dir / "ephemeris/sp3/ssas3a20.b18358.e19003.DG_.sp3")
+    d0, _ = timescales.utc_day_bounds_tt_s("2018-12-26")
+    fit_sel = (e.t_tt_s >= d0 - 86400.0) & (e.t_tt_s < d0)
+    t, r = e.t_tt_s[fit_sel][::2], e.r_gcrf_m[fit_sel][::2]           # 2-minute points: 720
+    ep, r0, v0 = initial_state_from_ephemeris(e.t_tt_s[fit_sel], e.r_gcrf_m[fit_sel],
+                                              e.v_gcrf_mps[fit_sel], float(t[-1]))
+    force = prop.ForceModel(gravity_model="field", gravity_file=str(data_dir / "gravity/EGM2008_120.gfc"),
+                            degree=40, order=40, drag_model="harris_priester", third_body=("sun", "moon"))
+    sc = prop.Spacecraft(1150.0, 10.0, 2.2)          # Sentinel-3A: ~1150 kg; area a round guess
+    f = fit_orbit(t, r, ep, r0 + 30.0, v0 + 0.03, force, sc)
+    pred_sel = (e.t_tt_s >= d0) & (e.t_tt_s < d0 + 86400.0)
+    tp = prop.propagate(ep, f.r_gcrf_m, f.v_gcrf_mps, e.t_tt_s[pred_sel], force,
+                        prop.Spacecraft(1150.0, 10.0, 2.2, drag_scale=f.drag_scale))
+    d = to_rtn(e.r_gcrf_m[pred_sel] - tp.r_m, tp.r_m, tp.v_mps)
+    print(f"Sentinel-3A fit 2018-12-25: {f.iterations} iterations, RMS {f.rms_m:.2f} m "
+          f"(R/T/N {f.rms_rtn_m.round(2)}), drag scale {f.drag_scale:.3f}, rejected {f.n_rejected}; "
+          f"prediction after 24 h: along-track {d[-1, 1]:.1f} m, radial {d[-1, 0]:.1f} m, "
+          f"cross {d[-1, 2]:.1f} m; max |along| over the day {np.abs(d[:, 1]).max():.1f} m")
+    # Our model lacks solar radiation pressure, Earth/ocean tides and gravity beyond 40x40, which the
+    # DORIS orbit includes: a few metres of fit RMS and tens of metres after a day are the expected
+    # level (measured ~3 m and ~14-22 m; agencies: tens of m to ~1 km). 100 m bounds it with margin
+    # while failing on any frame or time-scale slip (1 ms of time = 7.5 m, growing).
+    assert f.rms_m < 10.0
+    assert np.abs(d[:, 1]).max() < 100.0
+    assert np.abs(d[:, 0]).max() < 30.0
