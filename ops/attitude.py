@@ -365,3 +365,63 @@ def yaw_profile_deg(t_tt_s, timeline: RegimeTimeline, max_rate_degps: float | No
         step = np.minimum(max_rate_degps * dt, abs(delta))
         yaw[j:end] = current + np.sign(delta) * step
     return wrap_deg(yaw)
+
+
+# ----------------------------------------------------------------------------------------- the day's table
+@dataclass
+class AttitudeTable:
+    """Everything the ``attitude_quaternions`` table holds, as arrays over N epochs."""
+
+    t_tt_s: np.ndarray
+    q: np.ndarray                 # (N,4) q_B_GCRF, scalar last
+    roll_rad: np.ndarray
+    pitch_rad: np.ndarray
+    yaw_deg: np.ndarray
+    beta_prime_deg: np.ndarray
+    regime: np.ndarray            # object array of REGIMES names
+    mode: np.ndarray              # nominal | target | slew | no_roll
+    target_name: np.ndarray       # object array, None outside target rows
+    timeline: RegimeTimeline
+    passes: list
+
+
+def compute_attitude(t_tt_s, r_gcrf_m, v_gcrf_mps, roll_rad, *, threshold_deg: float = 32.0,
+                     hysteresis_deg: float = 0.5, min_dwell_s: float = 86400.0,
+                     max_slew_rate_degps: float = 0.5, initial_regime: str | None = None,
+                     last_switch_tt_s: float | None = None, targets=None, roll_limit_deg: float = 5.0,
+                     track_s: float = 20.0, max_track_rate_degps: float = 1.0) -> AttitudeTable:
+    """Command quaternions over a grid (memo steps 1-5): β′ (ops.sun), the yaw regime timeline with
+    hysteresis/dwell and rate-limited yaw slews, nominal roll (NaN roll = ``no_roll`` rows at roll 0),
+    then targets of opportunity (ops.targets) overriding their pointing windows."""
+    from ops import sun as _sun
+    from ops import targets as _targets
+
+    t = np.asarray(t_tt_s, dtype=float)
+    r = np.asarray(r_gcrf_m, dtype=float)
+    v = np.asarray(v_gcrf_mps, dtype=float)
+    roll = np.asarray(roll_rad, dtype=float).copy()
+    mode = np.where(np.isfinite(roll), "nominal", "no_roll").astype(object)
+    roll[~np.isfinite(roll)] = 0.0
+    beta = np.rad2deg(_sun.beta_prime_rad(t, r, v))
+    tl = yaw_regime_timeline(t, beta, threshold_deg, hysteresis_deg, min_dwell_s, initial_regime,
+                             last_switch_tt_s)
+    initial_yaw = REGIME_YAW_DEG[initial_regime] if initial_regime else None
+    yaw = yaw_profile_deg(t, tl, max_slew_rate_degps, initial_yaw)
+    gm = gcrf_to_itrf_matrices(t)
+    yaw_rad = np.deg2rad(yaw)
+    q = command_quaternions(t, r, v, roll, yaw_rad, 0.0, gm)
+    pitch = np.zeros(t.size)
+    names = np.full(t.size, None, dtype=object)
+    passes = []
+    if targets:
+        plan = _targets.plan_targets(t, r, v, q, yaw_rad, list(targets), roll_limit_deg=roll_limit_deg,
+                                     track_s=track_s, max_slew_rate_degps=max_slew_rate_degps,
+                                     max_track_rate_degps=max_track_rate_degps, gcrf_to_itrf=gm)
+        passes = plan.passes
+        if plan.index.size:
+            q[plan.index] = plan.q
+            roll[plan.index] = plan.roll_rad
+            pitch[plan.index] = plan.pitch_rad
+            mode[plan.index] = plan.mode
+            names[plan.index] = plan.name
+    return AttitudeTable(t, q, roll, pitch, yaw, beta, tl.names, mode, names, tl, passes)

@@ -1,0 +1,159 @@
+"""Pointing: every quaternion of a day puts the boresight on its ground point within 1 m (issue 5).
+
+- Nominal mode: the roll comes from the roll profile (ops.roll, the GLAS roll algorithm, another
+  engineer's code) toward a reference track 1 km off the flown orbit with a varying height; the
+  target of each epoch is the profile's g*.
+- Target mode: targets of opportunity; every ``target`` row must hit its target.
+
+The check rotates the configured body boresight ([pointing] boresight_body) by the quaternion
+(M(q)ᵀ b, DESIGN.md) and intersects that ray with the WGS84 ellipsoid raised to the target's height,
+written here: a start on the scaled ellipsoid (semi-axes a+h, b+h) and Newton steps on the geodetic
+height computed by ERFA ``gc2gd`` (SOFA), independent of ops.geodesy's use of it only in name.
+"""
+from __future__ import annotations
+
+import erfa
+import numpy as np
+import pytest
+
+from ops import attitude as A
+from ops import targets as T
+from ops import timescales as ts
+from pipeline.config import load_mission
+
+CFG = load_mission()
+ATT = CFG["attitude"]
+BORE = np.asarray(CFG["pointing"]["boresight_body"], float)
+MU = 3.986004418e14
+WGS_A, WGS_F = 6378137.0, 1 / 298.257223563
+T0 = float(ts.utc_to_tt_s(np.array([np.datetime64("2025-10-01T00:00:00", "ns")]))[0])
+
+
+def kepler_states(t, a_m=6968137.0, e=0.0012, inc_deg=94.0, raan_deg=30.0, argp_deg=90.0):
+    n = np.sqrt(MU / a_m**3)
+    m = n * (t - t[0])
+    ea = m.copy()
+    for _ in range(10):
+        ea -= (ea - e * np.sin(ea) - m) / (1 - e * np.cos(ea))
+    nu = 2 * np.arctan2(np.sqrt(1 + e) * np.sin(ea / 2), np.sqrt(1 - e) * np.cos(ea / 2))
+    p = a_m * (1 - e * e)
+    rr = p / (1 + e * np.cos(nu))
+    rp = np.stack([rr * np.cos(nu), rr * np.sin(nu), 0 * nu], 1)
+    vp = np.stack([-np.sqrt(MU / p) * np.sin(nu), np.sqrt(MU / p) * (e + np.cos(nu)), 0 * nu], 1)
+    o, i, w = np.deg2rad([raan_deg, inc_deg, argp_deg])
+    rot = np.array([[np.cos(o) * np.cos(w) - np.sin(o) * np.sin(w) * np.cos(i),
+                     -np.cos(o) * np.sin(w) - np.sin(o) * np.cos(w) * np.cos(i), np.sin(o) * np.sin(i)],
+                    [np.sin(o) * np.cos(w) + np.cos(o) * np.sin(w) * np.cos(i),
+                     -np.sin(o) * np.sin(w) + np.cos(o) * np.cos(w) * np.cos(i), -np.cos(o) * np.sin(i)],
+                    [np.sin(w) * np.sin(i), np.cos(w) * np.sin(i), np.cos(i)]])
+    return rp @ rot.T, vp @ rot.T
+
+
+def intersect(rho_itrf, u_itrf, h_m):
+    """Ray ρ + s u (ITRF) meeting geodetic height h (WGS84): first root, metres."""
+    a, b = WGS_A + h_m, WGS_A * (1 - WGS_F) + h_m
+    d = np.stack([1 / a, 1 / a, 1 / b], axis=-1)
+    p, q = rho_itrf * d, u_itrf * d
+    qa, qb, qc = np.sum(q * q, -1), 2 * np.sum(p * q, -1), np.sum(p * p, -1) - 1
+    s = (-qb - np.sqrt(qb * qb - 4 * qa * qc)) / (2 * qa)
+    for _ in range(4):
+        x = rho_itrf + s[:, None] * u_itrf
+        lon, lat, hh = erfa.gc2gd(1, x)
+        up = np.stack([np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)], -1)
+        s = s - (hh - h_m) / np.sum(u_itrf * up, -1)
+    return rho_itrf + s[:, None] * u_itrf
+
+
+def _hits(t, r, q, target_itrf, h_m):
+    g = A.gcrf_to_itrf_matrices(t)
+    bore_gcrf = A.boresight_gcrf(q, BORE)
+    rho = np.einsum("nij,nj->ni", g, r)
+    u = np.einsum("nij,nj->ni", g, bore_gcrf)
+    return np.linalg.norm(intersect(rho, u, h_m) - target_itrf, axis=1)
+
+
+@pytest.mark.slow
+def test_nominal_day_boresight_hits_roll_profile_target():
+    roll_mod = pytest.importorskip("ops.roll")
+    t = T0 + np.arange(0.0, 86400.0, ATT["step_s"])
+    r, v = kepler_states(t)
+    # reference track: the sub-satellite points of an orbit whose node is 0.01 deg (~1.1 km) west,
+    # with heights varying over +-2 km (the roll profile's targets carry them)
+    rr, _ = kepler_states(t, raan_deg=30.0 - 0.01)
+    g = A.gcrf_to_itrf_matrices(t)
+    ri = np.einsum("nij,nj->ni", g, rr)
+    lon, lat, _ = erfa.gc2gd(1, ri)
+    hgt = 2000.0 * np.sin(2 * np.pi * (t - T0) / 7000.0)
+    track = erfa.gd2gc(1, lon, lat, hgt)
+    prof = roll_mod.roll_profile(t, r, v, track, roll_limit_deg=CFG["pointing"]["roll_limit_deg"])
+    ok = prof.status == 0
+    assert ok.mean() > 0.99
+    roll = np.deg2rad(prof.roll_arcsec / 3600.0)
+    tab = A.compute_attitude(t, r, v, roll, threshold_deg=ATT["yaw_beta_threshold_deg"],
+                             hysteresis_deg=ATT["hysteresis_deg"], min_dwell_s=ATT["min_dwell_s"],
+                             max_slew_rate_degps=ATT["max_slew_rate_degps"])
+    assert np.array_equal(tab.mode == "nominal", ok)
+    miss = _hits(t[ok], r[ok], tab.q[ok], prof.target_itrf_m[ok], prof.target_h_m[ok])
+    print(f"\nnominal day, {ok.sum()} quaternions: boresight vs roll-profile target max {miss.max():.2e} m, "
+          f"roll {np.abs(prof.roll_arcsec[ok]).max():.1f} arcsec max, beta' {tab.beta_prime_deg.min():.1f}.."
+          f"{tab.beta_prime_deg.max():.1f} deg, regimes {sorted(set(tab.regime))}")
+    assert miss.max() < 1.0  # issue 5 acceptance: within 1 m
+
+
+def _target_near_track(t, r, k, cross_km, h_m, name="T1"):
+    """A target cross_km to the side of the sub-satellite point at sample k."""
+    g = A.gcrf_to_itrf_matrices(t[k:k + 1])[0]
+    m_o = A.orbit_frame_dcm(t[k:k + 1], r[k:k + 1], np.gradient(r, t, axis=0)[k:k + 1])[0]
+    ri = g @ r[k]
+    lon, lat, _ = erfa.gc2gd(1, ri)
+    p0 = erfa.gd2gc(1, lon, lat, 0.0)
+    side = g @ m_o[1]
+    lon2, lat2, _ = erfa.gc2gd(1, p0 + cross_km * 1e3 * side)
+    return T.Target(name, float(np.degrees(lat2)), float(np.degrees(lon2)), h_m, t[0], t[-1])
+
+
+def test_target_mode_quaternions_hit_the_target_and_respect_rates():
+    t = T0 + np.arange(0.0, 6000.0, 1.0)
+    r, v = kepler_states(t)
+    tg = _target_near_track(t, r, 2500, 25.0, 1500.0)         # ~2.4 deg of roll: accepted
+    far = _target_near_track(t, r, 4000, 200.0, 0.0, "FAR")   # ~18 deg: refused
+    tab = A.compute_attitude(t, r, v, np.zeros(t.size), max_slew_rate_degps=ATT["max_slew_rate_degps"],
+                             targets=[tg, far], roll_limit_deg=CFG["pointing"]["roll_limit_deg"],
+                             track_s=ATT["target_track_s"], max_track_rate_degps=ATT["max_track_rate_degps"])
+    acc = [p for p in tab.passes if p.accepted]
+    ref = [p for p in tab.passes if not p.accepted]
+    assert [p.name for p in acc] == ["T1"]
+    assert any(p.name == "FAR" and "roll limit" in p.reason for p in ref)
+    sel = tab.mode == "target"
+    assert sel.sum() == pytest.approx(ATT["target_track_s"] + 1, abs=1)
+    assert abs(t[sel].mean() - acc[0].tca_tt_s) < 1.0
+    miss = _hits(t[sel], r[sel], tab.q[sel], tg.itrf_m[None, :], np.full(sel.sum(), tg.h_m))
+    nominal = A.command_quaternions(t, r, v, np.zeros(t.size), np.deg2rad(tab.yaw_deg))
+    inertial = np.degrees(A.quat_angle_rad(tab.q[1:], tab.q[:-1]))  # deg per 1 s step
+    rel = np.abs(np.diff(np.degrees(A.quat_angle_rad(tab.q, nominal))))  # departure from nominal, deg/s
+    slew = (tab.mode[1:] == "slew") | (tab.mode[:-1] == "slew")
+    print(f"\ntarget T1: roll {acc[0].roll_at_tca_deg:.3f} deg at TCA, pitch up to {acc[0].max_abs_pitch_deg:.3f} deg, "
+          f"boresight miss max {miss.max():.2e} m over {sel.sum()} epochs; slews {acc[0].slew_in_s:.0f} s in, "
+          f"{acc[0].slew_out_s:.0f} s out, max slew rate {rel[slew].max():.3f} deg/s (vs nominal), inertial "
+          f"{inertial.max():.3f} deg/s; tracking {acc[0].max_track_rate_degps:.3f} deg/s; "
+          f"refused: {[(p.name, p.reason) for p in ref]}")
+    assert miss.max() < 1.0  # issue 5 acceptance
+    assert rel[slew].max() <= ATT["max_slew_rate_degps"] + 1e-9  # slews at the configured maximum rate
+    assert inertial.max() <= ATT["max_track_rate_degps"] + 1e-9
+    # outside the pointing window the attitude is the nominal one
+    out = tab.mode == "nominal"
+    assert np.max(A.quat_angle_rad(tab.q[out], nominal[out])) < 1e-12
+
+
+def test_refusals_carry_reasons():
+    t = T0 + np.arange(0.0, 6000.0, 1.0)
+    r, v = kepler_states(t)
+    late = _target_near_track(t, r, 2500, 10.0, 0.0, "LATE")
+    late = T.Target("LATE", late.lat_deg, late.lon_deg, 0.0, t[-1] - 10.0, t[-1])
+    fast = _target_near_track(t, r, 3000, 10.0, 0.0, "FAST")
+    tab = A.compute_attitude(t, r, v, np.zeros(t.size), targets=[late, fast], roll_limit_deg=5.0,
+                             track_s=20.0, max_track_rate_degps=0.3)
+    reasons = {p.name: p.reason for p in tab.passes}
+    assert "outside the requested window" in reasons["LATE"]
+    assert "tracking needs" in reasons["FAST"]
+    assert not (tab.mode == "target").any()
