@@ -9,6 +9,11 @@ from xml.sax.saxutils import escape
 
 import numpy as np
 
+def _attr(text: str) -> str:
+    """Escape for a double-quoted XML attribute value."""
+    return escape(str(text), {'"': "&quot;", "'": "&#39;"})
+
+
 PALETTE = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"]
 
 
@@ -34,7 +39,7 @@ def line_plot(series: list[dict], *, title: str, xlabel: str, ylabel: str, width
     xs = [np.asarray(s["x"], float) for s in series if len(s["x"])]
     ys = [np.asarray(s["y"], float) for s in series if len(s["y"])]
     out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" role="img" '
-           f'aria-label="{escape(title)}" viewBox="0 0 {width} {height}">',
+           f'aria-label="{_attr(title)}" viewBox="0 0 {width} {height}">',
            f'<rect width="{width}" height="{height}" fill="#fff"/>',
            f'<text x="{width / 2}" y="16" text-anchor="middle" font-size="13" font-family="sans-serif">{escape(title)}</text>']
     finite_y = [y[np.isfinite(y)] for y in ys]
