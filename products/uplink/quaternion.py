@@ -53,9 +53,12 @@ def write_quaternion_load(epochs_utc, q_b_gcrf, mode, *, mission: str, spacecraf
                           creation_utc=None) -> str:
     """The load text for the given records (UTC labels, (N,4) scalar-last q_B_GCRF, mode tokens)."""
     ep = np.asarray(epochs_utc).astype("datetime64[ns]")
-    q = A.quat_normalize(np.asarray(q_b_gcrf, float))
+    q = np.asarray(q_b_gcrf, float)
     if ep.size == 0:
         raise ValueError("a quaternion load needs at least one record")
+    if q.shape != (ep.size, 4) or np.any(np.abs(np.linalg.norm(q, axis=1) - 1.0) > 1e-12):
+        raise ValueError("quaternions must be (N,4) unit quaternions, one per epoch")
+    q = np.where(q[:, 3:4] < 0.0, -q, q)  # q_w >= 0, same attitude, bits otherwise unchanged
     created = np.datetime64("now", "ns") if creation_utc is None else creation_utc
     header = LoadHeader(mission, spacecraft, QUATERNION_TABLE.name, load_id, created, ep[0], ep[-1])
     records = [(e, float(a), float(b), float(c), float(d), str(m))
