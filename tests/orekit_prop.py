@@ -16,13 +16,12 @@ def _setup_gravity(ok):
     from org.orekit.data import DataContext, DirectoryCrawler
     from org.orekit.forces.gravity.potential import GravityFieldFactory, ICGEMFormatReader
 
-    if getattr(ok, "_gravity_ready", False):
-        return
-    d = str(resources.files("ops").joinpath("data"))
-    DataContext.getDefault().getDataProvidersManager().addProvider(DirectoryCrawler(File(d)))
+    if not getattr(ok, "_gravity_crawler", False):
+        d = str(resources.files("ops").joinpath("data"))
+        DataContext.getDefault().getDataProvidersManager().addProvider(DirectoryCrawler(File(d)))
+        ok._gravity_crawler = True
     GravityFieldFactory.clearPotentialCoefficientsReaders()
     GravityFieldFactory.addPotentialCoefficientsReader(ICGEMFormatReader("EGM2008_20.gfc", False))
-    ok._gravity_ready = True
 
 
 def orekit_propagator(ok, t0_tt_s, r0, v0, degree=20, order=20, drag_hp_n=None, third_body=(),
