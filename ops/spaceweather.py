@@ -93,36 +93,28 @@ class SpaceWeatherSeries:
         no geomagnetic index (CelesTrak CSV ``PRM`` rows, DRAO); default None leaves them empty so a
         query needing them raises :class:`SpaceWeatherGapError`.
         """
-        cols = table.to_pydict() if hasattr(table, "to_pydict") else dict(table)
-        n = len(cols["date_utc"])
-        keep = [i for i in range(n) if source is None or cols["source"][i] == source]
-        if not keep:
+        cols = _columns(table)
+        src = cols["source"]
+        keep = np.arange(len(src)) if source is None else np.flatnonzero(src == source)
+        if len(keep) == 0:
             raise SpaceWeatherError(f"no space_weather rows{'' if source is None else ' for source ' + source}")
-        day = np.array([_to_mjd(cols["date_utc"][i]) for i in keep], dtype=np.int64)
-        rank = np.array([_RANK[cols["status"][i]] for i in keep], dtype=np.int64)
-        issued = cols.get("issued_utc")
-        iss = np.array([_issued_key(issued[i]) if issued is not None else 0.0 for i in keep])
+        day = cols["mjd"][keep]
+        rank = np.array([_RANK[s] for s in cols["status"][keep]], dtype=np.int64)
+        iss = cols["issued"][keep]
         order = np.lexsort((-np.arange(len(keep)), -iss, rank, day))  # best row of each day first
-        day, rank, keep = day[order], rank[order], [keep[i] for i in order]
+        day, rank, keep = day[order], rank[order], keep[order]
         first = np.ones(len(day), bool)
         first[1:] = day[1:] != day[:-1]
-        day, rank, keep = day[first], rank[first], [keep[i] for i in np.flatnonzero(first)]
+        day, rank, keep = day[first], rank[first], keep[first]
 
         def get(name):
-            c = cols.get(name)
-            if c is None:
-                return np.full(len(keep), np.nan)
-            return np.array([np.nan if c[i] is None else float(c[i]) for i in keep])
+            return cols[name][keep].copy()
 
         f107, f107a, apd = get("f107_obs_sfu"), get("f107_obs_ctr81_sfu"), get("ap_daily")
         ap8 = np.stack([get(f"ap_3h_{j}") for j in range(1, 9)], axis=1)
         # a day with only the daily Ap (monthly predictions) uses it for its 3-hour values
         only_daily = np.isnan(ap8).all(axis=1) & ~np.isnan(apd)
         ap8[only_daily] = apd[only_daily, None]
-        if ap_fallback is not None:
-            no_ap = np.isnan(apd) & ~np.isnan(f107)
-            apd[no_ap] = ap_fallback
-            ap8[no_ap & np.isnan(ap8).all(axis=1)] = ap_fallback
 
         mjd0, mjd1 = int(day[0]), int(day[-1])
         nd = mjd1 - mjd0 + 1
@@ -164,7 +156,11 @@ class SpaceWeatherSeries:
                     D_apd[grid] = _interp_nan(grid, kx, mapd)
                     D_ap8[grid] = D_apd[grid, None]
                 D_st[grid] = _RANK["predicted_monthly"]
-        srcs = tuple(sorted({cols["source"][i] for i in keep})) if "source" in cols else ()
+        if ap_fallback is not None:  # days with F10.7 but no geomagnetic index (also bridged gap days)
+            no_ap = np.isnan(D_apd) & (D_st >= 0)
+            D_apd[no_ap] = ap_fallback
+            D_ap8[no_ap & np.isnan(D_ap8).all(axis=1)] = ap_fallback
+        srcs = tuple(sorted(set(src[keep].tolist())))
         return cls(mjd0=mjd0, f107_sfu=D_f107, f107a_sfu=D_f107a, ap_daily=D_apd,
                    ap_3h=D_ap8.reshape(-1), status_code=D_st, sources=srcs)
 
@@ -254,6 +250,46 @@ class SpaceWeatherSeries:
 
 
 # ---- helpers ----------------------------------------------------------------------------------------
+_NUM_COLS = ("f107_obs_sfu", "f107_obs_ctr81_sfu", "ap_daily", *[f"ap_3h_{j}" for j in range(1, 9)])
+
+
+def _columns(table) -> dict:
+    """The columns from_table needs as numpy arrays (nulls → NaN): a pyarrow Table or a dict of lists."""
+    out = {}
+    if hasattr(table, "column_names"):
+        import pyarrow as pa
+        import pyarrow.compute as pc
+
+        names = table.column_names
+
+        def col(n):
+            return table.column(n) if n in names else None
+
+        n = table.num_rows
+        d = col("date_utc").cast(pa.date32()).cast(pa.int32())
+        out["mjd"] = d.to_numpy(zero_copy_only=False).astype(np.int64) + MJD_UNIX_EPOCH
+        out["source"] = np.array(col("source").to_pylist() if col("source") is not None else [""] * n, object)
+        out["status"] = np.array(col("status").to_pylist(), object)
+        iss = col("issued_utc")
+        out["issued"] = (np.zeros(n) if iss is None else pc.fill_null(
+            iss.cast(pa.timestamp("ns", tz="UTC")).cast(pa.int64()), 0).to_numpy(zero_copy_only=False) / 1e9)
+        for name in _NUM_COLS:
+            c = col(name)
+            out[name] = (np.full(n, np.nan) if c is None else
+                         pc.fill_null(c.cast(pa.float64()), np.nan).to_numpy(zero_copy_only=False).astype(float))
+        return out
+    t = dict(table)
+    n = len(t["date_utc"])
+    out["mjd"] = np.array([_to_mjd(x) for x in t["date_utc"]], np.int64)
+    out["source"] = np.array(t.get("source", [""] * n), object)
+    out["status"] = np.array(t["status"], object)
+    out["issued"] = np.array([_issued_key(x) for x in t.get("issued_utc", [None] * n)], float)
+    for name in _NUM_COLS:
+        c = t.get(name)
+        out[name] = np.full(n, np.nan) if c is None else np.array([np.nan if x is None else float(x) for x in c])
+    return out
+
+
 def _to_mjd(d) -> int:
     if hasattr(d, "toordinal"):
         return d.toordinal() - 678576  # date.toordinal(1858-11-17) = 678576

@@ -26,6 +26,7 @@ import re
 
 import numpy as np
 import pyarrow as pa
+import pyarrow.compute as pc
 
 from pipeline.ingest.base import IngestError, IngestOptions, ParseResult, SourceFile
 from schemas import space_weather as sws
@@ -59,30 +60,72 @@ def detect(head: bytes, name: str) -> bool:
     return text.startswith(b"DATE,BSRN,ND,KP1") or text.startswith(b"DATATYPE CssiSpaceWeather")
 
 
-def kp_from_tenths(v: float | None) -> float | None:
-    """CelesTrak Kp×10 integer → Kp: 0/3/7 endings are thirds (Kp 4+ = 43 → 13/3), others v/10."""
+def kp_from_tenths(v):
+    """CelesTrak Kp×10 integers → Kp (scalar or array; None/NaN stay missing): values ending in 0/3/7 are
+    exact thirds (43 = 4+ → 13/3, 37 = 4- → 11/3), other values (predictions such as 22) are v/10."""
     if v is None:
         return None
-    iv = int(round(v))
-    if abs(v - iv) < 1e-9 and iv % 10 in (0, 3, 7):
-        return (iv // 10) + {0: 0.0, 3: 1.0 / 3.0, 7: 2.0 / 3.0}[iv % 10]
-    return v / 10.0
+    x = np.asarray(v, dtype=float)
+    iv = np.round(x)
+    rem = np.mod(iv, 10)
+    third = np.where(rem == 3, 1.0 / 3.0, np.where(rem == 7, 2.0 / 3.0, 0.0))
+    exact = (np.abs(x - iv) < 1e-9) & np.isin(rem, (0, 3, 7))
+    out = np.where(exact, np.floor_divide(iv, 10) + third, x / 10.0)
+    return float(out) if out.ndim == 0 else out
 
 
-def build_table(cols: dict[str, list], source: SourceFile, source_name: str) -> pa.Table:
-    """Rows (column lists) → a ``space_weather`` table conformed to the schema, sorted by date."""
-    n = len(cols["date_utc"])
+def to_float(strs, lines, fname: str, field: str, integer: bool = False) -> np.ndarray:
+    """Text fields → float64 (empty/blank → NaN, i.e. null). A non-number (or a non-integer where an
+    integer is expected) raises IngestError naming the line."""
+    try:
+        a = strs if isinstance(strs, pa.Array) else pa.array(strs, pa.string())
+        a = pc.utf8_trim_whitespace(a)
+        a = pc.if_else(pc.equal(a, ""), pa.scalar(None, pa.string()), a)
+        x = pc.cast(a, pa.float64()).to_numpy(zero_copy_only=False)   # nulls → NaN
+        bad = np.isinf(x)
+        if integer:
+            bad |= np.isfinite(x) & (x != np.round(x))
+    except (pa.ArrowInvalid, ValueError):
+        strs = strs.to_pylist() if isinstance(strs, pa.Array) else strs
+        bad = np.zeros(len(strs), bool)
+        for i, t in enumerate(strs):
+            if t and not t.isspace():
+                try:
+                    float(t)
+                except ValueError:
+                    bad[i] = True
+                    break
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise IngestError(fname, int(lines[i]), f"field {field}: {strs[i].strip()!r} is not a number",
+                          "an integer" if integer else "a decimal number")
+    return x
+
+
+def build_table(cols: dict, source: SourceFile, source_name: str) -> pa.Table:
+    """Columns (lists, or numpy arrays with NaN/NaT for null) → a ``space_weather`` table conformed to the
+    schema, sorted by date. ``date_utc``: datetime.date list or datetime64[D] array."""
+    d = np.asarray(cols["date_utc"], dtype="datetime64[D]")
+    n = len(d)
     cols = dict(cols)
-    cols["year_start_utc"] = [_dt.date(d.year, 1, 1) for d in cols["date_utc"]]
+    cols["date_utc"] = d
+    cols["year_start_utc"] = d.astype("datetime64[Y]").astype("datetime64[D]")
     cols["source"] = [source_name] * n
     cols["source_file"] = [source.name] * n
     cols["source_sha256"] = [source.sha256] * n
     spec = sws.SPACE_WEATHER
     arrays, names = [], []
     for f in spec.schema:
-        if f.name in cols:
-            arrays.append(pa.array(cols[f.name], type=f.type))
-            names.append(f.name)
+        if f.name not in cols:
+            continue
+        v = cols[f.name]
+        if isinstance(v, np.ndarray) and v.dtype.kind == "f":
+            arr = pa.array(v, type=pa.float64(), mask=np.isnan(v)).cast(f.type)
+        else:
+            arr = pa.array(v, type=f.type) if not (isinstance(v, np.ndarray) and v.dtype.kind == "M") else \
+                pa.array(v).cast(f.type)
+        arrays.append(arr)
+        names.append(f.name)
     t = spec.conform(pa.Table.from_arrays(arrays, names=names))
     return t.sort_by([("date_utc", "ascending")])
 
@@ -94,16 +137,60 @@ def _span(t: pa.Table):
     return d.min(), d.max() + np.timedelta64(1, "D")
 
 
-def _check_increasing(dates: list, lines: list[int], fname: str) -> None:
-    for i in range(1, len(dates)):
-        if dates[i] <= dates[i - 1]:
-            raise IngestError(fname, lines[i], f"date {dates[i]} does not follow {dates[i - 1]}",
-                              "one row per day (or month), dates strictly increasing")
+def _check_increasing(days: np.ndarray, lines, fname: str) -> None:
+    bad = np.flatnonzero(np.diff(days.astype(np.int64)) <= 0)
+    if len(bad):
+        i = int(bad[0]) + 1
+        raise IngestError(fname, int(lines[i]), f"date {days[i]} does not follow {days[i - 1]}",
+                          "one row per day (or month), dates strictly increasing")
+
+
+def _dates(y, m, d, lines, fname) -> np.ndarray:
+    """Integer year/month/day arrays → datetime64[D] (checked: a bad date names its line)."""
+    yi, mi, di = (np.nan_to_num(a, nan=-1).astype(np.int64) for a in (y, m, d))
+    ok = (yi >= 1) & (mi >= 1) & (mi <= 12) & (di >= 1) & (di <= 31)
+    out = np.full(len(yi), np.datetime64("NaT"), "datetime64[D]")
+    out[ok] = (np.array([f"{a:04d}-{b:02d}" for a, b in zip(yi[ok], mi[ok])], "datetime64[M]")
+               .astype("datetime64[D]") + (di[ok] - 1))
+    # day beyond the month's end rolls over: detect it
+    ok &= ~np.isnat(out)
+    ok[ok] &= out[ok].astype("datetime64[M]").astype(np.int64) == \
+        ((yi[ok] - 1970) * 12 + mi[ok] - 1)
+    if not ok.all():
+        i = int(np.flatnonzero(~ok)[0])
+        raise IngestError(fname, int(lines[i]), f"bad date {yi[i]} {mi[i]} {di[i]}", "yyyy mm dd")
+    return out
+
+
+_OUT_NUMERIC = {  # output column → (CSV header, CSSI field)
+    "f107_obs_sfu": ("F10.7_OBS", "f107_obs"), "f107_adj_sfu": ("F10.7_ADJ", "f107_adj"),
+    "f107_obs_ctr81_sfu": ("F10.7_OBS_CENTER81", "obs_ctr81"), "f107_obs_lst81_sfu": ("F10.7_OBS_LAST81", "obs_lst81"),
+    "f107_adj_ctr81_sfu": ("F10.7_ADJ_CENTER81", "adj_ctr81"), "f107_adj_lst81_sfu": ("F10.7_ADJ_LAST81", "adj_lst81"),
+    "ap_daily": ("AP_AVG", "ap_avg"), "cp": ("CP", "cp"), "c9": ("C9", "c9"), "sunspot_number": ("ISN", "isn"),
+    "bartels_rotation": ("BSRN", "bsrn"),
+    **{f"ap_3h_{i}": (f"AP{i}", f"ap{i}") for i in range(1, 9)},
+}
+_FLOAT_FIELDS = {"CP", "F10.7_OBS", "F10.7_ADJ", "F10.7_OBS_CENTER81", "F10.7_OBS_LAST81", "F10.7_ADJ_CENTER81",
+                 "F10.7_ADJ_LAST81", "cp", "f107_adj", "adj_ctr81", "adj_lst81", "f107_obs", "obs_ctr81",
+                 "obs_lst81"}
+
+
+def _columns_out(v: dict, which: int) -> dict:
+    out = {k: v[names[which]] for k, names in _OUT_NUMERIC.items()}
+    kp = "KP{}" if which == 0 else "kp{}"
+    for i in range(1, 9):
+        out[f"kp_3h_{i}"] = kp_from_tenths(v[kp.format(i)])
+    out["kp_sum"] = v["KP_SUM" if which == 0 else "kp_sum"] / 10.0
+    return out
 
 
 # --------------------------------------------------------------------------------------------------
 def parse(data: bytes, source: SourceFile, options: IngestOptions | None = None) -> ParseResult:
-    text = data.decode("utf-8", errors="strict") if data else ""
+    try:
+        text = data.decode("utf-8", errors="strict") if data else ""
+    except UnicodeDecodeError as e:
+        raise IngestError(source.name, data[:e.start].count(b"\n") + 1, "undecodable byte (corrupted file)",
+                          "ASCII text") from None
     if text.startswith("\ufeff"):
         text = text[1:]
     if text.startswith("DATE,"):
@@ -114,74 +201,82 @@ def parse(data: bytes, source: SourceFile, options: IngestOptions | None = None)
                       f"first line {CSV_HEADER[:40]}... or 'DATATYPE CssiSpaceWeather'")
 
 
-def _num(s: str, fname: str, line: int, field: str, integer: bool = False):
-    s = s.strip()
-    if s == "":
-        return None
-    try:
-        return float(int(s)) if integer else float(s)
-    except ValueError:
-        raise IngestError(fname, line, f"field {field}: {s!r} is not a number",
-                          "an integer" if integer else "a decimal number") from None
-
-
 def _parse_csv(text: str, source: SourceFile) -> ParseResult:
     fname = source.name
     lines = text.splitlines()
     if lines[0].strip() != CSV_HEADER:
         raise IngestError(fname, 1, "CelesTrak CSV header does not match the 31-column layout", CSV_HEADER)
     hdr = CSV_HEADER.split(",")
-    out = {k: [] for k in ["date_utc", "status", "f107_obs_sfu", "f107_adj_sfu", "f107_obs_ctr81_sfu",
-                           "f107_obs_lst81_sfu", "f107_adj_ctr81_sfu", "f107_adj_lst81_sfu", "f107_data_type",
-                           "ap_daily", *sws.AP_3H_COLS, *sws.KP_3H_COLS, "kp_sum", "cp", "c9",
-                           "sunspot_number", "bartels_rotation", "flags"]}
-    line_nos = []
-    reader = csv.reader(io.StringIO("\n".join(lines[1:])))
-    for k, row in enumerate(reader):
-        ln = k + 2
-        if not row or all(not c.strip() for c in row):
-            continue
-        if len(row) != 31:
-            raise IngestError(fname, ln, f"{len(row)} fields instead of 31 (truncated or corrupted row)",
-                              CSV_HEADER)
-        try:
-            d = _dt.date.fromisoformat(row[0].strip())
-        except ValueError:
-            raise IngestError(fname, ln, f"DATE {row[0]!r} is not YYYY-MM-DD", "YYYY-MM-DD") from None
-        dt = row[26].strip()
-        if dt not in CSV_STATUS:
-            raise IngestError(fname, ln, f"F10.7_DATA_TYPE {dt!r} unknown", "OBS, INT, PRD or PRM")
-        v = {h: _num(row[i], fname, ln, h, integer=i not in (21, 24, 25, 27, 28, 29, 30))
-             for i, h in enumerate(hdr) if i not in (0, 26)}
-        out["date_utc"].append(d)
-        line_nos.append(ln)
-        out["status"].append(CSV_STATUS[dt])
-        out["f107_data_type"].append(dt)
-        out["f107_obs_sfu"].append(v["F10.7_OBS"])
-        out["f107_adj_sfu"].append(v["F10.7_ADJ"])
-        out["f107_obs_ctr81_sfu"].append(v["F10.7_OBS_CENTER81"])
-        out["f107_obs_lst81_sfu"].append(v["F10.7_OBS_LAST81"])
-        out["f107_adj_ctr81_sfu"].append(v["F10.7_ADJ_CENTER81"])
-        out["f107_adj_lst81_sfu"].append(v["F10.7_ADJ_LAST81"])
-        out["ap_daily"].append(v["AP_AVG"])
-        for i in range(1, 9):
-            out[f"ap_3h_{i}"].append(v[f"AP{i}"])
-            out[f"kp_3h_{i}"].append(kp_from_tenths(v[f"KP{i}"]))
-        out["kp_sum"].append(None if v["KP_SUM"] is None else v["KP_SUM"] / 10.0)
-        out["cp"].append(v["CP"])
-        out["c9"].append(None if v["C9"] is None else int(v["C9"]))
-        out["sunspot_number"].append(None if v["ISN"] is None else int(v["ISN"]))
-        out["bartels_rotation"].append(None if v["BSRN"] is None else int(v["BSRN"]))
-        out["flags"].append(None)
-    if not out["date_utc"]:
-        raise IngestError(fname, 2, "no data rows after the header", "daily rows YYYY-MM-DD,...")
-    _check_increasing(out["date_utc"], line_nos, fname)
+    cols, lns = _csv_columns_fast(text, hdr)
+    if cols is None:  # slow path: exact line numbers for every problem
+        rows, lns = [], []
+        for k, row in enumerate(csv.reader(lines[1:])):
+            if not row or all(not c.strip() for c in row):
+                continue
+            if len(row) != 31:
+                raise IngestError(fname, k + 2, f"{len(row)} fields instead of 31 (truncated or corrupted row)",
+                                  CSV_HEADER)
+            rows.append(row)
+            lns.append(k + 2)
+        if not rows:
+            raise IngestError(fname, 2, "no data rows after the header", "daily rows YYYY-MM-DD,...")
+        cols = list(zip(*rows))
+        lns = np.array(lns)
+    ds = [x.strip() for x in cols[0]]
+    try:
+        days = np.array(ds, dtype="datetime64[D]")
+        bad = np.array([len(x) != 10 for x in ds])
+    except ValueError:
+        days = np.array([np.datetime64(x) if len(x) == 10 and _ok_date(x) else np.datetime64("NaT") for x in ds],
+                        "datetime64[D]")
+        bad = np.isnat(days)
+    bad |= np.isnat(days)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise IngestError(fname, int(lns[i]), f"DATE {cols[0][i]!r} is not YYYY-MM-DD", "YYYY-MM-DD")
+    dtype = [x.strip() for x in cols[26]]
+    status = [CSV_STATUS.get(x) for x in dtype]
+    if None in status:
+        i = status.index(None)
+        raise IngestError(fname, int(lns[i]), f"F10.7_DATA_TYPE {dtype[i]!r} unknown", "OBS, INT, PRD or PRM")
+    v = {h: to_float(cols[i], lns, fname, h, integer=h not in _FLOAT_FIELDS)
+         for i, h in enumerate(hdr) if i not in (0, 26)}
+    _check_increasing(days, lns, fname)
+    out = {"date_utc": days, "status": status, "f107_data_type": dtype, **_columns_out(v, 0)}
     t = build_table(out, source, "celestrak_csv")
-    counts = {s: out["status"].count(s) for s in sws.STATUSES}
+    counts = {s: status.count(s) for s in sws.STATUSES}
     start, end = _span(t)
     return ParseResult(tables={"space_weather": t}, warnings=[], object_id=None, time_start_utc=start,
                        time_end_utc=end, meta={"dialect": "csv", "status_counts": counts,
                                                "partition": "year", **sws.INGEST_META})
+
+
+def _csv_columns_fast(text: str, hdr: list[str]):
+    """All 31 columns as strings via pyarrow's CSV reader, when the file has no blank lines and parses
+    cleanly; otherwise (None, None) and the caller takes the line-by-line path."""
+    import pyarrow.csv as pacsv
+
+    body = text.split("\n", 1)[1] if "\n" in text else ""
+    if not body.strip() or "\n\n" in body.replace("\r", "") or body.rstrip("\r\n").endswith("\n"):
+        return None, None
+    try:
+        t = pacsv.read_csv(io.BytesIO(text.encode()), read_options=pacsv.ReadOptions(autogenerate_column_names=False),
+                           convert_options=pacsv.ConvertOptions(column_types={h: pa.string() for h in hdr},
+                                                                strings_can_be_null=False))
+    except (pa.ArrowInvalid, ValueError):
+        return None, None
+    if t.column_names != hdr:
+        return None, None
+    return [t.column(h).combine_chunks().to_pylist() if i in (0, 26) else t.column(h).combine_chunks()
+            for i, h in enumerate(hdr)], np.arange(2, t.num_rows + 2)
+
+
+def _ok_date(x: str) -> bool:
+    try:
+        _dt.date.fromisoformat(x)
+        return True
+    except ValueError:
+        return False
 
 
 _UPDATED_RE = re.compile(r"^UPDATED\s+(\d{4})\s+(\w{3})\s+(\d{1,2})\s+(\d{2}):(\d{2}):(\d{2})")
@@ -197,11 +292,9 @@ def _parse_cssi(text: str, source: SourceFile) -> ParseResult:
     declared: dict[str, int] = {}
     found: dict[str, int] = {}
     blocks_seen: list[str] = []
-    out = {k: [] for k in ["date_utc", "status", "f107_obs_sfu", "f107_adj_sfu", "f107_obs_ctr81_sfu",
-                           "f107_obs_lst81_sfu", "f107_adj_ctr81_sfu", "f107_adj_lst81_sfu", "f107_data_type",
-                           "ap_daily", *sws.AP_3H_COLS, *sws.KP_3H_COLS, "kp_sum", "cp", "c9",
-                           "sunspot_number", "bartels_rotation", "flags", "issued_utc"]}
-    line_nos: list[int] = []
+    recs: list[str] = []
+    rec_ln: list[int] = []
+    rec_block: list[str] = []
     for k, raw in enumerate(lines):
         ln = k + 1
         s = raw.rstrip()
@@ -248,68 +341,45 @@ def _parse_cssi(text: str, source: SourceFile) -> ParseResult:
                 raise IngestError(fname, ln, f"{s!r} closes block {cur}", f"END {cur}")
             block = skipping = None
             continue
-        if skipping:
-            continue
-        if not s:
+        if skipping or not s:
             continue
         if len(s) < 92 or len(s) > CSSI_LINE_CHARS:
             raise IngestError(fname, ln, f"record of {len(s)} characters in block {block}",
                               f"{CSSI_FORMAT}: 130 characters")
-        p = s.ljust(CSSI_LINE_CHARS)
-        v = {}
-        for nm, a, b in _SLICES:
-            fld = p[a:b]
-            v[nm] = _num(fld, fname, ln, nm, integer=nm not in (
-                "cp", "f107_adj", "adj_ctr81", "adj_lst81", "f107_obs", "obs_ctr81", "obs_lst81"))
-        try:
-            d = _dt.date(int(v["year"]), int(v["month"]), int(v["day"]))
-        except (TypeError, ValueError):
-            raise IngestError(fname, ln, f"bad date in columns 1-10: {p[:10]!r}", "yyyy mm dd") from None
-        status = CSSI_BLOCKS[block]
-        flags = None
-        q = v["q"]
-        code = "" if q is None else f"Q={int(q)}"
-        if block == "OBSERVED" and q is not None:
-            if int(q) in (2, 3, 4):
-                status = "interpolated"
-            elif int(q) == 1:
-                flags = "burst_adjusted"
-            elif int(q) != 0:
-                raise IngestError(fname, ln, f"flux qualifier Q={int(q)} unknown", "0, 1, 2, 3 or 4")
-        out["date_utc"].append(d)
-        line_nos.append(ln)
+        recs.append(s.ljust(CSSI_LINE_CHARS))
+        rec_ln.append(ln)
+        rec_block.append(block)
         found[block] += 1
-        out["status"].append(status)
-        out["f107_data_type"].append(code or None)
-        out["f107_obs_sfu"].append(v["f107_obs"])
-        out["f107_adj_sfu"].append(v["f107_adj"])
-        out["f107_obs_ctr81_sfu"].append(v["obs_ctr81"])
-        out["f107_obs_lst81_sfu"].append(v["obs_lst81"])
-        out["f107_adj_ctr81_sfu"].append(v["adj_ctr81"])
-        out["f107_adj_lst81_sfu"].append(v["adj_lst81"])
-        out["ap_daily"].append(v["ap_avg"])
-        for i in range(1, 9):
-            out[f"ap_3h_{i}"].append(v[f"ap{i}"])
-            out[f"kp_3h_{i}"].append(kp_from_tenths(v[f"kp{i}"]))
-        out["kp_sum"].append(None if v["kp_sum"] is None else v["kp_sum"] / 10.0)
-        out["cp"].append(v["cp"])
-        out["c9"].append(None if v["c9"] is None else int(v["c9"]))
-        out["sunspot_number"].append(None if v["isn"] is None else int(v["isn"]))
-        out["bartels_rotation"].append(None if v["bsrn"] is None else int(v["bsrn"]))
-        out["flags"].append(flags)
-        out["issued_utc"].append(issued)
     if block or skipping:
         raise IngestError(fname, len(lines), f"file ends inside block {block or skipping} (truncated)",
                           f"END {block or skipping}")
-    if "OBSERVED" not in found:
+    if "OBSERVED" not in found or not recs:
         raise IngestError(fname, len(lines), "no BEGIN OBSERVED block", "BEGIN OBSERVED ... END OBSERVED")
     for name, n in found.items():
         if name in declared and declared[name] != n:
             raise IngestError(fname, 0, f"NUM_{name}_POINTS says {declared[name]} but the block holds {n} "
                               "records (truncated or corrupted)", f"{declared[name]} records")
-    _check_increasing(out["date_utc"], line_nos, fname)
+    lns = np.array(rec_ln)
+    v = {nm: to_float([r[a:b] for r in recs], lns, fname, nm, integer=nm not in _FLOAT_FIELDS)
+         for nm, a, b in _SLICES}
+    days = _dates(v["year"], v["month"], v["day"], lns, fname)
+    blk = np.array(rec_block)
+    status = np.array([CSSI_BLOCKS[b] for b in rec_block], dtype=object)
+    q = v["q"]
+    obs = blk == "OBSERVED"
+    unknown = obs & ~np.isnan(q) & ~np.isin(q, (0, 1, 2, 3, 4))
+    if unknown.any():
+        i = int(np.flatnonzero(unknown)[0])
+        raise IngestError(fname, int(lns[i]), f"flux qualifier Q={int(q[i])} unknown", "0, 1, 2, 3 or 4")
+    status[obs & np.isin(q, (2, 3, 4))] = "interpolated"
+    flags = np.where(obs & (q == 1), "burst_adjusted", None)
+    code = [None if np.isnan(x) else f"Q={int(x)}" for x in q]
+    _check_increasing(days, lns, fname)
+    out = {"date_utc": days, "status": status.tolist(), "f107_data_type": code, "flags": flags.tolist(),
+           "issued_utc": [issued] * len(recs), **_columns_out(v, 1)}
     t = build_table(out, source, "celestrak_cssi")
-    counts = {s: out["status"].count(s) for s in sws.STATUSES}
+    st = status.tolist()
+    counts = {s: st.count(s) for s in sws.STATUSES}
     start, end = _span(t)
     return ParseResult(tables={"space_weather": t}, warnings=warnings, time_start_utc=start,
                        time_end_utc=end, meta={"dialect": "cssi", "status_counts": counts,
