@@ -112,18 +112,29 @@ class PredictionPlan:
     message: str = ""
 
 
-def plan_from_prediction(t_tt_s, r_m, v_mps, events, lon_ref_deg: float, dlong_deg: float, rev0: int,
+def nodes_from_events(events):
+    """(ascending-node epochs TT s, their ITRF longitudes deg, True when the first node is descending)
+    from propagator events."""
+    t, lon = _node_lons_deg(events)
+    first = next((e.kind for e in events if e.kind in ("ascending_node", "descending_node")), "")
+    return t, lon, first == "descending_node"
+
+
+def plan_from_prediction(t_tt_s, r_m, v_mps, nodes, lon_ref_deg: float, dlong_deg: float, rev0: int,
                          band_m: float, restart_m: float, west_turn_m: float | None, horizon_s: float,
                          mass_kg: float, thrust_n: float, isp_s: float, mode: str = "hohmann_pair",
                          ecc: float | None = None, argp_rad: float | None = None) -> PredictionPlan:
-    """Next maintenance maneuver from a predicted ephemeris (GCRF samples) and its propagator events
-    (ascending/descending nodes): see the module docstring. ``ecc``/``argp_rad``: the frozen values
-    (default: the prediction's orbit-averaged ones)."""
+    """Next maintenance maneuver from a predicted ephemeris (GCRF samples) and its nodes
+    ``(asc_t_tt_s, asc_lon_deg, descending_first)`` (:func:`nodes_from_events`, or ``ops.nodes``):
+    see the module docstring. ``rev0``: revolution number of the first ascending node on the grid.
+    ``ecc``/``argp_rad``: the frozen values (default: the prediction's orbit-averaged ones)."""
     t = np.asarray(t_tt_s, float)
     dec = mv.decay_rate_from_ephemeris(t, r_m, v_mps)
     if dec.decay_mps >= 0:
         raise ValueError(f"predicted SMA does not decay ({dec.decay_m_per_day:.3f} m/day): no drag-driven plan")
-    tn, rev, d = node_offsets_m(events, lon_ref_deg, dlong_deg, rev0)
+    tn, lon_n, desc_first = np.asarray(nodes[0], float), np.asarray(nodes[1], float), bool(nodes[2])
+    rev = rev0 + np.arange(tn.size)
+    d = ground_track_error(lon_n, rev, lon_ref_deg, dlong_deg).error_m
     if tn.size < 4:
         raise ValueError("the prediction has fewer than 4 ascending nodes")
     r0, v0 = np.asarray(r_m, float), np.asarray(v_mps, float)
@@ -181,7 +192,6 @@ def plan_from_prediction(t_tt_s, r_m, v_mps, events, lon_ref_deg: float, dlong_d
     t_imp = float(tn[0] + n_node * P)
     bs = mv.maintenance_burns(da, a_edge, mass_kg, thrust_n, isp_s, ecc, argp, inc, mode, frozen_ecc=ecc,
                               t_offset_s=t_imp - t[0])
-    desc_first = next((e.kind for e in events if e.kind in ("ascending_node", "descending_node")), "") == "descending_node"
     planned = []
     if mode == "hohmann_pair":
         planned.append(PlannedBurn(bs[0], t_imp, "ascending_node", n_node + 1))
@@ -225,7 +235,7 @@ class PlanVerification:
 
 def verify_plan(t0_tt_s: float, r0_m, v0_mps, plan: PredictionPlan, span_s: float, force: ForceModel,
                 spacecraft: Spacecraft, lon_ref_deg: float, dlong_deg: float, rev0: int, band_m: float,
-                ecc_tol: float = 1e-5, step_s: float = 60.0) -> PlanVerification:
+                ecc_tol: float = 1e-5, step_s: float = 60.0, space_weather=None) -> PlanVerification:
     """Propagate from (t0, r0, v0) GCRF over ``span_s`` with the plan's burns at their events and check:
     every ascending-node offset inside ±band_m, and the orbit-averaged e-vector change across the burns
     within ``ecc_tol`` of eqs. 26-27."""
@@ -233,6 +243,7 @@ def verify_plan(t0_tt_s: float, r0_m, v0_mps, plan: PredictionPlan, span_s: floa
              for pb in plan.burns]
     t_out = t0_tt_s + np.arange(0.0, span_s + step_s / 2, step_s)
     tr = propagate(t0_tt_s, r0_m, v0_mps, t_out, force=force, spacecraft=spacecraft, burns=burns,
+                   space_weather=space_weather,
                    events=("ascending_node", "descending_node") + tuple(
                        pb.event for pb in plan.burns if isinstance(pb.event, tuple)))
     tn, rev, d = node_offsets_m(tr.events, lon_ref_deg, dlong_deg, rev0)

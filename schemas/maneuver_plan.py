@@ -8,6 +8,8 @@ every row of the plan.
 from schemas.base import BOOL, F64, I32, STR, TS_UTC, col, table
 
 MANEUVER_PLAN = table("maneuver_plan", 1, [
+    col("date", STR, doc="run date (UTC day) of the plan"),
+    col("satellite", STR, doc="spacecraft id"),
     col("plan_id", STR, doc="plan identifier (satellite and run date)"),
     col("maneuver_id", STR, doc="maneuver identifier; the burns of a Hohmann pair share it"),
     col("kind", STR, doc="maintenance | acquisition | none"),

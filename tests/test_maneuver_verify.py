@@ -44,7 +44,7 @@ def scenario(data_dir):
 def test_maintenance_plan_verified_by_propagation(scenario, mode):
     s = scenario
     pred = s["pred"]
-    plan = pv.plan_from_prediction(pred.t_tt_s, pred.r_m, pred.v_mps, pred.events, s["lon_ref"], s["dlong"], 0,
+    plan = pv.plan_from_prediction(pred.t_tt_s, pred.r_m, pred.v_mps, pv.nodes_from_events(pred.events), s["lon_ref"], s["dlong"], 0,
                                    BAND_M, RESTART_M, None, 10 * 86400.0, 970.0, 4.45, 220.0, mode=mode)
     print(f"\n[{mode}] {plan.message}; decay {plan.decay.decay_m_per_day:.2f} m/day, offset fit rms {plan.fit_rms_m:.2f} m")
     assert plan.edge == "east" and plan.burns
@@ -64,3 +64,39 @@ def test_maintenance_plan_verified_by_propagation(scenario, mode):
     assert abs(ver.sim_offset_min_m - plan.pred_offset_min_m) < 0.1 * 2 * BAND_M
     # the track returns east at the end of the planned cycle (last node within 25 % of W of restart)
     assert abs(ver.node_offset_m[-1] - RESTART_M) < 0.25 * 1600.0
+
+
+def test_stage_build_plan_products(scenario, tmp_path):
+    """The maneuver_plan stage core on the same prediction: table rows, the load and the OPM parse back
+    and match the rows (their products.verify hooks), and the verification result is recorded."""
+    from ops import timescales as ts
+    from pipeline.config import load_mission
+    from pipeline.stages.maneuver_plan import build_plan
+    from products.ccsds.opm import parse_opm
+    from products.uplink.maneuver import verify_maneuver_load
+
+    s = scenario
+    pred = s["pred"]
+    t_node0 = next(e.t_tt_s for e in pred.events if e.kind == "ascending_node")
+    ref_utc = ts.format_iso_utc(ts.tt_s_to_utc(np.array([t_node0])), 6)[0]
+    cfg = load_mission(None, [f"orbit.reference_epoch_utc=\"{ref_utc}\"", f"control.dlong_deg={s['dlong']!r}",
+                              f"maneuver.reference_node_lon_deg={s['lon_ref']!r}", "orbit.repeat_revs=385",
+                              "orbit.repeat_days=27", "force_model.gravity_model=\"j2\"",
+                              "force_model.drag_model=\"constant\"", "force_model.third_body=[]",
+                              "atmosphere.density_kgpm3=1e-12", "spacecraft.mass_kg=970.0",
+                              "maneuver.horizon_days=10.0"])
+    b = build_plan(pred.t_tt_s, pred.r_m, pred.v_mps, cfg, "2018-12-25", "L74")
+    print(f"\nstage: {b.message}")
+    assert b.table.num_rows == 2 and b.table.column("kind").to_pylist() == ["maintenance"] * 2
+    assert b.table.column("verification_status").to_pylist() == ["passed"] * 2
+    assert b.verification.passed
+    rows = b.table.to_pylist()
+    for r in rows:
+        r["ignition_utc"] = np.datetime64(r["ignition_utc"].replace(tzinfo=None), "ns")
+    assert verify_maneuver_load(b.load_text, rows, 4.45) == []
+    opm = parse_opm(b.opm_text)
+    assert len(opm.maneuvers) == 2
+    assert opm.maneuvers[0].dv_mps[1] == pytest.approx(rows[0]["dv_t_mps"], abs=1e-15)
+    assert opm.maneuvers[0].delta_mass_kg == pytest.approx(-rows[0]["fuel_kg"], rel=1e-15)
+    # the recorded impulse epochs are the propagator's node events: 1 µs after ignition + burn/2
+    assert abs(rows[0]["impulse_tt_s"] - rows[0]["ignition_tt_s"] - 0.5 * rows[0]["burn_s"]) < 1e-6

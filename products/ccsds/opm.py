@@ -230,3 +230,29 @@ def parse_opm(text: str | bytes, file: str | None = None) -> OPM:
     if out.maneuvers and out.mass_kg is None:
         raise OPMError(file, 0, "MASS is required when maneuvers are given")
     return out
+
+
+def verify_product(path, warehouse, date: str) -> tuple[bool, str]:
+    """products.verify hook: parse the OPM back and compare its maneuvers with the date's
+    ``maneuver_plan`` burn rows (ignition to 1 µs, duration and ΔV to float precision, Δm = -fuel)."""
+    from products.uplink.maneuver import plan_rows_for_date
+
+    try:
+        m = parse_opm(path.read_bytes(), file=path.name)
+    except ValueError as exc:
+        return False, str(exc)
+    rows = sorted(plan_rows_for_date(warehouse, date), key=lambda r: r["ignition_utc"])
+    if len(rows) != len(m.maneuvers):
+        return False, f"{len(m.maneuvers)} maneuvers in the OPM, {len(rows)} burns in maneuver_plan"
+    probs = []
+    for k, (man, r) in enumerate(zip(m.maneuvers, rows), start=1):
+        if abs(int((man.epoch_ignition_utc - r["ignition_utc"]) / np.timedelta64(1, "ns"))) > 1000:
+            probs.append(f"maneuver {k}: ignition differs")
+        if abs(man.duration_s - r["burn_s"]) > 1e-9 * max(1.0, r["burn_s"]):
+            probs.append(f"maneuver {k}: duration {man.duration_s} != {r['burn_s']}")
+        if abs(man.delta_mass_kg + r["fuel_kg"]) > 1e-12 * max(1.0, r["fuel_kg"]):
+            probs.append(f"maneuver {k}: delta mass {man.delta_mass_kg} != -{r['fuel_kg']}")
+        want = (r["dv_r_mps"], r["dv_t_mps"], r["dv_n_mps"])
+        if any(abs(a - b) > 1e-12 for a, b in zip(man.dv_mps, want)):
+            probs.append(f"maneuver {k}: dv {man.dv_mps} != {want}")
+    return (not probs, "; ".join(probs) if probs else f"{len(rows)} maneuvers match maneuver_plan")

@@ -100,3 +100,24 @@ def verify_maneuver_load(text: str | bytes, burns: list[dict], thrust_n: float) 
             if abs(g[name] - w[k]) > tol * (1 + 1e-9):
                 probs.append(f"burn {n}: {name} {g[name]!r} != {w[k]!r}")
     return probs
+
+
+def plan_rows_for_date(warehouse, date: str) -> list[dict]:
+    """The burn rows (``burn_index > 0``) of the ``maneuver_plan`` partition of ``date``, as load input."""
+    rows = [r for r in warehouse.read("maneuver_plan", [date]).to_pylist() if (r["burn_index"] or 0) > 0]
+    for r in rows:
+        r["ignition_utc"] = np.datetime64(r["ignition_utc"].replace(tzinfo=None), "ns")
+    return rows
+
+
+def verify_product(path, warehouse, date: str) -> tuple[bool, str]:
+    """products.verify hook: parse the load back and compare it with the date's ``maneuver_plan`` rows."""
+    text = path.read_bytes()
+    try:
+        ld = parse_maneuver_load(text, file=path.name)
+    except ValueError as exc:
+        return False, str(exc)
+    rows = plan_rows_for_date(warehouse, date)
+    thrust = ld.burns[0]["thrust_n"] if ld.burns else 0.0
+    probs = verify_maneuver_load(text, rows, thrust)
+    return (not probs, "; ".join(probs) if probs else f"{len(rows)} burns match maneuver_plan, CRC32 {ld.crc32:08x}")

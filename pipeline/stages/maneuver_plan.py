@@ -1,0 +1,194 @@
+"""Stage ``maneuver_plan``: the next ground-track maintenance maneuver from the day's predicted ephemeris.
+
+Reads ``predicted_ephemeris`` of the date (GCRF samples: ``epoch_tt_s, x_m .. vz_mps``; the satellite's
+rows), finds its ascending nodes (``ops.nodes.find_nodes``), measures the offsets from the reference
+grid ``lon_ref − rev·DLONG`` (``[maneuver] reference_node_lon_deg`` at ``[orbit] reference_epoch_utc``,
+DLONG = ``[control] dlong_deg`` or 360°·repeat_days/repeat_revs, revs counted with the repeat's
+nodal period), fits the SMA decay, and plans with ``ops.plan_verify.plan_from_prediction`` (Lee et al.
+1997 section 4.2; burns per ``[maneuver] burn_mode``). When ``[maneuver] verify`` is true the plan is
+propagated with the mission force model (``ops.propagator``, space weather per ``[atmosphere]``) over
+the planned cycle (or ``verify_days``) and the result is recorded on every row.
+
+Writes the ``maneuver_plan`` partition for the date and, when a burn is planned, the products
+``<warehouse>/products/<date>/maneuver_<sat>_<date>.load`` (MANEUVER_COMMANDS) and
+``maneuver_<sat>_<date>.opm`` (CCSDS OPM 2.0 with maneuver blocks), atomically. "No maneuver needed
+in the horizon" is an ``ok`` result with one ``kind = none`` row whose message says so.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pyarrow as pa
+
+from ops import plan_verify as pv
+from ops import timescales as ts
+from ops.nodes import find_nodes, rev_from_reference
+from pipeline.maneuver_inputs import plan_inputs
+from pipeline.stages.base import StageContext, StageResult
+from pipeline.warehouse import atomic_write_bytes
+from schemas import base as schemas
+
+NAME = "maneuver_plan"
+VERSION = 1
+INPUTS = ["predicted_ephemeris"]
+OUTPUTS = ["maneuver_plan"]
+INPUT_DAYS = {"predicted_ephemeris": (0, 0)}
+
+
+def grid_from_config(cfg: dict) -> tuple[float, float, float, float]:
+    """(lon_ref_deg, dlong_deg, t_ref_tt_s, repeat nodal period s) of the reference grid."""
+    orb = cfg["orbit"]
+    revs, days = int(orb["repeat_revs"]), int(orb["repeat_days"])
+    dlong = float(cfg["control"]["dlong_deg"]) or 360.0 * days / revs
+    t_ref = float(np.atleast_1d(ts.utc_to_tt_s(ts.parse_iso(orb["reference_epoch_utc"])))[0])
+    return float(cfg["maneuver"]["reference_node_lon_deg"]), dlong, t_ref, days * 86400.0 / revs
+
+
+@dataclass
+class PlanBundle:
+    table: pa.Table
+    plan: pv.PredictionPlan
+    verification: pv.PlanVerification | None
+    opm_text: str | None
+    load_text: str | None
+    burns: list[dict]
+    message: str
+
+
+def _utc(t_tt_s: float) -> np.datetime64:
+    """UTC label of a TT epoch, rounded to the microsecond (the load's and the table's resolution)."""
+    lab = np.asarray(ts.tt_s_to_utc(np.array([t_tt_s])))[0].astype("datetime64[ns]").astype(np.int64)
+    return np.datetime64(int((lab + 500) // 1000) * 1000, "ns")
+
+
+def build_plan(t_tt_s, r_gcrf_m, v_gcrf_mps, cfg: dict, date: str, satellite: str, space_weather=None,
+               verify: bool | None = None) -> PlanBundle:
+    """Plan (and verify) from a predicted ephemeris; pure except for the propagation. See the module doc."""
+    from ops.propagator import ForceModel, Spacecraft
+    from products.ccsds.opm import OPM, OPMManeuver, write_opm
+    from products.uplink.maneuver import write_maneuver_load
+
+    t = np.asarray(t_tt_s, float)
+    r = np.asarray(r_gcrf_m, float)
+    v = np.asarray(v_gcrf_mps, float)
+    p = plan_inputs(cfg)
+    man = cfg["maneuver"]
+    lon_ref, dlong, t_ref, p_rep = grid_from_config(cfg)
+    step = max(1, int(round(30.0 / max(np.median(np.diff(t)), 1e-3))))
+    nc = find_nodes(t[::step], r[::step], v[::step])
+    asc = nc.ascending
+    if asc.sum() < 4:
+        raise ValueError("the predicted ephemeris holds fewer than 4 ascending nodes")
+    nodes = (nc.t_tt_s[asc], nc.lon_deg[asc], not bool(nc.ascending[0]))
+    rev0 = int(rev_from_reference(nodes[0][:1], t_ref, p_rep)[0])
+    pp = pv.plan_from_prediction(t, r, v, nodes, lon_ref, dlong, rev0, p.band_m, p.restart_m, p.west_turn_m,
+                                 float(man["horizon_days"]) * 86400.0, p.mass_kg, p.thrust_n, p.isp_s,
+                                 mode=p.burn_mode)
+    ver = None
+    do_verify = bool(man["verify"]) if verify is None else verify
+    if pp.burns and do_verify:
+        span = float(man["verify_days"]) * 86400.0 or (pp.t_edge_tt_s - t[0] + pp.cycle_s)
+        force = ForceModel.from_mission(cfg)
+        sc = Spacecraft(p.mass_kg, p.area_m2, p.cd, isp_s=p.isp_s)
+        ver = pv.verify_plan(t[0], r[0], v[0], pp, span, force, sc, lon_ref, dlong, rev0, p.band_m,
+                             space_weather=space_weather)
+    plan_id = f"{satellite}-{date}"
+    status = "not_run" if ver is None else ver.status
+    common = dict(date=date, satellite=satellite, plan_id=plan_id, decay_m_per_day=pp.decay.decay_m_per_day,
+                  cycle_days=pp.cycle_s / 86400.0, band_m=p.band_m, pred_offset_min_m=pp.pred_offset_min_m,
+                  pred_offset_max_m=pp.pred_offset_max_m, verification_status=status,
+                  verified=None if ver is None else ver.passed,
+                  sim_offset_min_m=None if ver is None else ver.sim_offset_min_m,
+                  sim_offset_max_m=None if ver is None else ver.sim_offset_max_m,
+                  pred_dex=None if ver is None else ver.pred_dex, pred_dey=None if ver is None else ver.pred_dey,
+                  sim_dex=None if ver is None else ver.sim_dex, sim_dey=None if ver is None else ver.sim_dey)
+    msg = pp.message + ("" if ver is None else f"; verification {ver.message}")
+    if pp.burns and ver is None:
+        msg += "; verification not run (maneuver.verify = false)"
+    rows, burns = [], []
+    mid = f"M{date.replace('-', '')}"
+    for k, pb in enumerate(pp.burns, start=1):
+        b = pb.burn
+        t_imp = ver.burn_epochs_tt_s[k - 1] if ver is not None and len(ver.burn_epochs_tt_s) == len(pp.burns) else pb.t_tt_s
+        t_ign = t_imp - 0.5 * b.burn_s
+        row = dict(common, maneuver_id=mid, kind="maintenance", burn_index=k, impulse_utc=_utc(t_imp),
+                   impulse_tt_s=t_imp, ignition_utc=_utc(t_ign), ignition_tt_s=t_ign, arg_lat_deg=b.arg_lat_deg,
+                   dv_r_mps=b.dv_r_mps, dv_t_mps=b.dv_t_mps, dv_n_mps=b.dv_n_mps, burn_s=b.burn_s,
+                   burn_exact_s=b.burn_exact_s, fuel_kg=b.fuel_kg, mass_before_kg=b.mass_before_kg,
+                   mass_after_kg=b.mass_after_kg, delta_sma_m=b.delta_sma_m, sma_before_m=b.sma_before_m,
+                   ex_after=b.ex_after, ey_after=b.ey_after, offset_after_m=p.restart_m, message=msg)
+        rows.append(row)
+        burns.append(row)
+    if not rows:
+        due = "" if pp.t_edge_tt_s is None else f" (band edge {pp.edge} at {ts.format_iso_utc(_utc(pp.t_edge_tt_s))[0]})"
+        rows.append(dict(common, maneuver_id="", kind="none", burn_index=0, message=msg + due))
+    sch = schemas.get("maneuver_plan")
+    trows = [{k: (int(v.astype("datetime64[ns]").astype(np.int64)) if isinstance(v, np.datetime64) else v)
+              for k, v in r.items()} for r in rows]
+    table = sch.conform(pa.Table.from_pylist(trows, schema=sch.schema))
+    opm_text = load_text = None
+    if burns:
+        created = np.datetime64(date, "ns")
+        load_text = write_maneuver_load(cfg["mission"]["name"], satellite, f"MAN-{satellite}-{date}", created,
+                                        burns, p.thrust_n)
+        m = OPM(object_name=cfg["mission"]["name"], object_id=satellite, epoch_utc=_utc(float(t[0])),
+                r_m=tuple(r[0]), v_mps=tuple(v[0]), creation_utc=created, mass_kg=p.mass_kg,
+                drag_area_m2=p.area_m2, drag_coeff=p.cd, comments=[f"rgtops maneuver plan {plan_id}", msg[:200]],
+                maneuvers=[OPMManeuver(b["ignition_utc"], b["burn_s"], -b["fuel_kg"], "RTN",
+                                       (b["dv_r_mps"], b["dv_t_mps"], b["dv_n_mps"]),
+                                       [f"burn {b['burn_index']} of {b['maneuver_id']}, impulse "
+                                        f"{ts.format_iso_utc(b['impulse_utc'])[0]}, u {b['arg_lat_deg']:.3f} deg"])
+                           for b in burns])
+        opm_text = write_opm(m)
+    return PlanBundle(table, pp, ver, opm_text, load_text, burns, msg)
+
+
+def _read_prediction(ctx: StageContext):
+    t = ctx.warehouse.read("predicted_ephemeris", [ctx.date])
+    for idc in ("object_id", "satellite"):
+        if idc in t.column_names:
+            mask = np.asarray(t.column(idc).to_pylist(), dtype=object) == ctx.satellite
+            t = t.filter(pa.array(mask))
+            break
+    if t.num_rows == 0:
+        return None
+    tt = t.column("epoch_tt_s").to_numpy()
+    o = np.argsort(tt)
+    r = np.stack([t.column(c).to_numpy()[o] for c in ("x_m", "y_m", "z_m")], axis=1)
+    v = np.stack([t.column(c).to_numpy()[o] for c in ("vx_mps", "vy_mps", "vz_mps")], axis=1)
+    return tt[o], r, v
+
+
+def run(ctx: StageContext) -> StageResult:
+    from pipeline.spaceweather_io import series_from_config
+
+    wh = ctx.warehouse
+    if ctx.date not in wh.dates("predicted_ephemeris"):
+        return StageResult("no_input", message=f"no predicted_ephemeris for {ctx.date}")
+    pred = _read_prediction(ctx)
+    if pred is None:
+        return StageResult("no_input", message=f"no predicted_ephemeris rows of {ctx.satellite} on {ctx.date}")
+    cfg = ctx.config
+    sw = None
+    if cfg["force_model"]["drag_model"] == "nrlmsise00":
+        sw = series_from_config(cfg["atmosphere"], wh)
+    try:
+        bundle = build_plan(*pred, cfg, ctx.date, ctx.satellite, space_weather=sw)
+    except ValueError as exc:
+        return StageResult("failed", message=f"maneuver planning: {exc}")
+    outs = [str(wh.write("maneuver_plan", bundle.table, date=ctx.date))]
+    folder = wh.root / "products" / ctx.date
+    if bundle.load_text is not None:
+        for name, text in ((f"maneuver_{ctx.satellite}_{ctx.date}.load", bundle.load_text),
+                           (f"maneuver_{ctx.satellite}_{ctx.date}.opm", bundle.opm_text)):
+            path = folder / name
+            atomic_write_bytes(path, text.encode("ascii"))
+            outs.append(str(path))
+    status = "ok"
+    warnings = []
+    if bundle.verification is not None and not bundle.verification.passed:
+        status = "partial"
+        warnings.append(f"plan verification failed: {bundle.verification.message}")
+    return StageResult(status, rows=bundle.table.num_rows, message=bundle.message, warnings=warnings, outputs=outs)
