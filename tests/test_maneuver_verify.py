@@ -69,7 +69,6 @@ def test_maintenance_plan_verified_by_propagation(scenario, mode):
 def test_stage_build_plan_products(scenario, tmp_path):
     """The maneuver_plan stage core on the same prediction: table rows, the load and the OPM parse back
     and match the rows (their products.verify hooks), and the verification result is recorded."""
-    from ops import timescales as ts
     from pipeline.config import load_mission
     from pipeline.stages.maneuver_plan import build_plan
     from products.ccsds.opm import parse_opm
@@ -78,14 +77,14 @@ def test_stage_build_plan_products(scenario, tmp_path):
     s = scenario
     pred = s["pred"]
     t_node0 = next(e.t_tt_s for e in pred.events if e.kind == "ascending_node")
-    ref_utc = ts.format_iso_utc(ts.tt_s_to_utc(np.array([t_node0])), 6)[0]
-    cfg = load_mission(None, [f"orbit.reference_epoch_utc=\"{ref_utc}\"", f"control.dlong_deg={s['dlong']!r}",
-                              f"maneuver.reference_node_lon_deg={s['lon_ref']!r}", "orbit.repeat_revs=385",
+    cfg = load_mission(None, [f"control.dlong_deg={s['dlong']!r}", "orbit.repeat_revs=385",
                               "orbit.repeat_days=27", "force_model.gravity_model=\"j2\"",
                               "force_model.drag_model=\"constant\"", "force_model.third_body=[]",
                               "atmosphere.density_kgpm3=1e-12", "spacecraft.mass_kg=970.0",
                               "maneuver.horizon_days=10.0"])
-    b = build_plan(pred.t_tt_s, pred.r_m, pred.v_mps, cfg, "2018-12-25", "L74")
+    # the grid as the nodes stage would hold it: rev 0 at the first node, 600 m west of it
+    grid = (t_node0, s["lon_ref"], s["dlong"], float(np.mean(np.diff(pv.nodes_from_events(pred.events)[0]))))
+    b = build_plan(pred.t_tt_s, pred.r_m, pred.v_mps, cfg, "2018-12-25", "L74", grid)
     print(f"\nstage: {b.message}")
     assert b.table.num_rows == 2 and b.table.column("kind").to_pylist() == ["maintenance"] * 2
     assert b.table.column("verification_status").to_pylist() == ["passed"] * 2

@@ -2,9 +2,8 @@
 
 Reads ``predicted_ephemeris`` of the date (GCRF samples: ``epoch_tt_s, x_m .. vz_mps``; the satellite's
 rows), finds its ascending nodes (``ops.nodes.find_nodes``), measures the offsets from the reference
-grid ``lon_ref − rev·DLONG`` (``[maneuver] reference_node_lon_deg`` at ``[orbit] reference_epoch_utc``,
-DLONG = ``[control] dlong_deg`` or 360°·repeat_days/repeat_revs, revs counted with the repeat's
-nodal period), fits the SMA decay, and plans with ``ops.plan_verify.plan_from_prediction`` (Lee et al.
+grid ``lon_ref − rev·DLONG`` of the ``nodes`` stage (``[nodes] grid_reference``, DLONG =
+``[control] dlong_deg`` or 360°·repeat_days/repeat_revs, the same revolution numbering), fits the SMA decay, and plans with ``ops.plan_verify.plan_from_prediction`` (Lee et al.
 1997 section 4.2; burns per ``[maneuver] burn_mode``). When ``[maneuver] verify`` is true the plan is
 propagated with the mission force model (``ops.propagator``, space weather per ``[atmosphere]``) over
 the planned cycle (or ``verify_days``) and the result is recorded on every row.
@@ -24,7 +23,7 @@ import pyarrow as pa
 
 from ops import plan_verify as pv
 from ops import timescales as ts
-from ops.nodes import find_nodes, rev_from_reference
+from ops.nodes import find_nodes
 from pipeline.maneuver_inputs import plan_inputs
 from pipeline.stages.base import StageContext, StageResult
 from pipeline.warehouse import atomic_write_bytes
@@ -37,13 +36,15 @@ OUTPUTS = ["maneuver_plan"]
 INPUT_DAYS = {"predicted_ephemeris": (0, 0)}
 
 
-def grid_from_config(cfg: dict) -> tuple[float, float, float, float]:
-    """(lon_ref_deg, dlong_deg, t_ref_tt_s, repeat nodal period s) of the reference grid."""
-    orb = cfg["orbit"]
-    revs, days = int(orb["repeat_revs"]), int(orb["repeat_days"])
-    dlong = float(cfg["control"]["dlong_deg"]) or 360.0 * days / revs
-    t_ref = float(np.atleast_1d(ts.utc_to_tt_s(ts.parse_iso(orb["reference_epoch_utc"])))[0])
-    return float(cfg["maneuver"]["reference_node_lon_deg"]), dlong, t_ref, days * 86400.0 / revs
+def grid_for(ctx_or_wh, cfg: dict, satellite: str) -> tuple[float, float, float, float]:
+    """(t_ref_tt_s, lon_ref_deg, dlong_deg, nominal nodal period s) of the ground-track grid, exactly as
+    the ``nodes`` stage defines it (``pipeline.stages.nodes``: ``[nodes] grid_reference``, DLONG)."""
+    from pipeline.stages import nodes as nodes_stage
+
+    wh = getattr(ctx_or_wh, "warehouse", ctx_or_wh)
+    dlong = nodes_stage.grid_dlong_deg(cfg)
+    t_ref, lon_ref = nodes_stage.grid_reference(wh, cfg, satellite, cfg["nodes"]["interpolation"])
+    return t_ref, lon_ref, dlong, nodes_stage.nominal_nodal_period_s(cfg, dlong)
 
 
 @dataclass
@@ -63,8 +64,8 @@ def _utc(t_tt_s: float) -> np.datetime64:
     return np.datetime64(int((lab + 500) // 1000) * 1000, "ns")
 
 
-def build_plan(t_tt_s, r_gcrf_m, v_gcrf_mps, cfg: dict, date: str, satellite: str, space_weather=None,
-               verify: bool | None = None) -> PlanBundle:
+def build_plan(t_tt_s, r_gcrf_m, v_gcrf_mps, cfg: dict, date: str, satellite: str,
+               grid: tuple[float, float, float, float], space_weather=None, verify: bool | None = None) -> PlanBundle:
     """Plan (and verify) from a predicted ephemeris; pure except for the propagation. See the module doc."""
     from ops.propagator import ForceModel, Spacecraft
     from products.ccsds.opm import OPM, OPMManeuver, write_opm
@@ -75,14 +76,14 @@ def build_plan(t_tt_s, r_gcrf_m, v_gcrf_mps, cfg: dict, date: str, satellite: st
     v = np.asarray(v_gcrf_mps, float)
     p = plan_inputs(cfg)
     man = cfg["maneuver"]
-    lon_ref, dlong, t_ref, p_rep = grid_from_config(cfg)
+    t_ref, lon_ref, dlong, p_rep = grid
     step = max(1, int(round(30.0 / max(np.median(np.diff(t)), 1e-3))))
     nc = find_nodes(t[::step], r[::step], v[::step])
     asc = nc.ascending
     if asc.sum() < 4:
         raise ValueError("the predicted ephemeris holds fewer than 4 ascending nodes")
     nodes = (nc.t_tt_s[asc], nc.lon_deg[asc], not bool(nc.ascending[0]))
-    rev0 = int(rev_from_reference(nodes[0][:1], t_ref, p_rep)[0])
+    rev0 = int(np.floor((nodes[0][0] - t_ref) / p_rep + 0.25))      # the nodes stage's rev numbering
     pp = pv.plan_from_prediction(t, r, v, nodes, lon_ref, dlong, rev0, p.band_m, p.restart_m, p.west_turn_m,
                                  float(man["horizon_days"]) * 86400.0, p.mass_kg, p.thrust_n, p.isp_s,
                                  mode=p.burn_mode)
@@ -175,8 +176,9 @@ def run(ctx: StageContext) -> StageResult:
     if cfg["force_model"]["drag_model"] == "nrlmsise00":
         sw = series_from_config(cfg["atmosphere"], wh)
     try:
-        bundle = build_plan(*pred, cfg, ctx.date, ctx.satellite, space_weather=sw)
-    except ValueError as exc:
+        grid = grid_for(wh, cfg, ctx.satellite)
+        bundle = build_plan(*pred, cfg, ctx.date, ctx.satellite, grid, space_weather=sw)
+    except (ValueError, LookupError) as exc:
         return StageResult("failed", message=f"maneuver planning: {exc}")
     outs = [str(wh.write("maneuver_plan", bundle.table, date=ctx.date))]
     folder = wh.root / "products" / ctx.date
