@@ -94,7 +94,8 @@ def build_table(track_id, cycle, kind, lon_deg, lat_deg, h_m, epoch_utc, source:
 
     ``epoch_utc``: datetime64[ns] array with NaT where there is no time tag."""
     lat = np.asarray(lat_deg, float)
-    lon = geodesy.wrap_lon_deg(lon_deg)
+    lon = np.asarray(lon_deg, float)
+    lon = np.where((lon >= -180.0) & (lon < 180.0), lon, geodesy.wrap_lon_deg(lon))  # keep given bits
     h = np.asarray(h_m, float)
     xyz = geodesy.geodetic_to_ecef(np.deg2rad(lat), np.deg2rad(lon), h).reshape(-1, 3)
     ep = np.asarray(epoch_utc, "datetime64[ns]")
