@@ -263,3 +263,24 @@ def parse_aem(text: str | bytes, file: str = "aem") -> AemFile:
         raise AemFormatError(file, len(lines), f"file ends inside the {state} section" if segments or state != "header"
                              else "no segment (META_START missing)")
     return AemFile(header, segments, comments)
+
+
+def verify_product(path, warehouse, date: str) -> tuple[bool, str]:
+    """products.verify hook: parse ``path`` back and compare with ``attitude_quaternions`` of ``date``
+    (same epochs to the microsecond, quaternions within 1e-12)."""
+    from pathlib import Path
+
+    path = Path(path)
+    f = parse_aem(path.read_bytes(), path.name)
+    if len(f.segments) != 1:
+        return False, f"{len(f.segments)} segments, expected 1"
+    seg = f.segments[0]
+    tab = warehouse.read("attitude_quaternions", [date])
+    ep = np.asarray(tab.column("epoch_utc").to_numpy()).astype("datetime64[us]").astype("datetime64[ns]")
+    o = np.argsort(ep)
+    q = np.stack([tab.column(c).to_numpy() for c in ("q_x", "q_y", "q_z", "q_w")], axis=1)[o]
+    if seg.epochs_utc.size != ep.size or not np.array_equal(seg.epochs_utc, ep[o]):
+        return False, f"AEM epochs ({seg.epochs_utc.size}) differ from attitude_quaternions ({ep.size})"
+    err = float(np.abs(seg.quaternions_a2b() - q).max())
+    ok = err < 1e-12
+    return ok, f"AEM {f.header['CCSDS_AEM_VERS']}: {ep.size} quaternions vs attitude_quaternions, max |dq| {err:.1e}"
