@@ -84,15 +84,13 @@ def _date_column(spec, t: pa.Table, meta: dict) -> str | None:
 
 
 def _split_by_date(spec, t: pa.Table, meta: dict) -> list[tuple[str | None, pa.Table]]:
-    """Conformed, deterministically ordered rows per partition date."""
+    """Conformed rows per partition date, each sorted by (object_id, epoch_tt_s) or the date column."""
     t = spec.conform(t)
     keys = [(k, "ascending") for k in ("object_id", "epoch_tt_s") if k in t.column_names]
     dcol = _date_column(spec, t, meta)
-    if dcol and not keys:
-        keys = [(dcol, "ascending")]
-    if keys and t.num_rows:
-        t = t.take(pc.sort_indices(t, sort_keys=keys))
     if dcol is None:
+        if keys and t.num_rows:
+            t = t.take(pc.sort_indices(t, sort_keys=keys))
         return [(None, t)]
     c = t.column(dcol)
     if pa.types.is_timestamp(c.type):
@@ -101,12 +99,14 @@ def _split_by_date(spec, t: pa.Table, meta: dict) -> list[tuple[str | None, pa.T
         days = c.to_numpy(zero_copy_only=False).astype("datetime64[D]")
     if np.isnat(days).any():
         raise ValueError(f"table {spec.name}: null {dcol} in {int(np.isnat(days).sum())} rows")
-    out = []
-    uniq = np.unique(days)
-    for d in uniq:
-        idx = np.flatnonzero(days == d)
-        out.append((str(d), t.take(pa.array(idx))))
-    return out
+    if not keys:
+        keys = [(dcol, "ascending")]
+    tagged = t.append_column("__day", pa.array(days.astype(np.int64)))
+    order = pc.sort_indices(tagged, sort_keys=[("__day", "ascending")] + keys).to_numpy()
+    t = t.take(pa.array(order))
+    d = days[order]
+    cuts = np.concatenate([[0], np.flatnonzero(d[1:] != d[:-1]) + 1, [d.size]])
+    return [(str(d[a]), t.slice(int(a), int(b - a))) for a, b in zip(cuts[:-1], cuts[1:])]
 
 
 def _log_row(o: IngestOutcome, size: int | None, at: np.datetime64) -> pa.Table:

@@ -28,7 +28,6 @@ from pipeline.ephemeris_io import civil_to_labels, ephemeris_table
 from pipeline.ingest.base import IngestError, IngestOptions, ParseResult, SourceFile
 
 FORMAT = "sp3"
-WIDTH = 80
 _SCALE = {"GPS": ("GPS", 0.0), "GAL": ("GPS", 0.0), "QZS": ("GPS", 0.0), "TAI": ("TAI", 0.0),
           "UTC": ("UTC", 0.0), "BDT": ("GPS", 14.0), "GLO": ("UTC", -3 * 3600.0)}
 LAYOUT = ("SP3 P record: 'P' + satellite id (cols 2-4) + x, y, z in km in cols 5-18, 19-32, 33-46 "
@@ -40,12 +39,36 @@ def detect(head: bytes, name: str) -> bool:
             and head[1:2] != b"#")
 
 
-def _fixed(lines: list[bytes]) -> np.ndarray:
-    """(N, WIDTH) array of single bytes, lines blank-padded/cut to WIDTH."""
-    if not lines:
-        return np.zeros((0, WIDTH), dtype="S1")
-    blob = b"".join(ln[:WIDTH].ljust(WIDTH) for ln in lines)
-    return np.frombuffer(blob, dtype="S1").reshape(-1, WIDTH)
+class _Lines:
+    """Line boundaries of a byte buffer, found with numpy (no per-line Python objects)."""
+
+    def __init__(self, data: bytes):
+        self.data = data
+        self.arr = np.frombuffer(data, dtype=np.uint8)
+        nl = np.flatnonzero(self.arr == 10)
+        starts = np.concatenate([[0], nl + 1])
+        ends = np.concatenate([nl, [len(data)]])
+        if starts.size and starts[-1] == len(data):   # final newline: no empty last line
+            starts, ends = starts[:-1], ends[:-1]
+        cr = (ends > starts) & (self.arr[np.clip(ends - 1, 0, None)] == 13) if len(data) else ends > starts
+        ends = ends - cr
+        self.starts, self.lens, self.n = starts, ends - starts, int(starts.size)
+        pad = np.concatenate([self.arr, np.zeros(2, dtype=np.uint8)])
+        self.first = np.where(self.lens > 0, pad[starts], 0)
+        self.second = np.where(self.lens > 1, pad[starts + 1], 0)
+
+    def line(self, i: int) -> bytes:
+        s = int(self.starts[i])
+        return self.data[s:s + int(self.lens[i])]
+
+    def gather(self, idx: np.ndarray, width: int) -> np.ndarray:
+        """(N, width) 'S1' array of lines ``idx``: bytes beyond a line's end become blanks."""
+        idx = np.asarray(idx, dtype=np.int64)
+        col = np.arange(width)
+        pos = self.starts[idx][:, None] + col[None, :]
+        ok = col[None, :] < self.lens[idx][:, None]
+        out = np.where(ok, self.arr[np.clip(pos, 0, max(len(self.data) - 1, 0))], 32).astype(np.uint8)
+        return out.view("S1")
 
 
 def _field(a: np.ndarray, c0: int, c1: int) -> np.ndarray:
@@ -135,12 +158,12 @@ def _header(lines: list[bytes], src: SourceFile) -> dict:
 def parse(data: bytes, source: SourceFile, options: IngestOptions) -> ParseResult:
     """Parse an SP3 file into ``ephemeris`` rows of one satellite (see module docstring)."""
     src = source
-    lines = data.split(b"\n")
-    if lines and lines[-1] == b"":
-        lines.pop()
-    lines = [ln[:-1] if ln.endswith(b"\r") else ln for ln in lines]
-    if not lines or not detect(lines[0][:4], src.name):
+    L = _Lines(data)
+    if L.n == 0 or not detect(L.line(0)[:4], src.name):
         raise IngestError(src.name, 1, "not an SP3 file", "#aP/#cV/#dP... first line")
+    star = np.flatnonzero(L.first == ord("*"))
+    n_head = int(star[0]) + 1 if star.size else min(L.n, 400)
+    lines = [L.line(i) for i in range(n_head)]
     h = _header(lines, src)
     warnings: list[str] = []
 
@@ -168,55 +191,47 @@ def parse(data: bytes, source: SourceFile, options: IngestOptions) -> ParseResul
             raise IngestError(src.name, 3, f"satellite {sat!r} not in this file; it lists {', '.join(ids)}")
         sat = alt
 
-    # ---- body: classify lines ----------------------------------------------------------------
+    # ---- body: classify lines (vectorized over the byte buffer) -------------------------------
     start = h["body"]
-    body = lines[start:]
-    first = [ln[:1] for ln in body]
-    eof_at = None
-    kinds = np.zeros(len(body), dtype=np.int8)  # 0 skip, 1 epoch, 2 P, 3 V
-    for k, c in enumerate(first):
-        if c == b"*":
-            kinds[k] = 1
-        elif c == b"P":
-            kinds[k] = 2
-        elif c == b"V":
-            kinds[k] = 3
-        elif c == b"E":
-            if body[k].startswith(b"EOF"):
-                eof_at = k
-                break
-            if body[k][:2] not in (b"EP", b"EV"):
-                raise IngestError(src.name, start + k + 1, f"unexpected record {body[k][:10]!r}")
-        elif c == b"/" or not body[k].strip():
-            continue
-        else:
-            raise IngestError(src.name, start + k + 1, f"unexpected record {body[k][:10].decode('latin-1')!r}",
+    fc, sc = L.first[start:], L.second[start:]
+    eof = np.flatnonzero((fc == ord("E")) & (sc == ord("O")))
+    if eof.size == 0:
+        raise IngestError(src.name, L.n, "file ends without the 'EOF' line (truncated?)")
+    nb = int(eof[0])
+    fc, sc = fc[:nb], sc[:nb]
+    kinds = np.zeros(nb, dtype=np.int8)  # 0 skip, 1 epoch, 2 P, 3 V
+    kinds[fc == ord("*")] = 1
+    kinds[fc == ord("P")] = 2
+    kinds[fc == ord("V")] = 3
+    skip = ((fc == ord("E")) & ((sc == ord("P")) | (sc == ord("V")))) | (fc == ord("/")) | (fc == 0)
+    odd = np.flatnonzero((kinds == 0) & ~skip)
+    for k in odd:  # blank-looking lines are fine; anything else is an error
+        if L.line(start + k).strip():
+            raise IngestError(src.name, start + int(k) + 1,
+                              f"unexpected record {L.line(start + k)[:10].decode('latin-1')!r}",
                               "'*' epoch, 'P'/'V'/'EP'/'EV' record, '/*' comment or 'EOF'")
-    if eof_at is None:
-        raise IngestError(src.name, len(lines), "file ends without the 'EOF' line (truncated?)")
-    kinds = kinds[:eof_at]
-    lineno = np.arange(start + 1, start + 1 + len(kinds))
+    lineno = np.arange(start + 1, start + 1 + nb)   # 1-based line of body index k
     e_idx = np.flatnonzero(kinds == 1)
     if e_idx.size == 0:
         raise IngestError(src.name, start + 1, "no epochs in the file")
     rec_idx = np.flatnonzero(kinds >= 2)
     # the satellite of each P/V record (cols 2-4)
-    ids_raw = [body[k][1:4] for k in rec_idx]
+    ids_raw = _field(L.gather(start + rec_idx, 4), 1, 4)
     want = sat
-    norm = {raw: _norm_id(raw.ljust(3)) for raw in set(ids_raw)}
-    sel_mask = np.fromiter((norm[x] == want for x in ids_raw), dtype=bool, count=len(ids_raw))
+    uniq, inv = np.unique(ids_raw, return_inverse=True)
+    sel_mask = np.array([_norm_id(u.ljust(3)) == want for u in uniq], dtype=bool)[inv]
     sel = rec_idx[sel_mask]
     p_idx = sel[kinds[sel] == 2]
     v_idx = sel[kinds[sel] == 3]
     if p_idx.size == 0:
         raise IngestError(src.name, start + 1, f"no position records for satellite {want}")
-    short = [k for k in p_idx if len(body[k].rstrip()) < 46]
-    if short:
+    short = p_idx[L.lens[start + p_idx] < 46]  # blank fields are caught by _floats
+    if short.size:
         raise IngestError(src.name, int(lineno[short[0]]), "position record shorter than 46 columns "
                           "(truncated line?)", LAYOUT)
 
     # ---- epochs ----------------------------------------------------------------------------
-    E = _fixed([body[k] for k in e_idx])
+    E = L.gather(start + e_idx, 31)
     eln = lineno[e_idx]
     yy = _ints(E, 3, 7, eln, src, "epoch year")
     mo = _ints(E, 8, 10, eln, src, "epoch month")
@@ -237,7 +252,7 @@ def parse(data: bytes, source: SourceFile, options: IngestOptions) -> ParseResul
         raise IngestError(src.name, int(eln[k]), "epochs not strictly increasing")
 
     # ---- positions -------------------------------------------------------------------------
-    P = _fixed([body[k] for k in p_idx])
+    P = L.gather(start + p_idx, 46)
     pln = lineno[p_idx]
     xyz_km = np.column_stack([_floats(P, c, c + 14, pln, src, "position") for c in (4, 18, 32)])
     p_epoch = np.searchsorted(e_idx, p_idx) - 1
@@ -248,7 +263,7 @@ def parse(data: bytes, source: SourceFile, options: IngestOptions) -> ParseResul
         raise IngestError(src.name, int(pln[k]), f"two position records for {want} in one epoch")
     vel = np.full_like(xyz_km, np.nan)
     if v_idx.size:
-        V = _fixed([body[k] for k in v_idx])
+        V = L.gather(start + v_idx, 46)
         vln = lineno[v_idx]
         vraw = np.column_stack([_floats(V, c, c + 14, vln, src, "velocity") for c in (4, 18, 32)])
         v_epoch = np.searchsorted(e_idx, v_idx) - 1
