@@ -637,6 +637,8 @@ def plan_acquisition(sma0_m: float, ecc0: float, argp0_rad: float, inc_rad: floa
             b.arg_lat_alt_deg = math.degrees(cand[1][1]) % 360.0
             b.note = (f"eq. 30: omega {math.degrees(w0):.3f} -> {math.degrees(w1):.3f} deg "
                       f"(eq. 32 limit {math.degrees(dmax):.3f}); chosen solution of eq. 31 leaves e nearer frozen")
+        else:
+            b.note = "no burn needed (the drift and SMA targets are met without it)"
         b.ex_after, b.ey_after = ex, ey
         a += da
         d = float(predict_offset_m(np.array([T]), d, a, decay_mps, ecc0, inc_rad, a_id, ecc0, inc_rad)[0])

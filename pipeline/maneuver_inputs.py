@@ -11,6 +11,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from ops import maneuvers as mv
 
 
@@ -44,15 +46,44 @@ class PlanInputs:
     atmosphere_model: str
     density_kgpm3: float
 
-    def decay_mps(self, sma_m: float | None = None) -> float:
-        """Eq. 14 decay at ``sma_m`` (default: ideal) for a constant-density atmosphere."""
-        if self.atmosphere_model != "constant":
+    cfg: dict | None = None
+
+    def density_kgpm3_at(self, sma_m: float) -> float:
+        """Mean density for eq. 14: ``atmosphere.density_kgpm3`` (model constant), else the average of
+        the model over one circular revolution at ``sma_m`` (GCRF orbit of ``orbit.raan_deg`` at
+        ``orbit.reference_epoch_utc``, 72 points): harris_priester (``hp_n``) or nrlmsise00 with the
+        constant ``f107_sfu, f107a_sfu, ap`` of ``[atmosphere]``."""
+        if self.atmosphere_model == "constant":
+            return self.density_kgpm3
+        if self.atmosphere_model not in ("harris_priester", "nrlmsise00") or self.cfg is None:
             raise PlanInputError(f"atmosphere.model = {self.atmosphere_model!r}: the analytic planner needs "
-                                 "a density; use atmosphere.model = \"constant\" with atmosphere.density_kgpm3, "
-                                 "give the decay explicitly, or run the maneuver_plan stage (decay fitted to "
-                                 "the predicted ephemeris)")
-        return float(mv.decay_rate_mps(sma_m or self.ideal_sma_m, self.area_m2, self.mass_kg, self.cd,
-                                       self.density_kgpm3))
+                                 "constant, harris_priester or nrlmsise00; or give the decay explicitly, or run "
+                                 "the maneuver_plan stage (decay fitted to the predicted ephemeris)")
+        from ops import atmosphere, frames, sun, timescales as ts
+
+        orb, atm = self.cfg["orbit"], self.cfg["atmosphere"]
+        t0 = float(np.atleast_1d(ts.utc_to_tt_s(ts.parse_iso(orb["reference_epoch_utc"])))[0])
+        per = float(mv.nodal_period_s(sma_m, self.inc_rad))
+        t = t0 + np.arange(72) * per / 72.0
+        u = 2 * np.pi * np.arange(72) / 72.0
+        om, ci, si = math.radians(orb["raan_deg"]), math.cos(self.inc_rad), math.sin(self.inc_rad)
+        r = sma_m * np.stack([math.cos(om) * np.cos(u) - math.sin(om) * np.sin(u) * ci,
+                              math.sin(om) * np.cos(u) + math.cos(om) * np.sin(u) * ci, np.sin(u) * si], axis=1)
+        vdir = np.stack([-math.cos(om) * np.sin(u) - math.sin(om) * np.cos(u) * ci,
+                         -math.sin(om) * np.sin(u) + math.cos(om) * np.cos(u) * ci, np.cos(u) * si], axis=1)
+        ri, _ = frames.transform_state(t, r, vdir * math.sqrt(mv.MU_M3PS2 / sma_m), "GCRF", "ITRF")
+        if self.atmosphere_model == "harris_priester":
+            s_g = sun.sun_position_gcrf(t)
+            s_i, _ = frames.transform_state(t, s_g, np.zeros_like(s_g), "GCRF", "ITRF")
+            rho = atmosphere.harris_priester_density(ri, s_i, float(atm["hp_n"]))
+        else:
+            rho = atmosphere.nrlmsise00_density(t, ri, float(atm["f107_sfu"]), float(atm["f107a_sfu"]), float(atm["ap"]))
+        return float(np.mean(rho))
+
+    def decay_mps(self, sma_m: float | None = None) -> float:
+        """Eq. 14 decay at ``sma_m`` (default: ideal) with :meth:`density_kgpm3_at`."""
+        a = sma_m or self.ideal_sma_m
+        return float(mv.decay_rate_mps(a, self.area_m2, self.mass_kg, self.cd, self.density_kgpm3_at(a)))
 
 
 def plan_inputs(cfg: dict) -> PlanInputs:
@@ -85,7 +116,7 @@ def plan_inputs(cfg: dict) -> PlanInputs:
         initial_offset_m=1e3 * float(man["initial_offset_km"]), target_offset_m=1e3 * float(man["target_offset_km"]),
         n_burns=int(man["acquisition_burns"]), spacing_revs=int(man["burn_spacing_revs"]),
         track_spacing_m=1e3 * float(man["track_spacing_km"]),
-        atmosphere_model=str(atm["model"]), density_kgpm3=float(atm["density_kgpm3"]))
+        atmosphere_model=str(atm["model"]), density_kgpm3=float(atm["density_kgpm3"]), cfg=cfg)
 
 
 def maintenance_from_config(cfg: dict, decay_mps: float | None = None) -> mv.MaintenancePlan:

@@ -51,7 +51,7 @@ def _cfg(args) -> dict:
 
 def _burn_obj(b: mv.Burn, extra: tuple[str, ...] = ()) -> dict:
     d = b.as_dict()
-    return {k: d[k] for k in BURN_FIELDS + list(extra)}
+    return {k: (None if isinstance(d[k], float) and d[k] != d[k] else d[k]) for k in BURN_FIELDS + list(extra)}
 
 
 def run_burns(args) -> int:
