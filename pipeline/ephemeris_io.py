@@ -79,7 +79,7 @@ def ephemeris_table(object_id, labels, time_scale: str, r_m, v_mps, frame: str, 
     """Rows of the ``ephemeris`` table from states in ``frame`` at labels in ``time_scale``.
 
     ``labels`` datetime64 read in ``time_scale`` (UTC, TAI, TT, GPS), or pass ``t_tt_s`` directly;
-    ``r_m`` (N,3) m, ``v_mps`` (N,3) m/s (NaN allowed: then GCRF velocity is NaN too); ``frame`` one of
+    ``r_m`` (N,3) m, ``v_mps`` (N,3) m/s (NaN allowed: stored as null in GCRF and ITRF); ``frame`` one of
     :data:`ops.frames.FRAMES` or an alias. GCRF and ITRF columns are both filled; when ``frame`` is
     ITRF the ITRF columns are the given numbers. Rows are not sorted here (the service sorts)."""
     r = np.asarray(r_m, dtype=float).reshape(-1, 3)
@@ -104,8 +104,8 @@ def ephemeris_table(object_id, labels, time_scale: str, r_m, v_mps, frame: str, 
             v_i = v_i.copy()
             v_i[bad_v] = np.nan
 
-    def arr(x):
-        return pa.array(np.ascontiguousarray(x), type=pa.float64())
+    def arr(x):  # NaN (a missing velocity) is stored as null
+        return pa.array(np.ascontiguousarray(x), type=pa.float64(), from_pandas=True)
 
     cols = {
         "object_id": pa.array(np.broadcast_to(np.asarray(object_id, dtype=object), (n,)).tolist(), pa.string()),

@@ -122,7 +122,7 @@ def test_sp3a_numeric_prn_and_gnss_choice(sp3dir):
     text = [ln for ln in f.read_text().splitlines() if ln.startswith("P  5")][0]
     assert row["x_itrf_m"] == pytest.approx(float(text[4:18]) * 1e3, abs=1e-6)
     assert row["orig_time_scale"] == "GPS"
-    assert np.isnan(row["vx_mps"])  # a P-only file: no velocity
+    assert row["vx_mps"] is None and row["vx_itrf_mps"] is None  # a P-only file: velocity stored as null
     # CODE MGEX file, a Galileo satellite
     g = _parse(sp3dir / "COD0MGXFIN_20181260000_01D_05M_ORB.SP3", satellite="E11")
     assert g.rows == 289  # SOURCES.md: 289 epochs
