@@ -37,6 +37,7 @@ def _csv(text):
     return rows[0], rows[1:]
 
 
+@pytest.mark.xdist_group("orekit")
 def test_csv_columns_and_zero_roll_boresight_is_geodetic_nadir(capsys, oem):
     rc, out, _ = _run(capsys, ["attitude", "--ephemeris", oem, "--step-s", "5", "--format", "csv"])
     assert rc == 0
@@ -69,7 +70,6 @@ def test_csv_columns_and_zero_roll_boresight_is_geodetic_nadir(capsys, oem):
     assert worst < 0.01  # same bound as the orbit-frame acceptance
 
 
-@pytest.mark.xdist_group("orekit")
 def test_roll_csv_is_interpolated_and_applied(capsys, oem, tmp_path):
     # a roll profile CSV exactly as `rgtops roll profile` prints it: 1 s, one gap (empty roll)
     from pipeline.ingest.service import read_ephemeris_file
