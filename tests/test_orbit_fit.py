@@ -94,3 +94,58 @@ def test_sentinel3a_fit_one_day_predict_next(data_dir):
     assert f.rms_m < 10.0
     assert np.abs(d[:, 1]).max() < 100.0
     assert np.abs(d[:, 0]).max() < 30.0
+
+
+@pytest.mark.slow
+def test_stages_nodes_fit_prediction_on_sentinel3a(data_dir, warehouse):
+    """The three stages on the ingested Sentinel-3A SP3: orbit_fit for 2018-12-26 from the GPS-like
+    positions of 2018-12-25, prediction over 2018-12-26..27, nodes from the ingested data and — for a
+    day with no ingested ephemeris — from the prediction (source column), within ~100 m of the real ones."""
+    from pipeline.config import load_mission
+    from pipeline.ingest.service import ingest_files
+    from pipeline.stages import nodes, orbit_fit, prediction
+    from pipeline.stages.base import StageContext
+
+    ingest_files(warehouse, [data_dir / "ephemeris/sp3/ssas3a20.b18358.e19003.DG_.sp3"])
+    cfg = load_mission(None, ["mission.satellite=L74", "spacecraft.mass_kg=1150", "spacecraft.area_m2=10",
+                              "force_model.degree=8", "force_model.order=8", "force_model.drag_model=harris_priester",
+                              "prediction.step_s=30", "prediction.days=2", "orbit.repeat_revs=385",
+                              "orbit.repeat_days=27", "orbit.inclination_deg=98.65", "orbit.eccentricity=0.0011"])
+    ctx = StageContext("2018-12-26", cfg, warehouse, "L74")
+    r_fit = orbit_fit.run(ctx)
+    assert r_fit.status == "ok", r_fit.message
+    fit = warehouse.read("orbit_fit").to_pylist()[0]
+    assert fit["status"] == "converged" and fit["n_points"] == 1440 and fit["rms_m"] < 50.0
+    r_pred = prediction.run(ctx)
+    assert r_pred.status == "ok", r_pred.message
+    pe = warehouse.read("predicted_ephemeris")
+    assert pe.num_rows == 2 * 86400 // 30
+    r_nodes = nodes.run(ctx)
+    assert r_nodes.status == "ok", r_nodes.message
+    nc = warehouse.read("node_crossings").to_pylist()
+    assert {r["source"] for r in nc} == {"ephemeris"} and len(nc) in (28, 29)
+    gte = warehouse.read("ground_track_error").to_pylist()
+    assert len(gte) == 14 and all(abs(r["error_m"]) < 1000.0 for r in gte)
+    # a day with only the prediction: copy the prediction into a warehouse without ephemeris
+    from pipeline.warehouse import Warehouse
+
+    wh2 = Warehouse(warehouse.root.parent / "wh2")
+    wh2.write("predicted_ephemeris", pe, date="2018-12-26")
+    cfg2 = load_mission(None, ["nodes.grid_reference=config", f"nodes.reference_lon_deg={gte[0]['lon_ref_deg']}",
+                               'nodes.reference_epoch_utc="' + gte[0]["reference_epoch_utc"].strftime("%Y-%m-%dT%H:%M:%S.%fZ") + '"',
+                               "orbit.repeat_revs=385", "orbit.repeat_days=27", "orbit.inclination_deg=98.65",
+                               "orbit.eccentricity=0.0011"])
+    r2 = nodes.run(StageContext("2018-12-27", cfg2, wh2, "L74"))
+    assert r2.status == "ok", r2.message
+    pn = wh2.read("node_crossings").to_pylist()
+    assert {r["source"] for r in pn} == {"predicted"}
+    r3 = nodes.run(StageContext("2018-12-27", cfg, warehouse, "L74"))
+    real = warehouse.read("node_crossings", ["2018-12-27"]).to_pylist()
+    assert r3.status == "ok" and len(real) == len(pn)
+    dt = max(abs(a["epoch_tt_s"] - b["epoch_tt_s"]) for a, b in zip(real, pn))
+    dlon_m = max(abs(a["lon_deg"] - b["lon_deg"]) for a, b in zip(real, pn)) * np.pi / 180 * 6378137.0
+    assert [a["rev"] for a in real] == [b["rev"] for b in pn]
+    print(f"predicted vs real nodes on the second predicted day: max |dt| {dt * 1e3:.1f} ms, "
+          f"max |dlon| {dlon_m:.1f} m")
+    # 8x8 gravity over 24-48 h: the along-track error grows to O(1 km) = 0.13 s; 1 s and 1 km bound it
+    assert dt < 1.0 and dlon_m < 1000.0

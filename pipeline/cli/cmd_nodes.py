@@ -1,0 +1,87 @@
+"""``rgtops nodes (--satellite ID | --ephemeris FILE) --format csv`` — equator crossings of an ephemeris.
+
+Columns (the DESIGN.md contract, in this order): ``epoch_utc`` (ISO 8601 UTC with ``Z``), ``direction``
+(``ascending`` | ``descending``), ``lon_deg`` (ITRF longitude, [-180, 180), east positive), ``alt_m``
+(geodetic height above WGS84); then ``rev`` (revolution number, 0 at the first ascending node of the
+data; a descending node carries the number of the ascending node before it) and ``epoch_tt_s``.
+
+``--satellite ID`` uses the warehouse's stored ``ephemeris`` of ID (``--start``/``--end`` UTC limit it);
+``--ephemeris FILE`` parses any ingestible ephemeris file (SP3, OEM, CPF, CSV profiles) without a
+warehouse (``--satellite`` then picks the object in a multi-object file, or names it for a CSV). ``--interpolation hermite|lagrange`` (default hermite when velocities are present).
+Crossings: ``ops.nodes.find_nodes`` (root on the interpolant to 1 µs).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ops import timescales
+from ops.nodes import find_nodes
+from pipeline.cli import UserError
+from pipeline.cli.output import add_format_option, emit_rows, resolve_format
+
+COLUMNS = ["epoch_utc", "direction", "lon_deg", "alt_m", "rev", "epoch_tt_s"]
+
+
+def register(sub, common) -> None:
+    p = sub.add_parser("nodes", parents=[common], help="ascending/descending equator crossings (ITRF)")
+    p.add_argument("--satellite", metavar="ID", help="stored ephemeris of this satellite (with --ephemeris: "
+                   "the object to take from the file)")
+    p.add_argument("--ephemeris", metavar="FILE", help="an ephemeris file (SP3, OEM, CPF, CSV)")
+    p.add_argument("--start", metavar="T", help="with --satellite: UTC start (ISO 8601)")
+    p.add_argument("--end", metavar="T", help="with --satellite: UTC end (ISO 8601)")
+    p.add_argument("--interpolation", choices=("hermite", "lagrange"), default=None,
+                   help="hermite (positions + velocities, default) or lagrange (order 8, positions)")
+    add_format_option(p)
+    p.set_defaults(func=run)
+
+
+def _tt(text, what):
+    if text is None:
+        return None
+    try:
+        return float(timescales.utc_to_tt_s(np.array([timescales.parse_iso(text)]))[0])
+    except ValueError as exc:
+        raise UserError(f"--{what}: {exc}") from None
+
+
+def _load(args):
+    from pipeline.ingest.base import IngestError
+
+    if args.ephemeris:
+        from pipeline.ingest.service import read_ephemeris_file
+
+        try:
+            return read_ephemeris_file(args.ephemeris, args.satellite)
+        except FileNotFoundError:
+            raise UserError(f"no such file: {args.ephemeris}") from None
+        except (IngestError, ValueError) as exc:
+            raise UserError(str(exc)) from None
+    from pipeline.ingest.service import load_ephemeris
+    from pipeline.warehouse import Warehouse
+
+    try:
+        return load_ephemeris(Warehouse(args.warehouse), args.satellite, _tt(args.start, "start"),
+                              _tt(args.end, "end"))
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+
+
+def run(args) -> int:
+    if not args.ephemeris and not args.satellite:
+        raise UserError("give --satellite ID (stored ephemeris) or --ephemeris FILE")
+    e = _load(args)
+    if len(e) < 12:
+        raise UserError(f"only {len(e)} states: at least 12 are needed to interpolate node crossings")
+    method = args.interpolation or "hermite"
+    v = e.v_gcrf_mps
+    if method == "hermite" and (v is None or not np.all(np.isfinite(v))):
+        method, v = "lagrange", None
+    try:
+        n = find_nodes(e.t_tt_s, e.r_gcrf_m, v if method == "hermite" else None, method=method)
+    except (ValueError, ArithmeticError) as exc:
+        raise UserError(f"node search failed: {exc}") from None
+    labels = timescales.format_iso_utc(timescales.tt_s_to_utc(n.t_tt_s), 6)
+    rows = [[lab, d, float(lon), float(h), int(r), float(t)]
+            for lab, d, lon, h, r, t in zip(labels, n.direction, n.lon_deg, n.alt_m, n.rev, n.t_tt_s)]
+    emit_rows(COLUMNS, rows, resolve_format(args.format))
+    return 0

@@ -1,0 +1,185 @@
+"""Stage ``nodes``: ``node_crossings`` and ``ground_track_error`` for day D.
+
+Reads the ingested ``ephemeris`` of the satellite over [D, D+1) (with 10 min on either side so the
+interpolation windows at the day's edges are centred); when none is stored for D it uses the newest
+``predicted_ephemeris`` partition (D, D−1 or D−2) that covers the day, and says so in ``source``
+(``ephemeris`` | ``predicted``). Nodes: ``ops.nodes.find_nodes`` with ``nodes.interpolation``.
+
+Ground-track grid (TMLA control mode 2): DLONG = ``control.dlong_deg``, or 360·repeat_days/repeat_revs
+when that is 0 (an exact repeat: R·DLONG = 360·days). The grid's rev-0 node is
+- ``nodes.grid_reference = "first_node"``: the first ascending node of the earliest stored ephemeris
+  day of the satellite (deterministic for a given warehouse);
+- ``"config"``: longitude ``nodes.reference_lon_deg`` at epoch ``nodes.reference_epoch_utc`` (or
+  ``orbit.reference_epoch_utc``).
+Revolution numbers: round((t − t_ref)/P_n) with the nominal nodal period P_n = DLONG/(ω_e − Ω̇) of
+the mean repeat orbit (``ops.meanmodel.sma_for_dlong_m`` at ``orbit.inclination_deg``,
+``orbit.eccentricity``). The relative (mode 1) error needs the previous revolution inside the same day,
+so the first node of a day has a null relative error.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pyarrow as pa
+
+from ops import elements, meanmodel, timescales
+from ops.nodes import NodeCrossings, find_nodes, ground_track_error
+from pipeline.stages.base import StageContext, StageResult
+from schemas import base as schemas
+
+NAME = "nodes"
+VERSION = 1
+INPUTS = ["ephemeris", "predicted_ephemeris"]
+OUTPUTS = ["node_crossings", "ground_track_error"]
+INPUT_DAYS = {"ephemeris": (-1, 1), "predicted_ephemeris": (-2, 0)}
+PAD_S = 600.0
+
+
+
+def _round_us(lab):
+    """UTC labels rounded to the microsecond (Arrow/Python datetimes carry µs; ``epoch_tt_s`` keeps
+    the full precision)."""
+    ns = np.asarray(lab, "datetime64[ns]").astype(np.int64)
+    return (((ns + 500) // 1000) * 1000).astype("datetime64[ns]")
+
+def grid_dlong_deg(cfg: dict) -> float:
+    """DLONG [deg] of the mission's reference grid (module docstring)."""
+    d = float(cfg["control"]["dlong_deg"])
+    if d > 0:
+        return d
+    return 360.0 * float(cfg["orbit"]["repeat_days"]) / float(cfg["orbit"]["repeat_revs"])
+
+
+def nominal_nodal_period_s(cfg: dict, dlong_deg: float) -> float:
+    """P_n = DLONG / (ω_e − Ω̇) at the mean repeat orbit (Lee eq. 1 solved for P_n)."""
+    i = np.radians(float(cfg["orbit"]["inclination_deg"]))
+    e = float(cfg["orbit"]["eccentricity"])
+    a = meanmodel.sma_for_dlong_m(dlong_deg, i, e)
+    od, _, _ = elements.j2_secular_rates(a, e, i)
+    return float(np.radians(dlong_deg) / (elements.OMEGA_EARTH_RADPS - od))
+
+
+def _ts_utc(t_tt_s) -> pa.Array:
+    lab = timescales.tt_s_to_utc(np.asarray(t_tt_s, float)).astype("datetime64[ns]")
+    lab = _round_us(lab)
+    return pa.array(lab, pa.timestamp("ns")).cast(schemas.TS_UTC)
+
+
+def _ephemeris(wh, sat, t0, t1):
+    from pipeline.ingest.service import load_ephemeris
+
+    try:
+        e = load_ephemeris(wh, sat, t0, t1)
+    except ValueError:
+        return None
+    return e if len(e) else None
+
+
+def _predicted(wh, sat, date, t0, t1):
+    """(t, r, v) from the newest prediction partition ≤ D covering [t0, t1]; thinned to ≥ 10 s."""
+    import datetime as dt
+
+    d = dt.date.fromisoformat(date)
+    have = set(wh.dates("predicted_ephemeris"))
+    for k in range(0, 3):
+        p = (d - dt.timedelta(days=k)).isoformat()
+        if p not in have:
+            continue
+        t = wh.read("predicted_ephemeris", [p])
+        ids = np.asarray(t.column("object_id").to_pylist(), dtype=object)
+        tt = t.column("epoch_tt_s").to_numpy(zero_copy_only=False)
+        keep = (ids == sat) & (tt >= t0 - PAD_S) & (tt <= t1 + PAD_S)
+        if keep.sum() < 20 or tt[keep].min() > t0 + 1.0 or tt[keep].max() < t1 - PAD_S:
+            continue
+        sel = np.nonzero(keep)[0]
+        sel = sel[np.argsort(tt[sel])]
+        step = np.median(np.diff(tt[sel]))
+        thin = max(1, int(10.0 // step)) if step > 0 else 1
+        sel = sel[::thin]
+        r = np.stack([t.column(c).to_numpy(zero_copy_only=False)[sel] for c in ("x_m", "y_m", "z_m")], 1)
+        v = np.stack([t.column(c).to_numpy(zero_copy_only=False)[sel] for c in ("vx_mps", "vy_mps", "vz_mps")], 1)
+        return tt[sel], r, v, p
+    return None
+
+
+def grid_reference(wh, cfg: dict, sat: str, method: str) -> tuple[float, float]:
+    """(t_ref_tt_s, lon_ref_deg) of the grid's rev-0 ascending node (module docstring)."""
+    nd = cfg["nodes"]
+    if nd["grid_reference"] == "config":
+        text = nd["reference_epoch_utc"] or cfg["orbit"]["reference_epoch_utc"]
+        t_ref = float(timescales.utc_to_tt_s(np.array([timescales.parse_iso(text)]))[0])
+        return t_ref, float(nd["reference_lon_deg"])
+    if nd["grid_reference"] != "first_node":
+        raise ValueError(f"nodes.grid_reference: expected first_node | config, got {nd['grid_reference']!r}")
+    for day in sorted(wh.dates("ephemeris")):
+        t0, t1 = timescales.utc_day_bounds_tt_s(day)
+        e = _ephemeris(wh, sat, t0, t1 + PAD_S)
+        if e is None or len(e) < 12:
+            continue
+        n = find_nodes(e.t_tt_s, e.r_gcrf_m, e.v_gcrf_mps, method=method)
+        asc = np.nonzero(n.ascending)[0]
+        if asc.size:
+            return float(n.t_tt_s[asc[0]]), float(n.lon_deg[asc[0]])
+    raise LookupError(f"no stored ephemeris of {sat} with an ascending node (grid reference)")
+
+
+def node_tables(n: NodeCrossings, sat: str, source: str, method: str, t_ref: float, lon_ref: float,
+                dlong: float, period_s: float) -> tuple[pa.Table, pa.Table]:
+    """Rows of node_crossings and ground_track_error for the crossings ``n``."""
+    rev = np.floor((n.t_tt_s - t_ref) / period_s + 0.25).astype(np.int64)
+    k = len(n)
+    nc = pa.table({
+        "object_id": [sat] * k, "source": [source] * k, "epoch_utc": _ts_utc(n.t_tt_s), "epoch_tt_s": n.t_tt_s,
+        "direction": n.direction.tolist(), "lon_deg": n.lon_deg, "alt_m": n.alt_m, "rev": rev,
+        "x_m": n.r_gcrf_m[:, 0], "y_m": n.r_gcrf_m[:, 1], "z_m": n.r_gcrf_m[:, 2],
+        "vx_mps": n.v_gcrf_mps[:, 0], "vy_mps": n.v_gcrf_mps[:, 1], "vz_mps": n.v_gcrf_mps[:, 2],
+        "interpolation": [method] * k})
+    a = n.ascending
+    g = ground_track_error(n.lon_deg[a], rev[a], lon_ref, dlong)
+    m = int(a.sum())
+    ref_lab = _ts_utc(np.full(m, t_ref))
+    ge = pa.table({
+        "object_id": [sat] * m, "source": [source] * m, "epoch_utc": _ts_utc(n.t_tt_s[a]),
+        "epoch_tt_s": n.t_tt_s[a], "rev": rev[a], "lon_deg": n.lon_deg[a], "grid_lon_deg": g.grid_lon_deg,
+        "error_deg": g.error_deg, "error_m": g.error_m,
+        "rel_error_deg": pa.array(g.rel_error_deg, from_pandas=True),
+        "rel_error_m": pa.array(g.rel_error_m, from_pandas=True),
+        "dlong_deg": np.full(m, dlong), "lon_ref_deg": np.full(m, lon_ref),
+        "reference_epoch_utc": ref_lab})
+    return schemas.get("node_crossings").conform(nc), schemas.get("ground_track_error").conform(ge)
+
+
+def run(ctx: StageContext) -> StageResult:
+    wh, cfg, sat = ctx.warehouse, ctx.config, ctx.satellite
+    method = cfg["nodes"]["interpolation"]
+    t0, t1 = timescales.utc_day_bounds_tt_s(ctx.date)
+    e = _ephemeris(wh, sat, t0 - PAD_S, t1 + PAD_S)
+    source, note = "ephemeris", ""
+    if e is not None and np.any((e.t_tt_s >= t0) & (e.t_tt_s < t1)):
+        t, r, v = e.t_tt_s, e.r_gcrf_m, e.v_gcrf_mps
+        note = f"{len(e)} ingested states"
+    else:
+        p = _predicted(wh, sat, ctx.date, t0, t1)
+        if p is None:
+            return StageResult("no_input", message=f"no ephemeris or prediction of {sat} covering {ctx.date}")
+        t, r, v, pdate = p
+        source, note = "predicted", f"prediction issued {pdate}"
+    if t.size < 12:
+        return StageResult("no_input", message=f"only {t.size} states of {sat} around {ctx.date}")
+    n = find_nodes(t, r, v if method == "hermite" else None, method=method)
+    inside = (n.t_tt_s >= t0) & (n.t_tt_s < t1)
+    dlong = grid_dlong_deg(cfg)
+    period = nominal_nodal_period_s(cfg, dlong)
+    t_ref, lon_ref = grid_reference(wh, cfg, sat, method)
+    sub = NodeCrossings(**{k: (getattr(n, k)[inside] if isinstance(getattr(n, k), np.ndarray) else getattr(n, k))
+                           for k in n.__dataclass_fields__})
+    nc, ge = node_tables(sub, sat, source, method, t_ref, lon_ref, dlong, period)
+    p1 = wh.write("node_crossings", nc, date=ctx.date, refresh=False)
+    p2 = wh.write("ground_track_error", ge, date=ctx.date)
+    span_h = (min(t[-1], t1) - max(t[0], t0)) / 3600.0
+    status = "ok" if span_h > 23.0 else "partial"
+    err = ge.column("error_m").to_numpy(zero_copy_only=False)
+    msg = (f"{nc.num_rows} nodes ({ge.num_rows} ascending) from {source} ({note}); ground-track error "
+           f"{err.min():.0f}..{err.max():.0f} m" if ge.num_rows else f"{nc.num_rows} nodes from {source}")
+    if status == "partial":
+        msg += f"; ephemeris covers only {span_h:.1f} h of the day"
+    return StageResult(status, rows=nc.num_rows + ge.num_rows, message=msg, outputs=[str(p1), str(p2)])

@@ -1,0 +1,107 @@
+"""Stage ``orbit_fit``: batch least squares of day D's orbit to the GPS-derived positions of
+[D − fit.span_s, D) (``ops.orbit_fit.fit_orbit``), one ``orbit_fit`` row.
+
+The positions are the ingested ``ephemeris`` (GCRF) of the satellite, thinned evenly to at most
+``fit.max_points``; the fit epoch is the last of them and the initial guess its tabulated state. Force
+model: the mission's ``[force_model]``/``[atmosphere]`` (``ForceModel.from_mission``), spacecraft
+``[spacecraft]`` mass, area, Cd; NRLMSISE-00 space weather from the warehouse (``pipeline.spaceweather_io``).
+A fit that fails (too few points, divergence, no convergence) still writes its row with
+``status = "failed"`` and the reason, and the stage returns ``failed``.
+"""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pyarrow as pa
+
+from ops import orbit_fit as of
+from ops import propagator as prop
+from ops import timescales
+from pipeline.stages.base import StageContext, StageResult
+from pipeline.stages.nodes import _round_us
+from schemas import base as schemas
+
+NAME = "orbit_fit"
+VERSION = 1
+INPUTS = ["ephemeris", "space_weather"]
+OUTPUTS = ["orbit_fit"]
+INPUT_DAYS = {"ephemeris": (-2, -1)}
+
+
+
+def mission_force_and_spacecraft(cfg: dict, warehouse=None):
+    """(ForceModel, Spacecraft, space-weather series or None) from the mission config."""
+    force = prop.ForceModel.from_mission(cfg)
+    sc = cfg["spacecraft"]
+    craft = prop.Spacecraft(float(sc["mass_kg"]), float(sc["area_m2"]), float(sc["cd"]),
+                            isp_s=float(sc["isp_s"]))
+    sw = None
+    if force.drag_model == "nrlmsise00":
+        from pipeline.spaceweather_io import series_from_config
+
+        sw = series_from_config(cfg["atmosphere"], warehouse)
+    return force, craft, sw
+
+
+def _one_row(row: dict) -> pa.Table:
+    """A one-row orbit_fit table (timestamps stay nanosecond Arrow values)."""
+    cols = {k: (v if isinstance(v, pa.Array) else pa.array([v])) for k, v in row.items()}
+    return schemas.get("orbit_fit").conform(pa.table(cols))
+
+
+def _ts(t_tt_s) -> pa.Array:
+    lab = timescales.tt_s_to_utc(np.atleast_1d(np.asarray(t_tt_s, float))).astype("datetime64[ns]")
+    lab = _round_us(lab)
+    return pa.array(lab, pa.timestamp("ns")).cast(schemas.TS_UTC)
+
+
+def run(ctx: StageContext) -> StageResult:
+    from pipeline.ingest.service import load_ephemeris
+
+    cfg, wh, sat = ctx.config, ctx.warehouse, ctx.satellite
+    fc = cfg["fit"]
+    d0, _ = timescales.utc_day_bounds_tt_s(ctx.date)
+    t_lo = d0 - float(fc["span_s"])
+    try:
+        e = load_ephemeris(wh, sat, t_lo, d0)
+    except ValueError as exc:
+        return StageResult("no_input", message=f"no GPS ephemeris of {sat} before {ctx.date}: {exc}")
+    sel = (e.t_tt_s >= t_lo) & (e.t_tt_s < d0)
+    idx = np.nonzero(sel)[0]
+    if idx.size < int(fc["min_points"]):
+        return StageResult("no_input", message=f"{idx.size} GPS positions of {sat} in the fit span "
+                                               f"(need {fc['min_points']})")
+    stride = int(np.ceil(idx.size / int(fc["max_points"])))
+    use = idx[::-1][::stride][::-1]          # keep the last point (the fit epoch)
+    t, r = e.t_tt_s[use], e.r_gcrf_m[use]
+    epoch, r0, v0 = float(t[-1]), e.r_gcrf_m[use[-1]], e.v_gcrf_mps[use[-1]]
+    force, craft, sw = mission_force_and_spacecraft(cfg, wh)
+    row = {"object_id": sat, "date": ctx.date, "force_model": json.dumps(force.to_dict(), sort_keys=True),
+           "fit_start_utc": _ts(t[0]), "fit_end_utc": _ts(t[-1]), "n_points": int(t.size)}
+    try:
+        f = of.fit_orbit(t, r, epoch, r0, v0, force, craft,
+                         estimate_drag_scale=bool(fc["estimate_drag_scale"]),
+                         max_iterations=int(fc["max_iterations"]), outlier_sigma=float(fc["outlier_sigma"]),
+                         convergence_m=float(fc["convergence_m"]), min_points=int(fc["min_points"]),
+                         space_weather=sw)
+    except of.OrbitFitError as exc:
+        row.update(status="failed", message=str(exc))
+        p = wh.write("orbit_fit", _one_row(row), date=ctx.date)
+        return StageResult("failed", rows=1, message=f"orbit fit failed: {exc}", outputs=[str(p)])
+    row.update({
+        "epoch_utc": _ts(f.epoch_tt_s), "epoch_tt_s": f.epoch_tt_s,
+        "x_m": f.r_gcrf_m[0], "y_m": f.r_gcrf_m[1], "z_m": f.r_gcrf_m[2],
+        "vx_mps": f.v_gcrf_mps[0], "vy_mps": f.v_gcrf_mps[1], "vz_mps": f.v_gcrf_mps[2],
+        "drag_scale": f.drag_scale, "drag_scale_estimated": f.estimate_drag_scale, "rms_m": f.rms_m,
+        "rms_x_m": f.rms_xyz_m[0], "rms_y_m": f.rms_xyz_m[1], "rms_z_m": f.rms_xyz_m[2],
+        "rms_radial_m": f.rms_rtn_m[0], "rms_along_m": f.rms_rtn_m[1], "rms_cross_m": f.rms_rtn_m[2],
+        "iterations": f.iterations, "n_used": f.n_used, "n_rejected": f.n_rejected, "status": "converged",
+        "message": "RMS history " + ", ".join(f"{h:.3f}" for h in f.history) + " m"
+                   + (f"; {sw.status_note()}" if sw is not None else "")})
+    tab = _one_row(row)
+    p = wh.write("orbit_fit", tab, date=ctx.date)
+    return StageResult("ok", rows=1, outputs=[str(p)],
+                       message=f"fit of {f.n_used}/{f.n_points} positions: RMS {f.rms_m:.2f} m "
+                               f"(R/T/N {f.rms_rtn_m[0]:.2f}/{f.rms_rtn_m[1]:.2f}/{f.rms_rtn_m[2]:.2f}), "
+                               f"drag scale {f.drag_scale:.3f}, {f.iterations} iterations")

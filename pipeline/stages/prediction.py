@@ -1,0 +1,70 @@
+"""Stage ``prediction``: ``predicted_ephemeris`` for [D, D + prediction.days) at ``prediction.step_s``,
+propagated (``ops.propagator.propagate``) from day D's converged ``orbit_fit`` state with the mission
+force model and the fitted drag scale; NRLMSISE-00 driven by the warehouse ``space_weather`` table
+(observed rows, then its predicted rows; the counts used are recorded in ``space_weather_note``).
+States in GCRF and ITRF (``ops.frames.transform_state``).
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pyarrow as pa
+
+from ops import frames, timescales
+from ops import propagator as prop
+from pipeline.stages.base import StageContext, StageResult
+from pipeline.stages.nodes import _round_us
+from pipeline.stages.orbit_fit import mission_force_and_spacecraft
+from schemas import base as schemas
+
+NAME = "prediction"
+VERSION = 1
+INPUTS = ["orbit_fit", "space_weather"]
+OUTPUTS = ["predicted_ephemeris"]
+INPUT_DAYS = {"orbit_fit": (0, 0)}
+
+
+
+def run(ctx: StageContext) -> StageResult:
+    cfg, wh, sat = ctx.config, ctx.warehouse, ctx.satellite
+    if ctx.date not in wh.dates("orbit_fit"):
+        return StageResult("no_input", message=f"no orbit_fit for {ctx.date}")
+    ft = wh.read("orbit_fit", [ctx.date])
+    k = [i for i, (o, s) in enumerate(zip(ft.column("object_id").to_pylist(), ft.column("status").to_pylist()))
+         if o == sat and s == "converged"]
+    if not k:
+        return StageResult("no_input", message=f"no converged orbit fit of {sat} for {ctx.date}")
+    ft = ft.slice(k[0], 1)
+    f = {c: ft.column(c)[0].as_py() for c in ft.column_names if c not in ("epoch_utc", "fit_start_utc", "fit_end_utc")}
+    fit_epoch = ft.column("epoch_utc").cast(pa.int64())[0].as_py()
+    d0, _ = timescales.utc_day_bounds_tt_s(ctx.date)
+    days = float(cfg["prediction"]["days"])
+    step = float(cfg["prediction"]["step_s"])
+    t_out = d0 + np.arange(0.0, days * 86400.0 - 1e-9, step)
+    force, craft, sw = mission_force_and_spacecraft(cfg, wh)
+    craft = replace(craft, drag_scale=float(f["drag_scale"]))
+    r0 = np.array([f["x_m"], f["y_m"], f["z_m"]])
+    v0 = np.array([f["vx_mps"], f["vy_mps"], f["vz_mps"]])
+    tr = prop.propagate(float(f["epoch_tt_s"]), r0, v0, t_out, force, craft, space_weather=sw)
+    ri, vi = frames.transform_state(t_out, tr.r_m, tr.v_mps, "GCRF", "ITRF")
+    lab = timescales.tt_s_to_utc(t_out).astype("datetime64[ns]")
+    lab = _round_us(lab)
+    n = t_out.size
+    note = sw.status_note() if sw is not None else f"drag model {force.drag_model}: no space weather used"
+    fm = json.dumps(force.to_dict(), sort_keys=True)
+    tab = pa.table({
+        "object_id": pa.array([sat] * n, pa.string()).dictionary_encode().cast(pa.string()),
+        "epoch_utc": pa.array(lab, pa.timestamp("ns")).cast(schemas.TS_UTC), "epoch_tt_s": t_out,
+        "x_m": tr.r_m[:, 0], "y_m": tr.r_m[:, 1], "z_m": tr.r_m[:, 2],
+        "vx_mps": tr.v_mps[:, 0], "vy_mps": tr.v_mps[:, 1], "vz_mps": tr.v_mps[:, 2],
+        "x_itrf_m": ri[:, 0], "y_itrf_m": ri[:, 1], "z_itrf_m": ri[:, 2],
+        "vx_itrf_mps": vi[:, 0], "vy_itrf_mps": vi[:, 1], "vz_itrf_mps": vi[:, 2],
+        "fit_epoch_utc": pa.array(np.full(n, fit_epoch, np.int64)).cast(pa.timestamp("ns")).cast(schemas.TS_UTC),
+        "drag_scale": np.full(n, float(f["drag_scale"])),
+        "force_model": pa.array([fm] * n, pa.string()), "space_weather_note": pa.array([note] * n, pa.string())})
+    p = wh.write("predicted_ephemeris", schemas.get("predicted_ephemeris").conform(tab), date=ctx.date)
+    return StageResult("ok", rows=n, outputs=[str(p)],
+                       message=f"{n} states over {days:g} days at {step:g} s from the fit at "
+                               f"{timescales.format_iso_utc(np.array([fit_epoch], 'datetime64[ns]'), 3)[0]}; {note}")

@@ -1,0 +1,54 @@
+"""``orbit_fit`` and ``predicted_ephemeris``: the daily orbit determination and the prediction from it.
+
+``orbit_fit`` — one row per (date D, satellite): batch least squares (``ops.orbit_fit``) of the GPS-derived
+positions in [D − fit.span_s, D): the fitted GCRF state at ``epoch_utc`` (the last observation), the drag
+scale factor, residual RMS per GCRF axis and radial/along-track/cross-track, iterations, points used
+and rejected, ``status`` (``converged`` | ``failed``) and ``message``. Partition: D.
+
+``predicted_ephemeris`` — states propagated from day D's fitted state over [D, D + prediction.days) at
+``prediction.step_s`` with the mission force model (``ops.propagator``), in GCRF and ITRF, with the
+space-weather rows used (observed/predicted counts) in ``space_weather_note``. Partition: D (the
+prediction issued for D; it extends into the following day(s)).
+"""
+from schemas.base import BOOL, F64, I64, STR, TS_UTC, col, table
+
+ORBIT_FIT = table("orbit_fit", 1, [
+    col("object_id", STR, doc="satellite id", nullable=False),
+    col("date", STR, doc="product date D (YYYY-MM-DD)", nullable=False),
+    col("epoch_utc", TS_UTC, "s", scale="UTC", doc="epoch of the fitted state"),
+    col("epoch_tt_s", F64, scale="TT", doc="epoch of the fitted state, TT s since J2000.0"),
+    col("x_m", F64, frame="GCRF", doc="fitted position, GCRF"),
+    col("y_m", F64, frame="GCRF"),
+    col("z_m", F64, frame="GCRF"),
+    col("vx_mps", F64, frame="GCRF", doc="fitted velocity, GCRF"),
+    col("vy_mps", F64, frame="GCRF"),
+    col("vz_mps", F64, frame="GCRF"),
+    col("drag_scale", F64, doc="estimated density scale factor (1 = model density)"),
+    col("drag_scale_estimated", BOOL, doc="false when the force model has no drag or the fit did not estimate it"),
+    col("rms_m", F64, doc="3-D RMS of the accepted position residuals"),
+    col("rms_x_m", F64, frame="GCRF"), col("rms_y_m", F64, frame="GCRF"), col("rms_z_m", F64, frame="GCRF"),
+    col("rms_radial_m", F64, doc="RMS radial residual (RTN of the fitted orbit)"),
+    col("rms_along_m", F64, doc="RMS along-track residual"),
+    col("rms_cross_m", F64, doc="RMS cross-track residual"),
+    col("iterations", I64), col("n_points", I64), col("n_used", I64), col("n_rejected", I64),
+    col("fit_start_utc", TS_UTC, "s", scale="UTC", doc="first observation used"),
+    col("fit_end_utc", TS_UTC, "s", scale="UTC", doc="last observation used"),
+    col("force_model", STR, doc="force model as MODEL.json (ops.propagator.ForceModel.to_dict)"),
+    col("status", STR, doc="converged | failed", nullable=False),
+    col("message", STR, doc="failure reason or RMS history"),
+], partition="date", doc=__doc__)
+
+PREDICTED_EPHEMERIS = table("predicted_ephemeris", 1, [
+    col("object_id", STR, doc="satellite id", nullable=False),
+    col("epoch_utc", TS_UTC, "s", scale="UTC", doc="epoch, UTC label", nullable=False),
+    col("epoch_tt_s", F64, scale="TT", doc="epoch, TT seconds since J2000.0", nullable=False),
+    col("x_m", F64, frame="GCRF"), col("y_m", F64, frame="GCRF"), col("z_m", F64, frame="GCRF"),
+    col("vx_mps", F64, frame="GCRF"), col("vy_mps", F64, frame="GCRF"), col("vz_mps", F64, frame="GCRF"),
+    col("x_itrf_m", F64, frame="ITRF"), col("y_itrf_m", F64, frame="ITRF"), col("z_itrf_m", F64, frame="ITRF"),
+    col("vx_itrf_mps", F64, frame="ITRF", doc="velocity relative to the rotating ITRF"),
+    col("vy_itrf_mps", F64, frame="ITRF"), col("vz_itrf_mps", F64, frame="ITRF"),
+    col("fit_epoch_utc", TS_UTC, "s", scale="UTC", doc="epoch of the orbit_fit state propagated"),
+    col("drag_scale", F64, doc="drag scale used (from the fit)"),
+    col("force_model", STR, doc="MODEL.json of the propagation"),
+    col("space_weather_note", STR, doc="which space-weather rows drove the drag (observed/predicted)"),
+], partition="date", doc=__doc__)
