@@ -73,6 +73,7 @@ class SpaceWeatherSeries:
     sources: tuple[str, ...] = ()
     is_constant: bool = False
     used_status: Counter = field(default_factory=Counter)
+    _last: tuple | None = field(default=None, repr=False, compare=False)
 
     # ---- construction --------------------------------------------------------------------------
     @classmethod
@@ -197,6 +198,10 @@ class SpaceWeatherSeries:
         dayf = math.floor(mjd)
         i = dayf - self.mjd0
         k = i * 8 + min(int((mjd - dayf) * 8.0), 7)
+        last = self._last
+        if last is not None and last[0] == k and (k < nd * 8 or allow_extrapolation):
+            self.used_status[last[1].status] += 1   # same 3-hour interval as the previous query
+            return last[1]
         if k - 19 < 0 or i - 1 < 0:
             raise SpaceWeatherError(
                 f"epoch MJD {mjd:.5f} UTC is before the space-weather series can answer (first full query "
@@ -219,19 +224,25 @@ class SpaceWeatherSeries:
         else:
             f107p, f107a, apd = self.f107_sfu[i - 1], self.f107a_sfu[i], self.ap_daily[i]
             hist = self.ap_3h[k - 19:k + 1]          # hist[-1] is the current interval
-            days = np.arange((k - 19) // 8, i + 1)
-        ap7 = np.array([apd, hist[-1], hist[-2], hist[-3], hist[-4], hist[-12:-4].mean(), hist[-20:-12].mean()])
-        codes = self.status_code[np.unique(np.concatenate([days, [min(i - 1, nd - 1)]]))]
-        bad = [n for n, v in (("F10.7 (previous day)", f107p), ("F10.7 81-day average", f107a),
-                               ("Ap / 3-hour ap", ap7.sum())) if not np.isfinite(v)]
-        if bad or (codes < 0).any():
+            days = None
+        h = hist.tolist()
+        ap7 = np.array([apd, h[-1], h[-2], h[-3], h[-4], sum(h[-12:-4]) / 8.0, sum(h[-20:-12]) / 8.0])
+        # days used: the ap history (from (k-19)//8, always before the F10.7 day i-1) through day i
+        codes = self.status_code[days] if extrap else self.status_code[(k - 19) // 8:i + 1]
+        apsum = apd + sum(h)
+        if not (math.isfinite(f107p) and math.isfinite(f107a) and math.isfinite(apsum)) or codes.min() < 0:
+            bad = [n for n, v in (("F10.7 (previous day)", f107p), ("F10.7 81-day average", f107a),
+                                   ("Ap / 3-hour ap", apsum)) if not math.isfinite(v)]
             raise SpaceWeatherGapError(
                 f"no {' , '.join(bad) or 'value'} in the space-weather series for the days before "
                 f"{_mjd_to_iso(mjd)} (sources {', '.join(self.sources) or '?'}); the source may lack Ap "
                 "(use ap_fallback or a CSSI/GFZ file) or have a gap longer than max_gap_days")
         status = EXTRAPOLATED if extrap else STATUS_ORDER[int(codes.max())]
         self.used_status[status] += 1
-        return SpaceWeatherValues(float(f107p), float(f107a), float(apd), ap7, status)
+        ap7.setflags(write=False)
+        out = SpaceWeatherValues(float(f107p), float(f107a), float(apd), ap7, status)
+        self._last = (k, out)
+        return out
 
     def at_mjd_utc_array(self, mjd_utc, allow_extrapolation: bool = False):
         """Vectorised :meth:`at_mjd_utc`: returns (f107_prev_day_sfu[N], f107a_sfu[N], ap[N,7],

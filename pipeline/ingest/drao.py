@@ -27,7 +27,7 @@ import datetime as _dt
 import numpy as np
 
 from pipeline.ingest.base import IngestError, IngestOptions, ParseResult, SourceFile
-from pipeline.ingest.celestrak_sw import build_table
+from pipeline.ingest.celestrak_sw import _dates, build_table, to_float
 from schemas import space_weather as sws
 
 FORMAT = "drao_fluxtable"
@@ -44,14 +44,6 @@ def detect(head: bytes, name: str) -> bool:
     return head.lstrip().startswith(b"fluxdate") and b"fluxobsflux" in head[:200]
 
 
-def _f(s: str, fname: str, ln: int, what: str) -> float:
-    try:
-        return float(s)
-    except ValueError:
-        raise IngestError(fname, ln, f"{what} {s.strip()!r} is not a number",
-                          HEADER + " (fixed columns)") from None
-
-
 def parse(data: bytes, source: SourceFile, options: IngestOptions | None = None) -> ParseResult:
     fname = source.name
     try:
@@ -64,92 +56,98 @@ def parse(data: bytes, source: SourceFile, options: IngestOptions | None = None)
         raise IngestError(fname, 1, "not a DRAO fluxtable header", HEADER)
     if len(lines) < 2 or set(lines[1].strip()) - {"-", " "}:
         raise IngestError(fname, 2, "second line should be the dashed ruler", "---------- ----------")
-    days: dict[_dt.date, list] = {}
-    order: list[_dt.date] = []
-    prev_t = None
-    n_readings = 0
-    jd_mismatch: list[int] = []
-    repeated: list[int] = []
+    recs, lns = [], []
     for k in range(2, len(lines)):
-        ln = k + 1
         s = lines[k]
         if not s.strip():
             continue
-        p = s.ljust(90)
-        if len(s.rstrip()) > 90 or len(p[0:90].split()) != 7:
-            raise IngestError(fname, ln, f"expected 7 fixed-width fields, got {len(s.split())}",
-                              HEADER)
-        fld = {key: p[a:b] for key, (a, b) in _SLICES.items()}
-        ds, ts = fld["date"].strip(), fld["time"].strip()
-        try:
-            d = _dt.datetime.strptime(ds, "%Y%m%d").date()
-            hh, mm, ss = int(ts[0:2]), int(ts[2:4]), int(ts[4:6])
-            if len(ts) != 6 or hh > 23 or mm > 59 or ss > 59:
-                raise ValueError
-        except ValueError:
-            raise IngestError(fname, ln, f"date/time {ds!r} {ts!r} not YYYYMMDD HHMMSS", HEADER) from None
-        tod_s = hh * 3600 + mm * 60 + ss
-        jd = _f(fld["jd"], fname, ln, "Julian date")
-        jd_expect = 2440587.5 + (d - _dt.date(1970, 1, 1)).days + tod_s / 86400.0
-        if abs(jd - jd_expect) > 0.1:
-            jd_mismatch.append(ln)
-        obs = _f(fld["obs"], fname, ln, "observed flux")
-        adj = _f(fld["adj"], fname, ln, "adjusted flux")
-        _f(fld["ursi"], fname, ln, "URSI flux")
-        if not (0.0 < obs < 10000.0):
-            raise IngestError(fname, ln, f"observed flux {obs} sfu out of range", "0 < F10.7 < 10000 sfu")
-        t = (d, tod_s)
-        if prev_t is not None and t < prev_t:
-            raise IngestError(fname, ln, f"reading {ds} {ts} before the previous one",
-                              "readings in increasing time order")
-        if t == prev_t:
-            repeated.append(ln)
-        prev_t = t
-        if d not in days:
-            days[d] = []
-            order.append(d)
-        days[d].append((tod_s, obs, adj))
-        n_readings += 1
-    if not order:
+        if len(s.rstrip()) > 90 or len(s.split()) != 7:
+            raise IngestError(fname, k + 1, f"expected 7 fixed-width fields, got {len(s.split())}", HEADER)
+        recs.append(s.ljust(90))
+        lns.append(k + 1)
+    if not recs:
         raise IngestError(fname, 3, "no flux readings after the header", HEADER)
+    lns = np.array(lns)
+    fld = {key: [r[a:b] for r in recs] for key, (a, b) in _SLICES.items()}
+    for key, what, width in (("date", "fluxdate", 8), ("time", "fluxtime", 6)):
+        bad = [i for i, x in enumerate(fld[key]) if not (x.strip().isdigit() and len(x.strip()) == width)]
+        if bad:
+            i = bad[0]
+            raise IngestError(fname, int(lns[i]), f"{what} {fld[key][i].strip()!r} not "
+                              f"{'YYYYMMDD' if key == 'date' else 'HHMMSS'}", HEADER)
+    ymd = to_float(fld["date"], lns, fname, "fluxdate", integer=True).astype(np.int64)
+    hms = to_float(fld["time"], lns, fname, "fluxtime", integer=True).astype(np.int64)
+    day = _dates((ymd // 10000).astype(float), (ymd // 100 % 100).astype(float), (ymd % 100).astype(float),
+                 lns, fname)
+    hh, mm, ss = hms // 10000, hms // 100 % 100, hms % 100
+    badt = (hh > 23) | (mm > 59) | (ss > 59)
+    if badt.any():
+        i = int(np.flatnonzero(badt)[0])
+        raise IngestError(fname, int(lns[i]), f"fluxtime {fld['time'][i].strip()!r} not HHMMSS", HEADER)
+    tod = (hh * 3600 + mm * 60 + ss).astype(float)
+    jd = to_float(fld["jd"], lns, fname, "Julian date")
+    obs = to_float(fld["obs"], lns, fname, "observed flux")
+    adj = to_float(fld["adj"], lns, fname, "adjusted flux")
+    to_float(fld["ursi"], lns, fname, "URSI flux")
+    to_float(fld["carr"], lns, fname, "Carrington rotation")
+    for name, v in (("Julian date", jd), ("observed flux", obs), ("adjusted flux", adj)):
+        if np.isnan(v).any():
+            i = int(np.flatnonzero(np.isnan(v))[0])
+            raise IngestError(fname, int(lns[i]), f"{name} missing", HEADER + " (fixed columns)")
+    oor = ~((obs > 0.0) & (obs < 10000.0))
+    if oor.any():
+        i = int(np.flatnonzero(oor)[0])
+        raise IngestError(fname, int(lns[i]), f"observed flux {obs[i]} sfu out of range", "0 < F10.7 < 10000 sfu")
+    dnum = day.astype(np.int64)
+    key = dnum * 86400.0 + tod
+    dk = np.diff(key)
+    if (dk < 0).any():
+        i = int(np.flatnonzero(dk < 0)[0]) + 1
+        raise IngestError(fname, int(lns[i]), f"reading {fld['date'][i].strip()} {fld['time'][i].strip()} before "
+                          "the previous one", "readings in increasing time order")
+    repeated = lns[1:][dk == 0].tolist()
+    jd_expect = 2440587.5 + dnum + tod / 86400.0
+    jd_mismatch = lns[np.abs(jd - jd_expect) > 0.1].tolist()
 
-    med = np.array([np.median([r[1] for r in days[d]]) for d in order])
-    running = _running_median(order, med, RUNNING_DAYS)
-    out = {k: [] for k in ("date_utc", "status", "f107_obs_sfu", "f107_adj_sfu", "f107_measurement_utc",
-                           "n_measurements", "flags", "f107_data_type")}
-    n_flag_sel = n_flag_other = 0
-    for j, d in enumerate(order):
-        rs = days[d]
-        sel = min(range(len(rs)), key=lambda i: (abs(rs[i][0] - DAILY_TIME_S), rs[i][0]))
-        suspect = []
-        for i, r in enumerate(rs):
-            others = [q[1] for m, q in enumerate(rs) if m != i]
-            bad = bool(others) and r[1] > RATIO_OTHERS * float(np.median(others))
-            bad = bad or (np.isfinite(running[j]) and r[1] > RATIO_RUNNING * running[j])
-            suspect.append(bad)
-        flags = []
-        if suspect[sel]:
-            flags.append("flare_suspect_selected")
-            n_flag_sel += 1
-        if any(s for i, s in enumerate(suspect) if i != sel):
-            flags.append("flare_suspect_other")
-            n_flag_other += 1
-        tod = rs[sel][0]
-        out["date_utc"].append(d)
-        out["status"].append("observed")
-        out["f107_obs_sfu"].append(rs[sel][1])
-        out["f107_adj_sfu"].append(rs[sel][2])
-        out["f107_measurement_utc"].append(_dt.datetime(d.year, d.month, d.day, tzinfo=_dt.timezone.utc)
-                                           + _dt.timedelta(seconds=tod))
-        out["n_measurements"].append(len(rs))
-        out["flags"].append(";".join(flags) or None)
-        out["f107_data_type"].append("DRAO")
-    span_days = (order[-1] - order[0]).days + 1
-    missing = span_days - len(order)
+    # group readings by day
+    start = np.flatnonzero(np.r_[True, dnum[1:] != dnum[:-1]])
+    stop = np.r_[start[1:], len(dnum)]
+    udays = dnum[start]
+    nread = stop - start
+    gid = np.repeat(np.arange(len(start)), nread)
+    # the reading nearest 20:00 UT (tie: the earlier one, then the first in the file)
+    dist = np.abs(tod - DAILY_TIME_S)
+    order = np.lexsort((np.arange(len(tod)), tod, dist, gid))
+    sel = order[np.r_[True, gid[order][1:] != gid[order][:-1]]]
+    # flare suspicion: > 1.5 × median of the day's other readings, or > 2 × the 27-day running median
+    obs_l = obs.tolist()
+    suspect = np.zeros(len(obs), bool)
+    med = np.empty(len(start))
+    for g, (a, b) in enumerate(zip(start.tolist(), stop.tolist())):
+        vals = obs_l[a:b]
+        med[g] = _median(vals)
+        if b - a > 1:
+            for j in range(a, b):
+                others = vals[:j - a] + vals[j - a + 1:]
+                if obs_l[j] > RATIO_OTHERS * _median(others):
+                    suspect[j] = True
+    running = _running_median(udays, med, RUNNING_DAYS)
+    suspect |= obs > RATIO_RUNNING * np.repeat(running, nread)
+    sel_susp = suspect[sel]
+    other_susp = np.bincount(gid, weights=suspect.astype(float), minlength=len(start)) - sel_susp > 0
+    flags = [(";".join(x for x, on in (("flare_suspect_selected", a), ("flare_suspect_other", b)) if on) or None)
+             for a, b in zip(sel_susp.tolist(), other_susp.tolist())]
+    meas = (day[sel].astype("datetime64[s]") + tod[sel].astype(np.int64).astype("timedelta64[s]"))
+    out = {"date_utc": day[sel], "status": ["observed"] * len(sel), "f107_obs_sfu": obs[sel],
+           "f107_adj_sfu": adj[sel], "f107_measurement_utc": meas.astype("datetime64[ns]"),
+           "n_measurements": nread.tolist(), "flags": flags, "f107_data_type": ["DRAO"] * len(sel)}
+    span_days = int(udays[-1] - udays[0]) + 1
+    missing = span_days - len(udays)
     warnings = []
+    d0, d1 = str(day[0]), str(day[-1])
     if missing:
-        warnings.append(f"{missing} day(s) without a flux reading between {order[0]} and {order[-1]}; "
-                        "no row for them")
+        warnings.append(f"{missing} day(s) without a flux reading between {d0} and {d1}; no row for them")
+    n_flag_sel, n_flag_other = int(sel_susp.sum()), int(other_susp.sum())
     if n_flag_sel or n_flag_other:
         warnings.append(f"flare-suspect readings: {n_flag_sel} day(s) with the selected reading suspect, "
                         f"{n_flag_other} with another reading suspect (flagged, not averaged)")
@@ -161,17 +159,24 @@ def parse(data: bytes, source: SourceFile, options: IngestOptions | None = None)
         warnings.append(f"{len(repeated)} reading(s) repeat the previous date and time (lines "
                         f"{', '.join(map(str, repeated[:8]))}); kept as separate readings of that day")
     t = build_table(out, source, "drao")
-    start = np.datetime64(order[0], "ns")
-    end = np.datetime64(order[-1], "ns") + np.timedelta64(1, "D")
-    return ParseResult(tables={"space_weather": t}, warnings=warnings, time_start_utc=start, time_end_utc=end,
-                       meta={"readings": n_readings, "days": len(order), "missing_days": missing,
+    start_t = np.datetime64(d0, "ns")
+    end_t = np.datetime64(d1, "ns") + np.timedelta64(1, "D")
+    return ParseResult(tables={"space_weather": t}, warnings=warnings, time_start_utc=start_t, time_end_utc=end_t,
+                       meta={"readings": len(recs), "days": len(udays), "missing_days": missing,
                              "rule": "reading nearest 20:00 UT", "partition": "year", **sws.INGEST_META})
 
 
-def _running_median(order: list, med: np.ndarray, width: int) -> np.ndarray:
-    """Centred running median over ``width`` calendar days (days without readings are skipped)."""
-    ords = np.array([d.toordinal() for d in order])
+def _median(v: list) -> float:
+    s = sorted(v)
+    n = len(s)
+    return s[n // 2] if n % 2 else 0.5 * (s[n // 2 - 1] + s[n // 2])
+
+
+def _running_median(day_num: np.ndarray, med: np.ndarray, width: int) -> np.ndarray:
+    """Centred running median over ``width`` calendar days of the daily medians (days without readings
+    are skipped), evaluated at each day with readings."""
     half = width // 2
-    lo = np.searchsorted(ords, ords - half, side="left")
-    hi = np.searchsorted(ords, ords + half, side="right")
-    return np.array([np.median(med[a:b]) for a, b in zip(lo, hi)])
+    dense = np.full(int(day_num[-1] - day_num[0]) + 1 + 2 * half, np.nan)
+    dense[day_num - day_num[0] + half] = med
+    win = np.lib.stride_tricks.sliding_window_view(dense, width)
+    return np.nanmedian(win[day_num - day_num[0]], axis=1)
