@@ -189,3 +189,58 @@ def test_read_ephemeris_file(data_dir):
     assert len(e) == 361 and e.object_id == "0000-000A"
     e = read_ephemeris_file(data_dir / "ephemeris/sp3/esa11802.eph", satellite="G05")
     assert len(e) == 96
+
+
+def test_mutated_files_fail_only_with_ingest_error(data_dir):
+    """Random byte edits, deletions and truncations of real files (fixed seed): each parser either parses
+    the result or raises IngestError (file + line + reason) — never another exception."""
+    import random
+
+    from pipeline.ingest import cpf, csv_ephem, oem, sp3
+    from pipeline.ingest.base import IngestError, SourceFile
+
+    e = data_dir / "ephemeris"
+    cases = [(sp3, e / "sp3/example-d-1.sp3", {"satellite": "G01"}),
+             (sp3, e / "sp3/SW_OPER_SP3ACOM_2_L47_2022001_3h.sp3", {}),
+             (oem, e / "oem/ISS.resampled.truncated.txt", {}), (oem, e / "oem/OEMExample3.xml", {}),
+             (oem, e / "oem/OEMExample1.txt", {}), (cpf, e / "cpf/jason3_cpf_180613_16401.cne", {}),
+             (csv_ephem, e / "leo_gps_pod/grca_truth.csv", {"satellite": "A"})]
+    rng = random.Random(20261212)
+    refused = 0
+    for mod, f, opt in cases:
+        d0 = f.read_bytes().replace(b"MARS BARYCENTER", b"EARTH")
+        if len(d0) > 40000:
+            d0 = d0[:20000] + d0[-2000:]
+        for _ in range(60):
+            d = bytearray(d0)
+            for _ in range(rng.randint(1, 4)):
+                i, op = rng.randrange(len(d)), rng.random()
+                if op < 0.4:
+                    d[i] = rng.choice(b"0123456789 -.+eE\nXZ:/*T,#<>")
+                elif op < 0.6:
+                    del d[i:i + rng.randint(1, 50)]
+                elif op < 0.8:
+                    d = d[:i]
+                else:
+                    d[i:i] = bytes(rng.choice(b"0123456789 -.\n") for _ in range(rng.randint(1, 8)))
+            try:
+                mod.parse(bytes(d), SourceFile(f.name, str(f), "x"), IngestOptions(**opt))
+            except IngestError as exc:
+                refused += 1
+                assert exc.file == f.name and exc.reason
+    assert refused > 100  # the mutations do break files (the test exercises the error paths)
+
+
+def test_cli_lines_and_exit_status(data_dir, tmp_path, capsys):
+    """One line per file: status, format, rows, name, reason; exit 1 when any file is rejected, else 0."""
+    e = data_dir / "ephemeris"
+    wh = str(tmp_path / "wh")
+    rc = main(["ingest", "--warehouse", wh, str(e / "oem/LEO_10s.oem"), str(e / "leo_gps_pod/GRCB2080.10D")])
+    lines = capsys.readouterr().out.splitlines()
+    assert rc == 1 and len(lines) == 2
+    assert lines[0].split()[:4] == ["accepted", "oem_kvn", "361", "LEO_10s.oem"]
+    assert lines[1].split()[:4] == ["rejected", "rinex_obs", "0", "GRCB2080.10D"]
+    assert "GRCB2080.10D:1: " in lines[1] and "not an ephemeris" in lines[1]
+    rc = main(["ingest", "--warehouse", wh, "--format", "json", str(e / "oem/LEO_10s.oem")])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 0 and out[0]["status"] == "duplicate" and out[0]["rows"] == 0

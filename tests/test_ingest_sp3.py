@@ -164,3 +164,21 @@ def test_bad_input_names_file_and_line(sp3dir):
              if ln.startswith(b"V") else ln for ln in lines]
     with pytest.raises(IngestError, match="inconsistent"):
         _parse(f, b"\n".join(lines))
+
+
+@pytest.mark.parametrize("tsys,utc", [("TAI", "2018-12-24T21:55:23"), ("UTC", "2018-12-24T21:56:00"),
+                                      ("GPS", "2018-12-24T21:55:42"), ("GLO", "2018-12-24T18:56:00")])
+def test_time_system_field(sp3dir, tsys, utc):
+    """The '%c' time system decides the scale: TAI-UTC = 37 s, GPS-UTC = 18 s (2018), GLONASS = UTC + 3 h."""
+    f = sp3dir / "ssas3a20.b18358.e19003.DG_.sp3"
+    d = _corrupt(f, b"%c L  cc TAI", b"%c L  cc " + tsys.encode())
+    res = _parse(f, d)
+    first = res.tables["ephemeris"].column("epoch_utc")[0].as_py().replace(tzinfo=None)
+    assert str(np.datetime64(first, "s")) == utc
+    assert res.tables["ephemeris"].column("orig_time_scale")[0].as_py() == tsys
+
+
+def test_unknown_time_system_refused(sp3dir):
+    f = sp3dir / "ssas3a20.b18358.e19003.DG_.sp3"
+    with pytest.raises(IngestError, match="time system"):
+        _parse(f, _corrupt(f, b"%c L  cc TAI", b"%c L  cc XYZ"))
