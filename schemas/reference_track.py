@@ -9,8 +9,10 @@ order along the track within one source file), ``point_kind`` (``vertex`` a poin
 ``lon_deg`` (geodetic, east positive), ``h_m`` (ellipsoidal height), ``x_itrf_m``/``y_itrf_m``/
 ``z_itrf_m``, lineage.
 
-Partition: **none** (a reference track is not a daily product; many have no time tags). Each source file
-is stored as its own part, ``track_<id>_<sha12>`` (``part_name``), so tracks accumulate.
+Partition: **none** (a reference track is not a daily product; many have no time tags). The ingest
+service stores each source file as its own part file (``src-<sha256[:16]>``), so tracks accumulate;
+``part_name`` gives a descriptive alternative (``track_<id>_<sha12>``) that the parsers report in
+``ParseResult.meta["part"]``.
 
 The rgtops reference-track CSV format, version 1 (read by ``pipeline/ingest/reftrack_csv.py``, written by
 ``reftrack_csv.write_csv`` — the demo mission writes this format)::
