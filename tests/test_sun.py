@@ -24,6 +24,7 @@ def _orekit_sun(ok, t_list):
     return np.array([ok.vec(s.getPVCoordinates(ok.date(t), ok.gcrf).getPosition()) for t in t_list])
 
 
+@pytest.mark.slow
 @pytest.mark.xdist_group("orekit")
 def test_sun_position_vs_orekit_de440():
     from oracle import orekit
