@@ -145,3 +145,47 @@ def test_writer_round_trip(frame):
     assert np.abs(r2 - r).max() < 1e-5  # 1 µm rounding + float64 rotation noise at 7000 km (~1e-9 rel)
     assert np.abs(v2 - v).max() < 1e-8
     assert text == write_oem(None, "TEST", "2099-001A", frame, t, r, v, creation_date="2026-01-01T00:00:00")
+
+
+@pytest.mark.oracle
+@pytest.mark.xdist_group("orekit")
+@pytest.mark.parametrize("name", ["ISS.resampled.truncated.txt", "LEO_10s.oem", "OEMExample1.txt",
+                                  "OEMExample3.xml"])
+def test_parser_against_orekit_oem_parser(oemdir, tmp_path, name):
+    """Orekit's own CCSDS OEM parser on the same bytes (Blue Book examples with their centre renamed EARTH):
+    every epoch (TT) and state, taken by Orekit from the segment frame to GCRF, equals ours.
+    (Orekit 13.1's NDM parser stops with a NullPointerException on the ISS <ndm> file's empty COMMENTs, so
+    that file is checked against its own text in test_iss_xml_ndm_doy_units_uneven instead.)"""
+    try:
+        from oracle import orekit
+    except ImportError:  # pragma: no cover
+        from tests.oracle import orekit
+    ok = orekit()
+    from java.io import File
+    from org.orekit.data import DataSource
+    from org.orekit.files.ccsds.ndm import ParserBuilder
+
+    d = (oemdir / name).read_bytes().replace(b"MARS BARYCENTER", b"EARTH")
+    f = tmp_path / name
+    f.write_bytes(d)
+    ours = _parse(name, d).tables["ephemeris"]
+    key = {round(t * 1e6): k for k, t in enumerate(ours.column("epoch_tt_s").to_pylist())}
+    msg = ParserBuilder().buildOemParser().parseMessage(DataSource(File(str(f))))
+    worst_t = worst_r = worst_v = 0.0
+    seen = set()
+    for seg in msg.getSegments():
+        frame = seg.getMetadata().getFrame()
+        for pv in seg.getData().getEphemeridesDataLines():
+            t = pv.getDate().durationFrom(ok.date(0.0))
+            k = key[round(t * 1e6)]
+            seen.add(k)
+            r, v = ok.pv(frame, ok.gcrf, t, ok.vec(pv.getPosition()), ok.vec(pv.getVelocity()))
+            worst_t = max(worst_t, abs(ours.column("epoch_tt_s")[k].as_py() - t))
+            worst_r = max(worst_r, np.linalg.norm(_state(ours, k, ("x_m", "y_m", "z_m")) - r))
+            worst_v = max(worst_v, np.linalg.norm(_state(ours, k, ("vx_mps", "vy_mps", "vz_mps")) - v))
+    print(f"{name}: {len(seen)} epochs vs Orekit OEM parser: epoch {worst_t * 1e9:.1f} ns, "
+          f"position {worst_r * 1e6:.3f} µm, velocity {worst_v * 1e9:.3f} nm/s")
+    assert len(seen) == ours.num_rows
+    assert worst_t < 1e-6    # float64 TT seconds near 2e8-7e8 s resolve ~0.1 µs
+    assert worst_r < 1e-5    # same numbers, EME2000 bias applied by both (float rounding only)
+    assert worst_v < 1e-8
