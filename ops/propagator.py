@@ -17,11 +17,11 @@ coefficients are scipy's ``dop853_coefficients``) compiled with numba (fast path
 The error norm uses a per-vector scale (rtol·|r| + atol for the three position components,
 rtol·|v| + atol for velocity) so a crossing of z = 0 does not force tiny steps.
 
-Dense output (numba path): quintic Hermite through position, velocity and acceleration at both ends of
-each accepted step (steps ≤ ``max_step_s``; error ∝ h⁶ ω⁶ r/46080: 1e-5 m at 60 s, 1 mm at 120 s).
+Dense output: DOP853's own 7th-order continuous extension (3 extra stages per step, Hairer's
+``contd8``; the same polynomial as scipy's ``Dop853DenseOutput``) for position and velocity.
 
 Events: sign changes of g at step nodes, then Illinois/secant root finding on the dense output to
-|Δt| < 1e-7 s. Built-in kinds: ``"ascending_node"``/``"descending_node"`` (z of the ITRF position by
+|Δt| < 1e-7 s (the float64 resolution of t_tt_s in the 2020s). Built-in kinds: ``"ascending_node"``/``"descending_node"`` (z of the ITRF position by
 default — the Earth-fixed equator ground tracks use; ``("ascending_node", "GCRF")`` for the GCRF
 equator), ``"periapsis"``/``"apoapsis"`` (r·v = 0), ``("argument_of_latitude", deg)`` (osculating
 u in GCRF), or a callable ``g(t_tt_s, r_m, v_mps) -> float`` (roots where g changes sign, either way).
@@ -274,7 +274,7 @@ class Trajectory:
 # Compiled force model
 # ----------------------------------------------------------------------------------------------
 # par:  0 mu, 1 re, 2 bc (Cd A/m * scale), 3 rho_const, 4 tmla_a, 5 tmla_b, 6 hp_n, 7 eo_t0, 8 eo_step,
-#       9 bg_t0, 10 bg_step, 11 msis_scale, 12 gm_sun, 13 gm_moon
+#       9 bg_t0, 10 bg_step, 11 msis_scale, 12 gm_sun, 13 gm_moon, 14 msis_scale slope, 15 its t_ref
 # ipar: 0 nmax, 1 mmax, 2 drag model, 3 sun, 4 moon, 5 n_eo, 6 n_bg, 7 two_body
 
 @njit(cache=True)
@@ -406,7 +406,7 @@ def _accel(t, y, out, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_h, hp_min, hp_
             sz = m[2, 0] * sm[0] + m[2, 1] * sm[1] + m[2, 2] * sm[2]
             rho = atm.hp_density(xe, ye, ze, sx, sy, sz, par[6], hp_h, hp_min, hp_max)
             if dm == atm.DRAG_MSIS:
-                rho *= par[11]
+                rho *= par[11] + par[14] * (t - par[15])
         elif dm == atm.DRAG_TMLA:
             rho = atm.tmla_density(xe, ye, ze, par[4], par[5])
         elif dm == atm.DRAG_CONST:
@@ -435,24 +435,28 @@ def _deriv(t, y, f, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_h, hp_min, hp_ma
     f[5] = a[2]
 
 
-_A = np.ascontiguousarray(_dc.A[:_dc.N_STAGES, :_dc.N_STAGES])
+_A = np.ascontiguousarray(_dc.A)          # (16,16): 12 stages + FSAL + 3 dense-output stages
 _B = np.ascontiguousarray(_dc.B)
-_C = np.ascontiguousarray(_dc.C[:_dc.N_STAGES])
+_C = np.ascontiguousarray(_dc.C)
+_D = np.ascontiguousarray(_dc.D)          # (4,16) dense-output coefficients
 _E3 = np.ascontiguousarray(_dc.E3)
 _E5 = np.ascontiguousarray(_dc.E5)
 
 
 @njit(cache=True)
-def _dop853(t0, y0, t_end, h_init, rtol, atol, max_step, max_steps, A, B, C, E3, E5,
+def _dop853(t0, y0, t_end, h_init, rtol, atol, max_step, max_steps, A, B, C, E3, E5, D,
             par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_h, hp_min, hp_max):
-    """DOP853 from t0 to t_end (either direction). Returns (ts, ys, fs, n, h_next, status):
-    accepted nodes with state and derivative; status 0 reached t_end, 1 max_steps, 2 step underflow."""
+    """DOP853 from t0 to t_end (either direction). Returns (ts, ys, fs, Fs, n, h_next, status):
+    accepted nodes with state and derivative, the 7th-order dense-output polynomial of each step
+    (Hairer's contd8, scipy's Dop853DenseOutput layout); status 0 reached t_end, 1 max_steps,
+    2 step underflow."""
     ns = 12
     direction = 1.0 if t_end >= t0 else -1.0
     cap = 64
     ts_ = np.empty(cap)
     ys = np.empty((cap, 6))
     fs = np.empty((cap, 6))
+    Fs = np.empty((cap, 7, 6))
     y = y0.copy()
     f = np.empty(6)
     _deriv(t0, y, f, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_h, hp_min, hp_max)
@@ -462,7 +466,7 @@ def _dop853(t0, y0, t_end, h_init, rtol, atol, max_step, max_steps, A, B, C, E3,
     n = 1
     t = t0
     h = min(abs(h_init), max_step)
-    K = np.empty((ns + 1, 6))
+    K = np.empty((16, 6))
     ynew = np.empty(6)
     ytmp = np.empty(6)
     fnew = np.empty(6)
@@ -517,21 +521,41 @@ def _dop853(t0, y0, t_end, h_init, rtol, atol, max_step, max_steps, A, B, C, E3,
                 fac = 10.0
             else:
                 fac = min(10.0, 0.9 * err ** (-1.0 / 8.0))
+            # dense output: three extra stages, then the 7 polynomial rows
+            for i in range(ns + 1, 16):
+                for k in range(6):
+                    acc = 0.0
+                    for j in range(i):
+                        acc += A[i, j] * K[j, k]
+                    ytmp[k] = y[k] + hs * acc
+                _deriv(t + C[i] * hs, ytmp, K[i], par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_h, hp_min, hp_max)
+            if n >= cap:
+                cap2 = cap * 2
+                t2 = np.empty(cap2)
+                y2 = np.empty((cap2, 6))
+                f2 = np.empty((cap2, 6))
+                F2 = np.empty((cap2, 7, 6))
+                t2[:n] = ts_[:n]
+                y2[:n] = ys[:n]
+                f2[:n] = fs[:n]
+                F2[:n] = Fs[:n]
+                ts_, ys, fs, Fs, cap = t2, y2, f2, F2, cap2
+            for k in range(6):
+                dy = ynew[k] - y[k]
+                Fs[n - 1, 0, k] = dy
+                Fs[n - 1, 1, k] = hs * f[k] - dy
+                Fs[n - 1, 2, k] = 2.0 * dy - hs * (fnew[k] + f[k])
+                for r in range(4):
+                    acc = 0.0
+                    for j in range(16):
+                        acc += D[r, j] * K[j, k]
+                    Fs[n - 1, 3 + r, k] = hs * acc
             t = t + hs
             if direction * (t_end - t) < 1e-9:
                 t = t_end
             for k in range(6):
                 y[k] = ynew[k]
                 f[k] = fnew[k]
-            if n >= cap:
-                cap2 = cap * 2
-                t2 = np.empty(cap2)
-                y2 = np.empty((cap2, 6))
-                f2 = np.empty((cap2, 6))
-                t2[:n] = ts_[:n]
-                y2[:n] = ys[:n]
-                f2[:n] = fs[:n]
-                ts_, ys, fs, cap = t2, y2, f2, cap2
             ts_[n] = t
             ys[n] = y
             fs[n] = f
@@ -540,39 +564,29 @@ def _dop853(t0, y0, t_end, h_init, rtol, atol, max_step, max_steps, A, B, C, E3,
             h = min(h * fac, max_step)
         else:
             h = h * max(0.2, 0.9 * err ** (-1.0 / 8.0))
-    return ts_[:n].copy(), ys[:n].copy(), fs[:n].copy(), n, h, status
+    return ts_[:n].copy(), ys[:n].copy(), fs[:n].copy(), Fs[:max(n - 1, 0)].copy(), n, h, status
 
 
 @njit(cache=True)
-def _hermite5(t, t0, t1, y0, f0, y1, f1, out):
-    """Quintic Hermite through (r, v, a) at both ends; position and velocity into out (6,)."""
-    h = t1 - t0
-    x = (t - t0) / h
-    x2 = x * x
-    x3 = x2 * x
-    x4 = x3 * x
-    x5 = x4 * x
-    h00 = 1 - 10 * x3 + 15 * x4 - 6 * x5
-    h10 = x - 6 * x3 + 8 * x4 - 3 * x5
-    h20 = 0.5 * x2 - 1.5 * x3 + 1.5 * x4 - 0.5 * x5
-    h01 = 10 * x3 - 15 * x4 + 6 * x5
-    h11 = -4 * x3 + 7 * x4 - 3 * x5
-    h21 = 0.5 * x3 - x4 + 0.5 * x5
-    d00 = (-30 * x2 + 60 * x3 - 30 * x4) / h
-    d10 = (1 - 18 * x2 + 32 * x3 - 15 * x4) / h
-    d20 = (x - 4.5 * x2 + 6 * x3 - 2.5 * x4) / h
-    d01 = -d00
-    d11 = (-12 * x2 + 28 * x3 - 15 * x4) / h
-    d21 = (1.5 * x2 - 4 * x3 + 2.5 * x4) / h
-    for k in range(3):
-        p0, v0, a0 = y0[k], y0[k + 3], f0[k + 3]
-        p1, v1, a1 = y1[k], y1[k + 3], f1[k + 3]
-        out[k] = h00 * p0 + h10 * h * v0 + h20 * h * h * a0 + h01 * p1 + h11 * h * v1 + h21 * h * h * a1
-        out[k + 3] = d00 * p0 + d10 * h * v0 + d20 * h * h * a0 + d01 * p1 + d11 * h * v1 + d21 * h * h * a1
+def _dense7(t, t_old, t_new, y_old, F, out):
+    """DOP853 continuous extension (order 7) on [t_old, t_new]: state (6,) at t into out."""
+    h = t_new - t_old
+    x = (t - t_old) / h
+    for k in range(6):
+        out[k] = 0.0
+    for i in range(7):
+        for k in range(6):
+            out[k] += F[6 - i, k]
+            if i % 2 == 0:
+                out[k] *= x
+            else:
+                out[k] *= 1.0 - x
+    for k in range(6):
+        out[k] += y_old[k]
 
 
 @njit(cache=True)
-def _interp_many(tq, ts_, ys, fs, out):
+def _interp_many(tq, ts_, ys, Fs, out):
     """Dense output at sorted or unsorted query times inside [ts_[0], ts_[-1]] (either direction)."""
     n = len(ts_)
     asc = ts_[-1] >= ts_[0]
@@ -591,7 +605,7 @@ def _interp_many(tq, ts_, ys, fs, out):
             for k in range(6):
                 out[q, k] = ys[0, k]
             continue
-        _hermite5(t, ts_[i], ts_[i + 1], ys[i], fs[i], ys[i + 1], fs[i + 1], tmp)
+        _dense7(t, ts_[i], ts_[i + 1], ys[i], Fs[i], tmp)
         for k in range(6):
             out[q, k] = tmp[k]
 
@@ -632,7 +646,7 @@ def _g_value(kind, t, st, arg, par, ipar, eo_q, eo_w, eo_era):
 
 
 @njit(cache=True)
-def _find_events(kind, arg, sense, ts_, ys, fs, par, ipar, eo_q, eo_w, eo_era, tol_s):
+def _find_events(kind, arg, sense, ts_, ys, Fs, par, ipar, eo_q, eo_w, eo_era, tol_s):
     """Roots of g on the dense output: sign changes between step nodes with the wanted sense
     (+1 rising, -1 falling, 0 both), refined by the Illinois method to |Δt| < tol_s."""
     n = len(ts_)
@@ -647,7 +661,7 @@ def _find_events(kind, arg, sense, ts_, ys, fs, par, ipar, eo_q, eo_w, eo_era, t
         ok = (sense >= 0 and rising) or (sense <= 0 and falling)
         if kind == _EV_ARGLAT and ok:
             # reject the sin(u-u0) sign change at u = u0 + 180°
-            _hermite5(0.5 * (ts_[i] + ts_[i + 1]), ts_[i], ts_[i + 1], ys[i], fs[i], ys[i + 1], fs[i + 1], st)
+            _dense7(0.5 * (ts_[i] + ts_[i + 1]), ts_[i], ts_[i + 1], ys[i], Fs[i], st)
             gm = _g_value(kind, 0.5 * (ts_[i] + ts_[i + 1]), st, arg + 0.5 * math.pi, par, ipar, eo_q, eo_w, eo_era)
             if gm > 0.0:  # sin(u - u0 - 90°) > 0 → u - u0 near 180°
                 ok = False
@@ -658,7 +672,7 @@ def _find_events(kind, arg, sense, ts_, ys, fs, par, ipar, eo_q, eo_w, eo_era, t
             tr = b
             for _it in range(100):
                 tr = (a * gb - b * ga) / (gb - ga)
-                _hermite5(tr, ts_[i], ts_[i + 1], ys[i], fs[i], ys[i + 1], fs[i + 1], st)
+                _dense7(tr, ts_[i], ts_[i + 1], ys[i], Fs[i], st)
                 gr = _g_value(kind, tr, st, arg, par, ipar, eo_q, eo_w, eo_era)
                 if gr * gb > 0.0:
                     b, gb = tr, gr
@@ -709,7 +723,7 @@ class _Context:
 
 
 def _build_context(force: ForceModel, sc: Spacecraft, t_lo: float, t_hi: float, space_weather=None) -> _Context:
-    par = np.zeros(14)
+    par = np.zeros(16)
     ipar = np.zeros(8, dtype=np.int64)
     if force.gravity_model == "field":
         fld = force.field(0.5 * (t_lo + t_hi))
@@ -805,10 +819,15 @@ def _msis_rho(ctx: _Context, t: float, r_gcrf: np.ndarray) -> tuple[float, float
 
 @dataclass
 class _Segment:
+    """One continuous arc: step nodes (t, y, y'), the per-step dense polynomials ``Fs`` (numba path) or
+    scipy's ``sol``; valid from ts[0] to ``t_stop`` (the last node unless cut at an event)."""
+
     ts: np.ndarray
     ys: np.ndarray
     fs: np.ndarray
-    sol: object = None   # scipy dense output (reference path)
+    Fs: np.ndarray | None = None
+    sol: object = None
+    t_stop: float | None = None
 
     @property
     def t_start(self):
@@ -816,7 +835,7 @@ class _Segment:
 
     @property
     def t_end(self):
-        return float(self.ts[-1])
+        return float(self.ts[-1]) if self.t_stop is None else float(self.t_stop)
 
     def contains(self, t):
         lo, hi = min(self.t_start, self.t_end), max(self.t_start, self.t_end)
@@ -827,7 +846,7 @@ class _Segment:
         if self.sol is not None:
             return self.sol(tq).T
         out = np.empty((len(tq), 6))
-        _interp_many(tq, self.ts, self.ys, self.fs, out)
+        _interp_many(tq, self.ts, self.ys, self.Fs, out)
         return out
 
     def state(self, t):
@@ -870,9 +889,12 @@ def _event_spec(ev):
 def _events_in(seg: _Segment, ctx: _Context, spec, tol_s=1e-7) -> np.ndarray:
     label, kind, arg, sense = spec
     if seg.sol is not None or callable(kind):
-        return _events_python(seg, ctx, spec, tol_s)
-    return _find_events(kind, arg, sense, seg.ts, seg.ys, seg.fs, ctx.par, ctx.ipar, ctx.eo_q, ctx.eo_w,
-                        ctx.eo_era, tol_s)
+        roots = _events_python(seg, ctx, spec, tol_s)
+    else:
+        roots = _find_events(kind, arg, sense, seg.ts, seg.ys, seg.Fs, ctx.par, ctx.ipar, ctx.eo_q, ctx.eo_w,
+                             ctx.eo_era, tol_s)
+    lo, hi = min(seg.t_start, seg.t_end), max(seg.t_start, seg.t_end)
+    return roots[(roots >= lo - 1e-9) & (roots <= hi + 1e-9)] if len(roots) else roots
 
 
 def _events_python(seg, ctx, spec, tol_s):
@@ -911,6 +933,22 @@ def _rtn_to_gcrf(r, v, dv_rtn):
     return dv_rtn[0] * rh + dv_rtn[1] * th + dv_rtn[2] * nh
 
 
+def _set_msis_ratio(ctx: _Context, t, y, h):
+    """ρ_MSIS/ρ_HP at the step start and at the predicted step end (Taylor to 2nd order, metres-level
+    position error, irrelevant for density), linear in time over the step: par[11] + par[14] (t - par[15])."""
+    r0 = y[:3]
+    rho0, hp0 = _msis_rho(ctx, t, r0)
+    f = np.empty(6)
+    _deriv(float(t), np.asarray(y, float), f, *ctx.args())
+    r1 = r0 + y[3:] * h + 0.5 * f[3:] * h * h
+    rho1, hp1 = _msis_rho(ctx, t + h, r1)
+    q0 = rho0 / hp0 if hp0 > 0 else 0.0
+    q1 = rho1 / hp1 if hp1 > 0 else q0
+    ctx.par[11] = q0
+    ctx.par[14] = (q1 - q0) / h if h != 0 else 0.0
+    ctx.par[15] = t
+
+
 def _integrate(ctx: _Context, t0, y0, t1, rtol, atol, max_step_s, integrator, h_init):
     """One continuous arc t0 → t1. Returns a _Segment and the next step size."""
     args = ctx.args()
@@ -924,6 +962,7 @@ def _integrate(ctx: _Context, t0, y0, t1, rtol, atol, max_step_s, integrator, h_
             if msis:
                 rho, rho_hp = _msis_rho(ctx, t, y[:3])
                 ctx.par[11] = rho / rho_hp if rho_hp > 0 else 0.0
+                ctx.par[14] = 0.0
             _deriv(t, y, f6, *args)
             return f6.copy()
 
@@ -932,44 +971,45 @@ def _integrate(ctx: _Context, t0, y0, t1, rtol, atol, max_step_s, integrator, h_
         if not sol.success:
             raise RuntimeError(f"scipy DOP853 failed: {sol.message}")
         fs = np.array([fun(t, y) for t, y in zip(sol.t, sol.y.T)])
-        return _Segment(sol.t, sol.y.T.copy(), fs, sol.sol), h_init
+        return _Segment(sol.t, sol.y.T.copy(), fs, None, sol.sol), h_init
     if ctx.ipar[2] == atm.DRAG_MSIS:
-        parts_t, parts_y, parts_f = [], [], []
-        t, y, h = t0, np.asarray(y0, float), h_init
-        while (t1 - t) * np.sign(t1 - t0) > 1e-9:
-            rho, rho_hp = _msis_rho(ctx, t, y[:3])
-            ctx.par[11] = rho / rho_hp if rho_hp > 0 else 0.0
-            tt, yy, ff, n, h, status = _dop853(t, y, t1, h, rtol, atol, max_step_s, 1, _A, _B, _C, _E3, _E5, *args)
+        parts = []
+        t, y, h = float(t0), np.asarray(y0, float), h_init
+        sgn = 1.0 if t1 >= t0 else -1.0
+        while (t1 - t) * sgn > 1e-9:
+            hh = min(h, max_step_s, abs(t1 - t)) * sgn
+            _set_msis_ratio(ctx, t, y, hh)
+            tt, yy, ff, FF, n, h, status = _dop853(t, y, float(t1), h, rtol, atol, max_step_s, 1,
+                                                   _A, _B, _C, _E3, _E5, _D, *args)
             if status == 2:
                 raise RuntimeError(f"step size underflow at t = {t} TT s")
-            start = 0 if not parts_t else 1
-            parts_t.append(tt[start:])
-            parts_y.append(yy[start:])
-            parts_f.append(ff[start:])
+            parts.append((tt, yy, ff, FF))
             t, y = float(tt[-1]), yy[-1].copy()
-        return _Segment(np.concatenate(parts_t), np.concatenate(parts_y), np.concatenate(parts_f)), h
-    tt, yy, ff, n, h, status = _dop853(float(t0), np.asarray(y0, float), float(t1), h_init, rtol, atol,
-                                       max_step_s, 50_000_000, _A, _B, _C, _E3, _E5, *args)
+        ctx.par[14] = 0.0
+        ts_ = np.concatenate([parts[0][0]] + [p[0][1:] for p in parts[1:]])
+        ys = np.concatenate([parts[0][1]] + [p[1][1:] for p in parts[1:]])
+        fs = np.concatenate([parts[0][2]] + [p[2][1:] for p in parts[1:]])
+        Fs = np.concatenate([p[3] for p in parts])
+        return _Segment(ts_, ys, fs, Fs), h
+    tt, yy, ff, FF, n, h, status = _dop853(float(t0), np.asarray(y0, float), float(t1), h_init, rtol, atol,
+                                           max_step_s, 50_000_000, _A, _B, _C, _E3, _E5, _D, *args)
     if status != 0:
         raise RuntimeError(f"DOP853 stopped (status {status}) at t = {tt[-1]} TT s")
-    return _Segment(tt, yy, ff), h
+    return _Segment(tt, yy, ff, FF), h
 
 
-def _truncate(seg: _Segment, t_cut: float, ctx: _Context) -> _Segment:
-    """Cut a numba segment at t_cut (inside it), ending with the interpolated state there."""
-    y = seg.states([t_cut])[0]
-    f = np.empty(6)
-    _deriv(t_cut, y, f, *ctx.args())
-    if seg.ts[-1] >= seg.ts[0]:
-        k = int(np.searchsorted(seg.ts, t_cut, side="left"))
-    else:
-        k = int(len(seg.ts) - np.searchsorted(seg.ts[::-1], t_cut, side="right"))
-    ts_ = np.concatenate([seg.ts[:k], [t_cut]])
-    ys = np.concatenate([seg.ys[:k], y[None]])
-    fs = np.concatenate([seg.fs[:k], f[None]])
-    if len(ts_) >= 2 and abs(ts_[-1] - ts_[-2]) < 1e-9:
-        ts_, ys, fs = np.delete(ts_, -2), np.delete(ys, -2, axis=0), np.delete(fs, -2, axis=0)
-    return _Segment(ts_, ys, fs)
+def _truncate(seg: _Segment, t_cut: float) -> _Segment:
+    """End a segment at t_cut (inside it): keep the steps up to the one containing t_cut, whose
+    polynomial stays valid on its sub-interval."""
+    if seg.sol is not None:
+        keep = (seg.ts - t_cut) * np.sign(seg.ts[-1] - seg.ts[0]) < 0
+        k = int(keep.sum())
+        return _Segment(seg.ts[: k + 1], seg.ys[: k + 1], seg.fs[: k + 1], None, seg.sol, t_cut)
+    asc = seg.ts[-1] >= seg.ts[0]
+    k = int(np.searchsorted(seg.ts, t_cut, side="left")) if asc else \
+        int(len(seg.ts) - np.searchsorted(seg.ts[::-1], t_cut, side="right"))
+    k = max(1, min(k, len(seg.ts) - 1))
+    return _Segment(seg.ts[: k + 1], seg.ys[: k + 1], seg.fs[: k + 1], seg.Fs[:k], None, t_cut)
 
 
 def propagate(t0_tt_s: float, r0_gcrf_m, v0_gcrf_mps, t_out_tt_s, force: ForceModel | None = None,
@@ -1042,17 +1082,13 @@ def propagate(t0_tt_s: float, r0_gcrf_m, v0_gcrf_mps, t_out_tt_s, force: ForceMo
             if best is not None:
                 tb, burn_now = best
                 t_lim = tb
-                if integrator == "scipy":
-                    keep = seg.ts < tb
-                    seg = _Segment(np.append(seg.ts[keep], tb), seg.ys[keep], seg.fs[keep], seg.sol)
-                else:
-                    seg = _truncate(seg, tb, ctx)
+                seg = _truncate(seg, tb)
                 pending_event.remove(burn_now)
             for key, roots in roots_by_key.items():
                 event_counts[key] = event_counts.get(key, 0) + int(np.sum(roots <= t_lim + 1e-9))
         if seg is not None:
             segments.append(seg)
-            t_seg_end = seg.t_end if seg.sol is None else float(seg.ts[-1])
+            t_seg_end = seg.t_end
             r1, v1 = seg.state(t_seg_end)
             t, y = t_seg_end, np.concatenate([r1, v1])
         if burn_now is None and pending_epoch and abs(pending_epoch[0].t_tt_s - t) < 1e-9:
@@ -1077,8 +1113,6 @@ def propagate(t0_tt_s: float, r0_gcrf_m, v0_gcrf_mps, t_out_tt_s, force: ForceMo
     if segments:
         for seg in segments:
             lo, hi = min(seg.t_start, seg.t_end), max(seg.t_start, seg.t_end)
-            if seg.sol is not None:
-                lo, hi = min(seg.ts[0], seg.ts[-1]), max(seg.ts[0], seg.ts[-1])
             sel = order[(t_out[order] >= lo - 1e-9) & (t_out[order] <= hi + 1e-9)]
             if len(sel):
                 st = seg.states(t_out[sel])

@@ -1,0 +1,224 @@
+"""The propagator against Orekit's NumericalPropagator (issue 3 done-when), the numba integrator against
+scipy's DOP853, burns against the vis-viva / plane-change relations, and event kinds against their
+defining geometry. Orbit: ~590 km, 94°, frozen (e = 0.0012, ω = 90°), epoch 2025-10-01 (observed EOP)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ops import frames, thirdbody
+from ops import propagator as P
+from ops import timescales as ts
+
+T0 = float(ts.utc_to_tt_s(np.datetime64("2025-10-01T00:00:00"))[0])
+DAY = 86400.0
+SC = P.Spacecraft(970.0, 4.0, 2.2)
+FULL = P.ForceModel(gravity_model="field", degree=20, order=20, drag_model="harris_priester", hp_n=6,
+                    third_body=("sun", "moon"))
+
+
+def _state():
+    from orekit_prop import frozen_state
+
+    return frozen_state(T0)
+
+
+def _lon_deg(t, r_gcrf):
+    r = frames.transform_position(np.atleast_1d(t), np.atleast_2d(r_gcrf), "GCRF", "ITRF")
+    return np.degrees(np.arctan2(r[:, 1], r[:, 0]))
+
+
+@pytest.mark.oracle
+@pytest.mark.xdist_group("orekit")
+def test_one_day_j2_vs_orekit():
+    from oracle import orekit
+    from orekit_prop import orekit_propagator, run
+
+    ok = orekit()
+    r0, v0 = _state()
+    tq = T0 + np.arange(0.0, DAY + 1, 1800.0)
+    prop, _mu = orekit_propagator(ok, T0, r0, v0, degree=2, order=0)
+    ro, vo = run(ok, prop, tq)
+    tr = P.propagate(T0, r0, v0, tq, P.ForceModel(gravity_model="j2"), SC)
+    d = np.linalg.norm(tr.r_m - ro, axis=1)
+    dv = np.linalg.norm(tr.v_mps - vo, axis=1)
+    print(f"1 day, J2 only (EGM2008 C̄20, same μ, Re): max |Δr| = {d.max():.2e} m, max |Δv| = {dv.max():.2e} m/s")
+    # issue: < 1 m. Measured ~5e-5 m; the limit leaves room for integrator-tolerance choices only
+    assert d.max() < 0.01
+
+
+@pytest.mark.oracle
+@pytest.mark.xdist_group("orekit")
+def test_one_day_full_model_and_nodes_vs_orekit():
+    from oracle import orekit
+    from orekit_prop import orekit_propagator, run
+
+    ok = orekit()
+    from org.orekit.propagation.events import EventsLogger, NodeDetector
+    from org.orekit.propagation.events.handlers import ContinueOnEvent
+    r0, v0 = _state()
+    tq = T0 + np.arange(0.0, DAY + 1, 1800.0)
+    prop, _mu = orekit_propagator(ok, T0, r0, v0, degree=20, order=20, drag_hp_n=6, third_body=("sun", "moon"))
+    logger = EventsLogger()
+    from org.orekit.orbits import CartesianOrbit
+    from org.orekit.utils import PVCoordinates
+
+    orb = CartesianOrbit(PVCoordinates(ok.Vector3D(*map(float, r0)), ok.Vector3D(*map(float, v0))), ok.gcrf,
+                         ok.date(T0), _mu)
+    prop.addEventDetector(logger.monitorDetector(NodeDetector(orb, ok.itrf_simple).withThreshold(1e-7).withHandler(ContinueOnEvent())))
+    ro, vo = run(ok, prop, tq)
+    tr = P.propagate(T0, r0, v0, tq, FULL, SC, events=["ascending_node", "descending_node"])
+    d = np.linalg.norm(tr.r_m - ro, axis=1)
+    print(f"1 day, EGM2008 20x20 + Harris-Priester n=6 + Sun/Moon: max |Δr| = {d.max():.3f} m "
+          f"(at 24 h {d[-1]:.3f} m)")
+    # Sun/Moon: ERFA epv00/moon98 (ours) vs DE440 (Orekit) at the epochs of the run
+    worst_moon = worst_sun = 0.0
+    for t in tq[::12]:
+        date = ok.date(t)
+        from org.orekit.bodies import CelestialBodyFactory
+        ms = ok.vec(CelestialBodyFactory.getMoon().getPosition(date, ok.gcrf))
+        ss = ok.vec(CelestialBodyFactory.getSun().getPosition(date, ok.gcrf))
+        worst_moon = max(worst_moon, np.linalg.norm(thirdbody.moon_position_gcrf_m(t)[0] - ms))
+        worst_sun = max(worst_sun, np.linalg.norm(thirdbody.sun_position_gcrf_m(t)[0] - ss))
+    print(f"  ERFA vs DE440: Moon {worst_moon/1e3:.1f} km, Sun {worst_sun/1e3:.1f} km")
+    # issue: < 5 m. Measured ~1 cm; the H-P height definition (test_atmosphere) and ERFA Sun/Moon
+    # (~1 mm here) are the known model differences
+    assert d.max() < 0.5
+    # nodes: Orekit NodeDetector on the ITRF equator
+    ok_ev = [(e.getState().getDate().durationFrom(ok.date(0.0)), bool(e.isIncreasing()),
+              ok.vec(e.getState().getPVCoordinates(ok.itrf_simple).getPosition()))
+             for e in logger.getLoggedEvents()]
+    ours = [e for e in tr.events]
+    assert len(ours) == len(ok_ev) >= 28
+    dt_max = dlon_max = 0.0
+    for e, (t_ok, inc, p_ok) in zip(ours, ok_ev):
+        assert (e.kind == "ascending_node") == inc
+        dt_max = max(dt_max, abs(e.t_tt_s - t_ok))
+        lon_ok = math.degrees(math.atan2(p_ok[1], p_ok[0]))
+        dlon_max = max(dlon_max, abs(((_lon_deg(e.t_tt_s, e.r_m)[0] - lon_ok) + 180) % 360 - 180))
+    print(f"  {len(ours)} nodes: max |Δt| = {dt_max*1e6:.2f} µs, max |Δlon| = {dlon_max:.2e} deg")
+    assert dt_max < 1e-3        # issue: < 1 ms
+    assert dlon_max < 1e-6      # issue: < 1e-6 deg (0.11 m at the equator)
+
+
+def test_numba_integrator_matches_scipy_dop853():
+    r0, v0 = _state()
+    tq = T0 + np.arange(0.0, DAY / 4 + 1, 600.0)
+    a = P.propagate(T0, r0, v0, tq, FULL, SC)
+    b = P.propagate(T0, r0, v0, tq, FULL, SC, integrator="scipy")
+    d = np.linalg.norm(a.r_m - b.r_m, axis=1)
+    print(f"6 h full model, numba DOP853 vs scipy DOP853 (both with the 7th-order dense output): {d.max()*1e3:.3f} mm")
+    assert d.max() < 1e-3    # same method, tolerances and max step; different step-size sequences (error norms)
+
+
+def test_backward_propagation_returns_to_start():
+    r0, v0 = _state()
+    fwd = P.propagate(T0, r0, v0, [T0 + 7200.0], FULL, SC)
+    back = P.propagate(T0 + 7200.0, fwd.r_m[0], fwd.v_mps[0], [T0], FULL, SC)
+    err = np.linalg.norm(back.r_m[0] - r0)
+    print(f"2 h forward then back: {err*1e3:.3f} mm")
+    assert err < 1e-3   # two integrations at rtol 1e-11: ~1e-4 m each
+
+
+def test_tangential_burn_matches_vis_viva():
+    mu = 3.986004415e14
+    a0 = 6968137.0
+    r0 = np.array([a0, 0.0, 0.0])
+    v0 = np.array([0.0, math.sqrt(mu / a0), 0.0])
+    dv = 1.5
+    tb = T0 + 1000.0
+    tr = P.propagate(T0, r0, v0, [T0 + 5000.0], P.ForceModel(gravity_model="two_body"),
+                     P.Spacecraft(970.0, 4.0, 2.2, isp_s=220.0), burns=[P.ImpulsiveBurn(tb, (0.0, dv, 0.0))])
+    r, v = tr.r_m[0], tr.v_mps[0]
+    a1 = 1.0 / (2.0 / np.linalg.norm(r) - v @ v / mu)
+    vc = math.sqrt(mu / a0)
+    a_expected = 1.0 / (2.0 / a0 - (vc + dv) ** 2 / mu)       # vis-viva after a tangential Δv
+    print(f"tangential burn {dv} m/s: Δa = {a1 - a0:.4f} m (vis-viva {a_expected - a0:.4f} m)")
+    assert abs(a1 - a_expected) < 1e-3     # the integrator conserves energy to ~1e-4 m in a
+    m_expected = 970.0 * math.exp(-dv / (220.0 * P.G0_MPS2))
+    assert tr.mass_kg == pytest.approx(m_expected, rel=1e-14)
+
+
+def test_normal_burn_at_ascending_node_changes_inclination():
+    mu = 3.986004415e14
+    a0 = 6968137.0
+    vc = math.sqrt(mu / a0)
+    i0 = math.radians(94.0)
+    # start a quarter orbit before the GCRF ascending node: build at the node and step back
+    rn, vn = np.array([a0, 0.0, 0.0]), vc * np.array([0.0, math.cos(i0), math.sin(i0)])
+    f2 = P.ForceModel(gravity_model="two_body")
+    start = P.propagate(T0, rn, vn, [T0 - 1500.0], f2)
+    r0, v0 = start.r_m[0], start.v_mps[0]
+    dvn = 10.0
+    tr = P.propagate(T0 - 1500.0, r0, v0, [T0 + 3000.0], f2,
+                     burns=[P.ImpulsiveBurn.at_event(("ascending_node", "GCRF"), 1, (0.0, 0.0, dvn))],
+                     events=[("ascending_node", "GCRF")])
+    assert abs(tr.burns[0].t_tt_s - T0) < 1e-6        # the node of the reference orbit
+    h = np.cross(tr.r_m[0], tr.v_mps[0])
+    inc = math.acos(h[2] / np.linalg.norm(h))
+    # at the node of a circular orbit v ⟂ r: h' = h + Δv r × N̂ with N̂ = ĥ, so
+    # cos i' = (cos i - ε sin i)/sqrt(1 + ε²), ε = Δv/v, i.e. i' = i + atan(ε)
+    expected = i0 + math.atan(dvn / vc)
+    print(f"normal burn {dvn} m/s at the ascending node: Δi = {math.degrees(inc - i0):.6f}° "
+          f"(expected {math.degrees(expected - i0):.6f}°)")
+    assert abs(inc - expected) < 1e-9
+
+
+def test_event_kinds_geometry():
+    mu = 3.986004415e14
+    f2 = P.ForceModel(gravity_model="two_body")
+    a0, e0 = 6968137.0, 0.01
+    rp = a0 * (1 - e0)
+    vp = math.sqrt(mu * (1 + e0) / rp)
+    i0 = math.radians(60.0)
+    r0 = np.array([rp, 0.0, 0.0])                      # periapsis on the node line, ω = 0
+    v0 = vp * np.array([0.0, math.cos(i0), math.sin(i0)])
+    period = 2 * math.pi * math.sqrt(a0 ** 3 / mu)
+    t_end = T0 + 2.5 * period
+
+    def z_at_1000km(t, r, v):
+        return r[2] - 1.0e6
+
+    t_end = T0 + 2.6 * period
+    first = P.propagate(T0, r0, v0, [T0 + 10.0], f2)
+    evs = ["periapsis", "apoapsis", ("argument_of_latitude", 90.0), ("ascending_node", "GCRF"), z_at_1000km]
+    tr = P.propagate(T0 + 10.0, first.r_m[0], first.v_mps[0], [t_end], f2, events=evs)
+    grid = np.arange(T0 + 10.0, t_end, 1.0)
+    zg = tr.interpolate(grid)[0][:, 2] - 1.0e6
+    n_cross = int(np.sum(np.sign(zg[1:]) != np.sign(zg[:-1])))
+    kinds = {}
+    for e in tr.events:
+        kinds.setdefault(e.kind, []).append(e)
+    assert len(kinds["periapsis"]) == 2 and len(kinds["apoapsis"]) == 3   # 2.6 revolutions from periapsis
+    for e in kinds["periapsis"]:
+        assert abs(np.linalg.norm(e.r_m) - rp) < 1e-3          # r = a(1-e); integration error ~0.4 mm
+        assert abs((e.t_tt_s - T0) / period - round((e.t_tt_s - T0) / period)) * period < 1e-4
+    for e in kinds["apoapsis"]:
+        assert abs(np.linalg.norm(e.r_m) - a0 * (1 + e0)) < 1e-3
+    for e in kinds["argument_of_latitude_90"]:
+        # u = 90°: the point of the orbit farthest from the equator (z maximal, r̂·ẑ = sin i)
+        assert abs(e.r_m[2] / np.linalg.norm(e.r_m) - math.sin(i0)) < 1e-12
+    assert len(kinds["ascending_node"]) == 2
+    # root tolerance 1e-7 s (the float64 resolution of t_tt_s in 2025) × |v_z| ≤ 7 km/s → < 1 mm
+    for e in kinds["ascending_node"]:
+        assert abs(e.r_m[2]) < 1e-3
+    for e in kinds["z_at_1000km"]:
+        assert abs(e.r_m[2] - 1.0e6) < 1e-3
+    assert len(kinds["z_at_1000km"]) == n_cross == 6
+    print("event kinds: periapsis/apoapsis radii, u = 90°, nodes and a custom g checked to < 1 mm")
+
+
+def test_msis_per_step_approximation():
+    """NRLMSISE-00 once per step (with the H-P in-step shape) vs MSIS at every stage (scipy path)."""
+    r0, v0 = _state()
+    fm = P.ForceModel(drag_model="nrlmsise00", space_weather={"f107_sfu": 150.0, "f107a_sfu": 150.0, "ap": 15.0})
+    tq = T0 + np.array([0.0, 3 * 3600.0])
+    a = P.propagate(T0, r0, v0, tq, fm, SC)
+    b = P.propagate(T0, r0, v0, tq, fm, SC, integrator="scipy")
+    nodrag = P.propagate(T0, r0, v0, tq, P.ForceModel(), SC)
+    d = np.linalg.norm(a.r_m[-1] - b.r_m[-1])
+    eff = np.linalg.norm(b.r_m[-1] - nodrag.r_m[-1])
+    print(f"3 h NRLMSISE-00: per-step vs per-stage density {d*1e3:.2f} mm (drag effect itself {eff:.2f} m)")
+    assert d < 0.01 * eff + 1e-3     # the approximation error is < 1 % of the drag displacement
