@@ -245,11 +245,50 @@ class SpaceWeatherSeries:
         return out
 
     def at_mjd_utc_array(self, mjd_utc, allow_extrapolation: bool = False):
-        """Vectorised :meth:`at_mjd_utc`: returns (f107_prev_day_sfu[N], f107a_sfu[N], ap[N,7],
-        status list)."""
-        vals = [self.at_mjd_utc(m, allow_extrapolation) for m in np.atleast_1d(np.asarray(mjd_utc, float))]
-        return (np.array([v.f107_prev_day_sfu for v in vals]), np.array([v.f107a_sfu for v in vals]),
-                np.array([v.ap_3h for v in vals]).reshape(-1, 7), [v.status for v in vals])
+        """Vectorised :meth:`at_mjd_utc` (same values, rules and errors) for an array of UTC MJDs:
+        returns ``(f107_prev_day_sfu[N], f107a_sfu[N], ap[N, 7], status list[N])``."""
+        m = np.atleast_1d(np.asarray(mjd_utc, dtype=float))
+        n = len(m)
+        if self.is_constant:
+            self.used_status[CONSTANT] += n
+            a = float(self.ap_daily[0])
+            return (np.full(n, float(self.f107_sfu[0])), np.full(n, float(self.f107a_sfu[0])),
+                    np.full((n, 7), a), [CONSTANT] * n)
+        if n == 0:
+            return np.empty(0), np.empty(0), np.empty((0, 7)), []
+        if not np.isfinite(m).all():
+            raise SpaceWeatherError(f"epoch MJD {m[~np.isfinite(m)][0]!r} is not finite")
+        nd = len(self.f107_sfu)
+        dayf = np.floor(m)
+        i = dayf.astype(np.int64) - self.mjd0
+        k = i * 8 + np.minimum(((m - dayf) * 8.0).astype(np.int64), 7)
+        early = (k - 19 < 0) | (i - 1 < 0)
+        if early.any():
+            self.at_mjd_utc(float(m[early][0]))           # raises the scalar message
+        extrap = i >= nd
+        if extrap.any() and not allow_extrapolation:
+            self.at_mjd_utc(float(m[extrap][0]))           # raises the scalar message
+        ip, ii = np.minimum(i - 1, nd - 1), np.minimum(i, nd - 1)
+        f107p, f107a, apd = self.f107_sfu[ip], self.f107a_sfu[ii], self.ap_daily[ii]
+        hist = self.ap_3h[np.minimum(k[:, None] + np.arange(-19, 1)[None, :], nd * 8 - 1)]
+        ap = np.column_stack([apd, hist[:, -1], hist[:, -2], hist[:, -3], hist[:, -4],
+                              hist[:, -12:-4].sum(axis=1) / 8.0, hist[:, -20:-12].sum(axis=1) / 8.0])
+        d0 = (k - 19) // 8
+        dd = d0[:, None] + np.arange(4)[None, :]                # d0 >= i - 3 always
+        use = dd <= i[:, None]
+        codes = np.where(use, self.status_code[np.minimum(dd, nd - 1)], -9)
+        cmax = codes.max(axis=1)
+        cmin = np.where(use, codes, 99).min(axis=1)
+        cmax = np.where(extrap, self.status_code[nd - 1], cmax)
+        cmin = np.where(extrap, self.status_code[nd - 1], cmin)
+        bad = (cmin < 0) | ~np.isfinite(f107p) | ~np.isfinite(f107a) | ~np.isfinite(hist.sum(axis=1) + apd)
+        if bad.any():
+            self._last = None
+            self.at_mjd_utc(float(m[bad][0]), allow_extrapolation)  # raises the scalar message
+            raise SpaceWeatherGapError(f"no space-weather value for MJD {float(m[bad][0]):.5f} UTC")
+        status = [EXTRAPOLATED if e else STATUS_ORDER[c] for e, c in zip(extrap.tolist(), cmax.tolist())]
+        self.used_status.update(status)
+        return f107p.astype(float), f107a.astype(float), ap, status
 
     def status_note(self) -> str:
         """One line for a run's message: how many queries used which status."""

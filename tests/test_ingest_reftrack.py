@@ -178,7 +178,8 @@ def test_reftrack_csv_round_trip_from_a_kml(data_dir):
     blob = reftrack_csv.write_csv(t.column("track_id").to_numpy(), t.column("lat_deg").to_numpy(),
                                   t.column("lon_deg").to_numpy(), t.column("h_m").to_numpy(), ep,
                                   comments=["from IS2_RGT_0005"])
-    assert blob.startswith(b"# rgtops reference track v1\n# from IS2_RGT_0005\ntrack_id,epoch_utc,lat_deg,lon_deg,h_m\n")
+    assert blob.startswith(b"# rgtops reference track v1\n# from IS2_RGT_0005\n"
+                           b"track_id,epoch_utc,lat_deg,lon_deg,h_m\n")
     assert registry.detect_format(blob[:registry.HEAD_BYTES], "x").FORMAT == "rgtops_reftrack_csv"
     u = reftrack_csv.parse(blob, _src("rt.csv", blob)).tables["reference_track"]
     for c in ("track_id", "point_index", "lat_deg", "lon_deg", "h_m", "x_itrf_m", "y_itrf_m", "z_itrf_m",

@@ -195,7 +195,8 @@ def _fluxtable(rows) -> bytes:
     for day, hhmmss, obs in rows:
         d = dt.datetime.strptime(day + hhmmss, "%Y%m%d%H%M%S")
         jd = 2440587.5 + (d - dt.datetime(1970, 1, 1)).total_seconds() / 86400
-        out.append(f"{day}    {hhmmss}      {jd:<12.3f}  {2300.0:<14.3f}  {obs:<11.1f}  {obs:<11.1f}  {obs * 0.9:<10.1f}")
+        out.append(f"{day}    {hhmmss}      {jd:<12.3f}  {2300.0:<14.3f}  {obs:<11.1f}  {obs:<11.1f}  "
+                   f"{obs * 0.9:<10.1f}")
     return ("\n".join(out) + "\n").encode()
 
 

@@ -191,3 +191,21 @@ def test_load_series_picks_one_source_from_the_warehouse(data_dir, warehouse):
         load_series(warehouse, source="gfz")
     c = series_from_config({"space_weather": "constants", "f107_sfu": 100.0, "f107a_sfu": 90.0, "ap": 7.0})
     assert c.at_mjd_utc(0.0).ap_daily == 7.0
+
+
+def test_array_queries_equal_scalar_queries(sw_all):
+    """at_mjd_utc_array is the vectorised form of at_mjd_utc: same values and statuses at 600 epochs
+    over observed, daily- and monthly-predicted and extrapolated days."""
+    s1 = SpaceWeatherSeries.from_table(sw_all, ap_fallback=12.0)
+    s2 = SpaceWeatherSeries.from_table(sw_all, ap_fallback=12.0)
+    rng = np.random.default_rng(3)
+    m = np.concatenate([rng.uniform(mjd("1958-01-01"), mjd("2025-03-20"), 300),
+                        rng.uniform(mjd("2025-03-20"), mjd("2042-06-01"), 300)])
+    f, fa, ap, st = s2.at_mjd_utc_array(m, allow_extrapolation=True)
+    for j, x in enumerate(m):
+        v = s1.at_mjd_utc(float(x), allow_extrapolation=True)
+        assert (v.f107_prev_day_sfu, v.f107a_sfu, v.status) == (f[j], fa[j], st[j])
+        assert np.array_equal(v.ap_3h, ap[j])
+    assert s1.used_status == s2.used_status and {"observed", "predicted_monthly", "extrapolated"} <= set(st)
+    with pytest.raises(SpaceWeatherError, match="past the last"):
+        s2.at_mjd_utc_array(m)

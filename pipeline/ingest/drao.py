@@ -22,8 +22,6 @@ field or a reading earlier than the previous one refuses the file with its line 
 """
 from __future__ import annotations
 
-import datetime as _dt
-
 import numpy as np
 
 from pipeline.ingest.base import IngestError, IngestOptions, ParseResult, SourceFile
