@@ -194,6 +194,34 @@ class DecayFit:
         return self.decay_mps * 86400.0
 
 
+def orbit_mean_density_kgpm3(t0_tt_s: float, sma_m: float, inc_rad: float, raan_rad: float, model: str,
+                             f107_sfu: float = 150.0, f107a_sfu: float = 150.0, ap: float = 15.0,
+                             hp_n: float = 6.0, n_points: int = 72) -> float:
+    """Mean density (kg/m³) over one circular revolution (GCRF, node ``raan_rad`` at ``t0_tt_s``) for the
+    ρ of eq. 14: ``harris_priester`` (``hp_n``) or ``nrlmsise00`` (F10.7 of the previous day, its 81-day
+    mean, daily Ap) from ``ops.atmosphere``; positions to ITRF with ``ops.frames``."""
+    from ops import atmosphere, frames, sun
+
+    per = float(nodal_period_s(sma_m, inc_rad))
+    t = t0_tt_s + np.arange(n_points) * per / n_points
+    u = 2 * np.pi * np.arange(n_points) / n_points
+    om, ci, si = raan_rad, math.cos(inc_rad), math.sin(inc_rad)
+    r = sma_m * np.stack([math.cos(om) * np.cos(u) - math.sin(om) * np.sin(u) * ci,
+                          math.sin(om) * np.cos(u) + math.cos(om) * np.sin(u) * ci, np.sin(u) * si], axis=1)
+    vd = np.stack([-math.cos(om) * np.sin(u) - math.sin(om) * np.cos(u) * ci,
+                   -math.sin(om) * np.sin(u) + math.cos(om) * np.cos(u) * ci, np.cos(u) * si], axis=1)
+    ri, _ = frames.transform_state(t, r, vd * math.sqrt(MU_M3PS2 / sma_m), "GCRF", "ITRF")
+    if model == "harris_priester":
+        s_g = sun.sun_position_gcrf(t)
+        s_i, _ = frames.transform_state(t, s_g, np.zeros_like(s_g), "GCRF", "ITRF")
+        rho = atmosphere.harris_priester_density(ri, s_i, hp_n)
+    elif model == "nrlmsise00":
+        rho = atmosphere.nrlmsise00_density(t, ri, f107_sfu, f107a_sfu, ap)
+    else:
+        raise ValueError(f"orbit_mean_density_kgpm3: model {model!r} (harris_priester | nrlmsise00)")
+    return float(np.mean(rho))
+
+
 def decay_rate_from_ephemeris(t_tt_s, r_m, v_mps, mu_m3ps2: float = MU_M3PS2, harmonics: int = 4) -> DecayFit:
     """Mean SMA and its rate from an inertial (GCRF) ephemeris (arrays (N,), (N,3), (N,3), SI).
 

@@ -123,11 +123,16 @@ def nodes_from_events(events):
 def plan_from_prediction(t_tt_s, r_m, v_mps, nodes, lon_ref_deg: float, dlong_deg: float, rev0: int,
                          band_m: float, restart_m: float, west_turn_m: float | None, horizon_s: float,
                          mass_kg: float, thrust_n: float, isp_s: float, mode: str = "hohmann_pair",
-                         ecc: float | None = None, argp_rad: float | None = None) -> PredictionPlan:
+                         ecc: float | None = None, argp_rad: float | None = None,
+                         decay_scale=None) -> PredictionPlan:
     """Next maintenance maneuver from a predicted ephemeris (GCRF samples) and its nodes
     ``(asc_t_tt_s, asc_lon_deg, descending_first)`` (:func:`nodes_from_events`, or ``ops.nodes``):
     see the module docstring. ``rev0``: revolution number of the first ascending node on the grid.
-    ``ecc``/``argp_rad``: the frozen values (default: the prediction's orbit-averaged ones)."""
+    ``ecc``/``argp_rad``: the frozen values (default: the prediction's orbit-averaged ones).
+    ``decay_scale``: optional vectorized callable of TT epochs giving the decay relative to the
+    prediction span (e.g. the ratio of orbit-mean densities under the space-weather forecast); the
+    offset beyond the prediction is then integrated with κ·scale(t) instead of the constant-κ parabola,
+    and the cycle after the burn uses κ·scale at the burn epoch."""
     t = np.asarray(t_tt_s, float)
     dec = mv.decay_rate_from_ephemeris(t, r_m, v_mps)
     if dec.decay_mps >= 0:
@@ -160,7 +165,15 @@ def plan_from_prediction(t_tt_s, r_m, v_mps, nodes, lon_ref_deg: float, dlong_de
     # first k > 0 with d(k) = restart (parabola), or a west excursion past the band
     kmax = horizon_s / P
     ks = np.linspace(0.0, kmax, int(kmax * 20) + 2)
-    dk = d0 + v * ks + 0.5 * kappa * ks ** 2
+    if decay_scale is None:
+        scale = np.ones_like(ks)
+        dk = d0 + v * ks + 0.5 * kappa * ks ** 2
+    else:
+        scale = np.asarray(decay_scale(tn[0] + ks * P), float)
+        acc = kappa * scale
+        dks = np.diff(ks)
+        rate = v + np.concatenate([[0.0], np.cumsum(0.5 * (acc[1:] + acc[:-1]) * dks)])
+        dk = d0 + np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * dks)])
     rev_edge, edge = None, "none"
     if dk[0] >= restart_m:
         rev_edge, edge = 0.0, "east"
@@ -185,7 +198,16 @@ def plan_from_prediction(t_tt_s, r_m, v_mps, nodes, lon_ref_deg: float, dlong_de
                        "no raising maneuver (a lowering or a new bias is needed)")
         return out
     n_node = int(math.ceil(rev_edge - 1e-9))          # ascending node index (0 = first of the prediction)
-    v_edge = v + kappa * n_node
+    if decay_scale is not None:
+        s_edge = float(np.interp(n_node, ks, scale))
+        v_edge = float(np.interp(n_node, ks, rate))
+        kappa = kappa * s_edge
+        v_req = -math.sqrt(2 * kappa * width)
+        cycle_revs = 2 * -v_req / kappa
+        out.kappa_m_per_rev2, out.required_drift_m_per_rev = kappa, v_req
+        out.cycle_revs, out.cycle_s = cycle_revs, cycle_revs * P
+    else:
+        v_edge = v + kappa * n_node
     a_edge = dec.sma_mean_m + dec.decay_mps * (tn[0] + n_node * P - dec.t_ref_tt_s)
     lin_e = mv.linearize_drift(a_edge, ecc, inc)
     da = float(lin_e.delta_sma_m(-(v_req - v_edge) / mv.RE_M))
@@ -208,7 +230,7 @@ def plan_from_prediction(t_tt_s, r_m, v_mps, nodes, lon_ref_deg: float, dlong_de
     # predicted extremes: before the edge, the parabola; after, the cycle between restart and west turn
     pre = dk[ks <= rev_edge]
     out.pred_offset_min_m = float(min(pre.min(), west))
-    out.pred_offset_max_m = float(max(pre.max(), restart_m, d0 + v * n_node + 0.5 * kappa * n_node ** 2))
+    out.pred_offset_max_m = float(max(pre.max(), restart_m, np.interp(n_node, ks, dk)))
     out.message = (f"maintenance at rev {n_node} of the prediction (offset {restart_m:.0f} m reached): "
                    f"Δa {da:.1f} m, ΔV {out.dv_mps:.4f} m/s, cycle {out.cycle_s / 86400:.2f} days")
     return out

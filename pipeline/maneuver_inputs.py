@@ -59,26 +59,13 @@ class PlanInputs:
             raise PlanInputError(f"atmosphere.model = {self.atmosphere_model!r}: the analytic planner needs "
                                  "constant, harris_priester or nrlmsise00; or give the decay explicitly, or run "
                                  "the maneuver_plan stage (decay fitted to the predicted ephemeris)")
-        from ops import atmosphere, frames, sun, timescales as ts
+        from ops import timescales as ts
 
         orb, atm = self.cfg["orbit"], self.cfg["atmosphere"]
         t0 = float(np.atleast_1d(ts.utc_to_tt_s(ts.parse_iso(orb["reference_epoch_utc"])))[0])
-        per = float(mv.nodal_period_s(sma_m, self.inc_rad))
-        t = t0 + np.arange(72) * per / 72.0
-        u = 2 * np.pi * np.arange(72) / 72.0
-        om, ci, si = math.radians(orb["raan_deg"]), math.cos(self.inc_rad), math.sin(self.inc_rad)
-        r = sma_m * np.stack([math.cos(om) * np.cos(u) - math.sin(om) * np.sin(u) * ci,
-                              math.sin(om) * np.cos(u) + math.cos(om) * np.sin(u) * ci, np.sin(u) * si], axis=1)
-        vdir = np.stack([-math.cos(om) * np.sin(u) - math.sin(om) * np.cos(u) * ci,
-                         -math.sin(om) * np.sin(u) + math.cos(om) * np.cos(u) * ci, np.cos(u) * si], axis=1)
-        ri, _ = frames.transform_state(t, r, vdir * math.sqrt(mv.MU_M3PS2 / sma_m), "GCRF", "ITRF")
-        if self.atmosphere_model == "harris_priester":
-            s_g = sun.sun_position_gcrf(t)
-            s_i, _ = frames.transform_state(t, s_g, np.zeros_like(s_g), "GCRF", "ITRF")
-            rho = atmosphere.harris_priester_density(ri, s_i, float(atm["hp_n"]))
-        else:
-            rho = atmosphere.nrlmsise00_density(t, ri, float(atm["f107_sfu"]), float(atm["f107a_sfu"]), float(atm["ap"]))
-        return float(np.mean(rho))
+        return mv.orbit_mean_density_kgpm3(t0, sma_m, self.inc_rad, math.radians(orb["raan_deg"]),
+                                           self.atmosphere_model, float(atm["f107_sfu"]), float(atm["f107a_sfu"]),
+                                           float(atm["ap"]), float(atm["hp_n"]))
 
     def decay_mps(self, sma_m: float | None = None) -> float:
         """Eq. 14 decay at ``sma_m`` (default: ideal) with :meth:`density_kgpm3_at`."""

@@ -99,3 +99,70 @@ def test_stage_build_plan_products(scenario, tmp_path):
     assert opm.maneuvers[0].delta_mass_kg == pytest.approx(-rows[0]["fuel_kg"], rel=1e-15)
     # the recorded impulse epochs are the propagator's node events: 1 µs after ignition + burn/2
     assert abs(rows[0]["impulse_tt_s"] - rows[0]["ignition_tt_s"] - 0.5 * rows[0]["burn_s"]) < 1e-6
+
+
+def test_stage_run_end_to_end(scenario, tmp_path):
+    """maneuver_plan.run on a warehouse holding the prediction: ok, two rows, the load and OPM written to
+    products/<date>/ and accepted by the products stage's verifiers (products.verify)."""
+    import pyarrow as pa
+
+    from ops import timescales as ts
+    from pipeline.config import load_mission
+    from pipeline.stages import maneuver_plan
+    from pipeline.stages.base import StageContext
+    from pipeline.warehouse import Warehouse
+    from products.verify import verify_product
+
+    s = scenario
+    pred = s["pred"]
+    date = "2018-12-25"
+    n = pred.t_tt_s.size
+    lab = ts.tt_s_to_utc(pred.t_tt_s).astype("datetime64[us]").astype("datetime64[ns]")
+    tab = pa.table({"object_id": ["L74"] * n, "epoch_utc": pa.array(lab, pa.timestamp("ns", tz="UTC")),
+                    "epoch_tt_s": pred.t_tt_s,
+                    **{c: pred.r_m[:, k] for k, c in enumerate(("x_m", "y_m", "z_m"))},
+                    **{c: pred.v_mps[:, k] for k, c in enumerate(("vx_mps", "vy_mps", "vz_mps"))},
+                    "force_model": ['{"gravity": {"model": "j2"}, "drag": {"model": "constant", "density_kgpm3": 1e-12}}'] * n,
+                    "drag_scale": [1.0] * n})
+    wh = Warehouse(tmp_path / "wh")
+    wh.write("predicted_ephemeris", tab, date=date)
+    t_node0 = next(e.t_tt_s for e in pred.events if e.kind == "ascending_node")
+    ref = ts.format_iso_utc(ts.tt_s_to_utc(np.array([t_node0])), 6)[0]
+    cfg = load_mission(None, [f"control.dlong_deg={s['dlong']!r}", "orbit.repeat_revs=385", "orbit.repeat_days=27",
+                              "nodes.grid_reference=\"config\"", f"nodes.reference_lon_deg={s['lon_ref']!r}",
+                              f"nodes.reference_epoch_utc=\"{ref}\"", "spacecraft.mass_kg=970.0",
+                              "maneuver.horizon_days=10.0", "force_model.drag_model=\"constant\""])
+    res = maneuver_plan.run(StageContext(date, cfg, wh, "L74"))
+    print(f"\nstage run: {res.status}: {res.message}")
+    assert res.status == "ok" and res.rows == 2, res.message
+    files = sorted((wh.root / "products" / date).glob("maneuver_*"))
+    assert [f.suffix for f in files] == [".load", ".opm"]
+    for f in files:
+        v = verify_product(f, wh, date)
+        print(f"  {f.name}: {v.ok} {v.message}")
+        assert v.ok, v.message
+    # a changed byte in the load is refused by its verifier
+    f = files[0]
+    txt = f.read_text()
+    i = txt.index("REC 1 ") + 30
+    f.write_text(txt[:i] + ("1" if txt[i] != "1" else "2") + txt[i + 1:])
+    assert not verify_product(f, wh, date).ok
+
+
+def test_forecast_decay_scale(scenario):
+    """A decay scale of 1 reproduces the constant-κ parabola; a scale of 2 (twice the density from the
+    flux forecast) reaches the restart point earlier and shortens the cycle by √2 (section 4.2:
+    cycle ∝ κ^-1/2)."""
+    s = scenario
+    pred = s["pred"]
+    args = (pred.t_tt_s, pred.r_m, pred.v_mps, pv.nodes_from_events(pred.events), s["lon_ref"], s["dlong"], 0,
+            BAND_M, RESTART_M, None, 10 * 86400.0, 970.0, 4.45, 220.0)
+    p0 = pv.plan_from_prediction(*args)
+    p1 = pv.plan_from_prediction(*args, decay_scale=lambda t: np.ones_like(t))
+    p2 = pv.plan_from_prediction(*args, decay_scale=lambda t: np.full_like(t, 2.0))
+    print(f"\nedge rev {p0.rev_edge:.3f} / {p1.rev_edge:.3f} / x2 {p2.rev_edge:.3f}; cycle {p0.cycle_s / 86400:.3f} / "
+          f"x2 {p2.cycle_s / 86400:.3f} d")
+    assert p1.rev_edge == pytest.approx(p0.rev_edge, abs=0.01)          # integration grid: 1/20 rev
+    assert p1.delta_sma_m == pytest.approx(p0.delta_sma_m, rel=1e-3)
+    assert p2.rev_edge < p0.rev_edge
+    assert p2.cycle_s == pytest.approx(p0.cycle_s / math.sqrt(2.0), rel=1e-9)

@@ -15,6 +15,7 @@ in the horizon" is an ``ok`` result with one ``kind = none`` row whose message s
 """
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
 
@@ -58,6 +59,45 @@ class PlanBundle:
     message: str
 
 
+def flux_decay_scale(series, t, r, v, horizon_days: float):
+    """Decay scale over the horizon from the space-weather forecast: the NRLMSISE-00 orbit-mean density
+    (``ops.maneuvers.orbit_mean_density_kgpm3``) with each day's F10.7 / F10.7a / Ap of ``series``,
+    relative to the first day of the prediction. Returns (vectorized callable of TT s, note)."""
+    from ops import maneuvers as mv
+
+    h = np.cross(r[0], v[0])
+    inc = math.acos(h[2] / np.linalg.norm(h))
+    raan = math.atan2(h[0], -h[1])
+    a = float(np.mean(1.0 / (2.0 / np.linalg.norm(r, axis=1) - np.einsum("ij,ij->i", v, v) / mv.MU_M3PS2)))
+    days = np.arange(0.0, horizon_days + 1.0)
+    tt = t[0] + days * 86400.0
+    mjd = ts.mjd_from_labels(ts.tt_s_to_utc(tt))
+    rho, status = [], set()
+    for tk, mk in zip(tt, mjd):
+        try:
+            sw = series.at_mjd_utc(float(mk), allow_extrapolation=True)
+        except Exception:            # a forecast that ends: keep the last day's density
+            rho.append(rho[-1] if rho else float("nan"))
+            continue
+        status.add(sw.status)
+        rho.append(mv.orbit_mean_density_kgpm3(float(tk), a, inc, raan, "nrlmsise00", sw.f107_prev_day_sfu,
+                                               sw.f107a_sfu, sw.ap_daily))
+    rho = np.asarray(rho, float)
+    if not np.isfinite(rho[0]):
+        return None, "no space weather for the prediction start: constant decay"
+    ratio = rho / rho[0]
+    note = (f"decay scaled by the flux forecast ({'/'.join(sorted(status))}): "
+            f"x{ratio.min():.2f}..x{ratio.max():.2f} over {horizon_days:.0f} days")
+    return (lambda tq: np.interp(np.asarray(tq, float), tt, ratio)), note
+
+
+def _ascii(text: str) -> str:
+    """OPM comments are ASCII (CCSDS 502.0 KVN): the plan message with its symbols spelled out."""
+    for a, b in (("Δ", "d"), ("κ", "kappa"), ("²", "^2"), ("±", "+/-"), ("µ", "u"), ("°", " deg")):
+        text = text.replace(a, b)
+    return text.encode("ascii", "replace").decode("ascii")
+
+
 def _utc(t_tt_s: float) -> np.datetime64:
     """UTC label of a TT epoch, rounded to the microsecond (the load's and the table's resolution)."""
     lab = np.asarray(ts.tt_s_to_utc(np.array([t_tt_s])))[0].astype("datetime64[ns]").astype(np.int64)
@@ -65,7 +105,8 @@ def _utc(t_tt_s: float) -> np.datetime64:
 
 
 def build_plan(t_tt_s, r_gcrf_m, v_gcrf_mps, cfg: dict, date: str, satellite: str,
-               grid: tuple[float, float, float, float], space_weather=None, verify: bool | None = None) -> PlanBundle:
+               grid: tuple[float, float, float, float], space_weather=None, verify: bool | None = None,
+               force=None, drag_scale: float = 1.0) -> PlanBundle:
     """Plan (and verify) from a predicted ephemeris; pure except for the propagation. See the module doc."""
     from ops.propagator import ForceModel, Spacecraft
     from products.ccsds.opm import OPM, OPMManeuver, write_opm
@@ -84,15 +125,20 @@ def build_plan(t_tt_s, r_gcrf_m, v_gcrf_mps, cfg: dict, date: str, satellite: st
         raise ValueError("the predicted ephemeris holds fewer than 4 ascending nodes")
     nodes = (nc.t_tt_s[asc], nc.lon_deg[asc], not bool(nc.ascending[0]))
     rev0 = int(np.floor((nodes[0][0] - t_ref) / p_rep + 0.25))      # the nodes stage's rev numbering
+    force = force or ForceModel.from_mission(cfg)
+    scale_fn, scale_note = None, ""
+    if space_weather is not None and (force is not None and force.drag_model == "nrlmsise00"):
+        scale_fn, scale_note = flux_decay_scale(space_weather, t, r, v, float(man["horizon_days"]))
     pp = pv.plan_from_prediction(t, r, v, nodes, lon_ref, dlong, rev0, p.band_m, p.restart_m, p.west_turn_m,
                                  float(man["horizon_days"]) * 86400.0, p.mass_kg, p.thrust_n, p.isp_s,
-                                 mode=p.burn_mode)
+                                 mode=p.burn_mode, decay_scale=scale_fn)
+    if scale_note:
+        pp.message += f"; {scale_note}"
     ver = None
     do_verify = bool(man["verify"]) if verify is None else verify
     if pp.burns and do_verify:
         span = float(man["verify_days"]) * 86400.0 or (pp.t_edge_tt_s - t[0] + pp.cycle_s)
-        force = ForceModel.from_mission(cfg)
-        sc = Spacecraft(p.mass_kg, p.area_m2, p.cd, isp_s=p.isp_s)
+        sc = Spacecraft(p.mass_kg, p.area_m2, p.cd, drag_scale=drag_scale, isp_s=p.isp_s)
         ver = pv.verify_plan(t[0], r[0], v[0], pp, span, force, sc, lon_ref, dlong, rev0, p.band_m,
                              space_weather=space_weather)
     plan_id = f"{satellite}-{date}"
@@ -136,7 +182,7 @@ def build_plan(t_tt_s, r_gcrf_m, v_gcrf_mps, cfg: dict, date: str, satellite: st
                                         burns, p.thrust_n)
         m = OPM(object_name=cfg["mission"]["name"], object_id=satellite, epoch_utc=_utc(float(t[0])),
                 r_m=tuple(r[0]), v_mps=tuple(v[0]), creation_utc=created, mass_kg=p.mass_kg,
-                drag_area_m2=p.area_m2, drag_coeff=p.cd, comments=[f"rgtops maneuver plan {plan_id}", msg[:200]],
+                drag_area_m2=p.area_m2, drag_coeff=p.cd, comments=[f"rgtops maneuver plan {plan_id}", _ascii(msg)[:200]],
                 maneuvers=[OPMManeuver(b["ignition_utc"], b["burn_s"], -b["fuel_kg"], "RTN",
                                        (b["dv_r_mps"], b["dv_t_mps"], b["dv_n_mps"]),
                                        [f"burn {b['burn_index']} of {b['maneuver_id']}, impulse "
@@ -155,11 +201,16 @@ def _read_prediction(ctx: StageContext):
             break
     if t.num_rows == 0:
         return None
+    meta = {}
+    if "force_model" in t.column_names and t.column("force_model")[0].as_py():
+        meta["force_model"] = t.column("force_model")[0].as_py()
+    if "drag_scale" in t.column_names and t.column("drag_scale")[0].as_py() is not None:
+        meta["drag_scale"] = float(t.column("drag_scale")[0].as_py())
     tt = t.column("epoch_tt_s").to_numpy()
     o = np.argsort(tt)
     r = np.stack([t.column(c).to_numpy()[o] for c in ("x_m", "y_m", "z_m")], axis=1)
     v = np.stack([t.column(c).to_numpy()[o] for c in ("vx_mps", "vy_mps", "vz_mps")], axis=1)
-    return tt[o], r, v
+    return (tt[o], r, v), meta
 
 
 def run(ctx: StageContext) -> StageResult:
@@ -168,26 +219,34 @@ def run(ctx: StageContext) -> StageResult:
     wh = ctx.warehouse
     if ctx.date not in wh.dates("predicted_ephemeris"):
         return StageResult("no_input", message=f"no predicted_ephemeris for {ctx.date}")
-    pred = _read_prediction(ctx)
-    if pred is None:
+    got = _read_prediction(ctx)
+    if got is None:
         return StageResult("no_input", message=f"no predicted_ephemeris rows of {ctx.satellite} on {ctx.date}")
     cfg = ctx.config
     sw = None
-    if cfg["force_model"]["drag_model"] == "nrlmsise00":
+    if cfg["force_model"]["drag_model"] == "nrlmsise00" or '"nrlmsise00"' in (got[1].get("force_model") or ""):
         sw = series_from_config(cfg["atmosphere"], wh)
+    pred, meta = got
     try:
+        from ops.propagator import ForceModel
+
+        # verify with the prediction's own force model and drag scale (what produced the input)
+        force = ForceModel.from_dict(json.loads(meta["force_model"])) if "force_model" in meta else None
         grid = grid_for(wh, cfg, ctx.satellite)
-        bundle = build_plan(*pred, cfg, ctx.date, ctx.satellite, grid, space_weather=sw)
+        bundle = build_plan(*pred, cfg, ctx.date, ctx.satellite, grid, space_weather=sw, force=force,
+                            drag_scale=meta.get("drag_scale", 1.0))
     except (ValueError, LookupError) as exc:
         return StageResult("failed", message=f"maneuver planning: {exc}")
     outs = [str(wh.write("maneuver_plan", bundle.table, date=ctx.date))]
     folder = wh.root / "products" / ctx.date
-    if bundle.load_text is not None:
-        for name, text in ((f"maneuver_{ctx.satellite}_{ctx.date}.load", bundle.load_text),
-                           (f"maneuver_{ctx.satellite}_{ctx.date}.opm", bundle.opm_text)):
-            path = folder / name
+    for name, text in ((f"maneuver_{ctx.satellite}_{ctx.date}.load", bundle.load_text),
+                       (f"maneuver_{ctx.satellite}_{ctx.date}.opm", bundle.opm_text)):
+        path = folder / name
+        if text is not None:
             atomic_write_bytes(path, text.encode("ascii"))
             outs.append(str(path))
+        elif path.exists():          # a re-run that no longer plans a burn must not leave the old products
+            path.unlink()
     status = "ok"
     warnings = []
     if bundle.verification is not None and not bundle.verification.passed:

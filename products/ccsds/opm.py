@@ -106,7 +106,10 @@ def write_opm(m: OPM) -> str:
               f"MAN_DELTA_MASS = {_n(man.delta_mass_kg)} [kg]", f"MAN_REF_FRAME = {man.ref_frame}"]
         for k, x in enumerate(man.dv_mps, start=1):
             L.append(f"MAN_DV_{k} = {_n(x / 1e3)} [km/s]")
-    return "\n".join(L) + "\n"
+    text = "\n".join(L) + "\n"
+    if not text.isascii():
+        raise ValueError("OPM text must be ASCII (a comment or name holds other characters)")
+    return text
 
 
 _KV = re.compile(r"^\s*([A-Z0-9_]+)\s*=\s*(.*?)\s*$")
