@@ -350,3 +350,20 @@ def test_f107_observed_vs_predicted_for_2025_03_with_rgtops_sql(data_dir, wareho
              if ln.startswith("2025-03-")]
     mean_obs = sum(float(f[24]) for f in lines if f[26] == "OBS") / 23
     assert abs(by["observed"]["mean_f107_obs_sfu"] - round(mean_obs, 2)) < 1e-9
+
+
+@pytest.mark.skipif(importlib.util.find_spec("pipeline.ingest.service") is None,
+                    reason="pipeline/ingest/service.py not built yet")
+def test_corrupted_flux_file_is_quarantined_and_the_others_go_in(data_dir, warehouse, tmp_path):
+    from pipeline.ingest.service import ingest_files
+
+    lines = (data_dir / "flux" / "SW-Last5Years.txt").read_text().splitlines()
+    bad = tmp_path / "SW-Last5Years-corrupt.txt"
+    bad.write_text("\n".join(lines[:700] + [lines[700][:50] + "#" + lines[700][51:]] + lines[701:]) + "\n")
+    good = data_dir / "flux" / "Kp_ap_Ap_SN_F107_since_2024.txt"
+    out = ingest_files(warehouse, [bad, good])
+    assert [o.status for o in out] == ["rejected", "accepted"]
+    assert out[0].line == 701 and "SW-Last5Years-corrupt.txt:701" in out[0].reason
+    assert Path(out[0].quarantine_path).exists()
+    t = warehouse.read("space_weather")
+    assert set(t.column("source").to_pylist()) == {"gfz"} and t.num_rows == 31
