@@ -100,6 +100,7 @@ def test_sentinel3a_every_revolution_and_385_rev_repeat_grid(s3a):
 
 
 @pytest.mark.oracle
+@pytest.mark.slow
 @pytest.mark.xdist_group("orekit")
 def test_nodes_against_orekit_node_detector():
     from oracle import orekit

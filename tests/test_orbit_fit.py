@@ -147,5 +147,6 @@ def test_stages_nodes_fit_prediction_on_sentinel3a(data_dir, warehouse):
     assert [a["rev"] for a in real] == [b["rev"] for b in pn]
     print(f"predicted vs real nodes on the second predicted day: max |dt| {dt * 1e3:.1f} ms, "
           f"max |dlon| {dlon_m:.1f} m")
-    # 8x8 gravity over 24-48 h: the along-track error grows to O(1 km) = 0.13 s; 1 s and 1 km bound it
-    assert dt < 1.0 and dlon_m < 1000.0
+    # 8x8 gravity, 24-48 h after the fit: measured ~20 ms (150 m along-track) and ~100 m in node
+    # longitude; 0.1 s and 500 m leave room for the truncated field while catching a wrong day or rev
+    assert dt < 0.1 and dlon_m < 500.0
