@@ -90,9 +90,10 @@ class SpaceWeatherSeries:
                    ap_fallback: float | None = None) -> "SpaceWeatherSeries":
         """Build from rows of the ``space_weather`` table (a ``pyarrow.Table`` or a dict of columns).
 
-        ``source`` keeps only rows of that source. ``ap_fallback``: Ap used for days that have F10.7 but
-        no geomagnetic index (CelesTrak CSV ``PRM`` rows, DRAO); default None leaves them empty so a
-        query needing them raises :class:`SpaceWeatherGapError`.
+        ``source`` keeps only rows of that source. ``max_gap_days``: longest run of missing days bridged
+        by linear interpolation of F10.7 (status ``interpolated``). ``ap_fallback``: Ap used for days that
+        have F10.7 but no geomagnetic index (CelesTrak CSV ``PRM`` rows, DRAO, bridged gap days); default
+        None leaves them empty so a query needing them raises :class:`SpaceWeatherGapError`.
         """
         cols = _columns(table)
         src = cols["source"]
@@ -168,8 +169,9 @@ class SpaceWeatherSeries:
     # ---- coverage ------------------------------------------------------------------------------
     @property
     def first_mjd_utc(self) -> float:
-        """First UTC MJD a full query is possible (needs the previous day and 57 h of ap history)."""
-        return -math.inf if self.is_constant else float(self.mjd0 + 3)
+        """First UTC MJD a full query is possible: the 3-hour interval 19 intervals (57 h) after the first
+        one, i.e. day 2 of the series at 09:00 UT (the previous day's F10.7 exists from day 1)."""
+        return -math.inf if self.is_constant else float(self.mjd0 + 2 + 3 / 8)
 
     @property
     def last_mjd_utc(self) -> float:
@@ -204,9 +206,9 @@ class SpaceWeatherSeries:
             return last[1]
         if k - 19 < 0 or i - 1 < 0:
             raise SpaceWeatherError(
-                f"epoch MJD {mjd:.5f} UTC is before the space-weather series can answer (first full query "
-                f"at MJD {self.first_mjd_utc:.0f}, {_mjd_to_iso(self.first_mjd_utc)}; needs the previous day "
-                "and 57 h of ap history)")
+                f"epoch MJD {mjd:.6f} UTC is before the space-weather series can answer (first full query "
+                f"at MJD {self.first_mjd_utc:.3f}, {_mjd_to_iso(self.first_mjd_utc)} 09:00 UTC; needs the "
+                "previous day and 57 h of ap history)")
         extrap = i >= nd
         if extrap:
             if not allow_extrapolation:
