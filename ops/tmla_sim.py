@@ -236,3 +236,122 @@ def simulate_pc(p: SimParams, flux: FluxHistory, seed: int = 0) -> SimResult:
     cov = equator_coverage(cr_lon, p.swath_m, ncov, radius_m=rp.RE_TMLA_M)
     return SimResult("pc", asdict(p), node_t, node_lon, node_err, node_mode, node_a, cr_lon, cr_t, asc,
                      maneuvers, cov, dv_total, p.mass_kg - mass)
+
+
+def simulate_numerical(p: SimParams, flux: FluxHistory, seed: int = 0, force_model: dict | None = None,
+                       space_weather=None, ltan_h: float = 6.0, argp_deg: float = 90.0,
+                       max_step_s: float = 120.0, rtol: float = 1e-10, calibrate_orbits: int = 0) -> SimResult:
+    """Closed loop with the numerical propagator (``ops.propagator``: N×N gravity, drag, Sun/Moon as
+    ``force_model`` says, MODEL.json shape), TMLA section 5 (GMAS) procedure: stop at every ascending
+    node of the Earth-fixed equator, measure the node longitude (ITRF) with noise, run the on-board law,
+    and fly a raise as two tangential impulses — Δv₁ at this ascending node, Δv₂ at the next descending
+    node (Hohmann a → a + Δa on the osculating-to-mean SMA at the node). The initial state: osculating
+    SMA/e/i of ``p`` at the ascending node (argument of latitude 0, perigee ``argp_deg``), node at local
+    time ``ltan_h`` (TMLA: 6 a.m.) from the geometric Sun in GCRF. The flux history feeds the
+    controller's gains (delayed) and, for ``nrlmsise00`` drag, ``space_weather`` (an
+    ``ops.spaceweather.SpaceWeatherSeries``; required then).
+
+    ``calibrate_orbits`` > 0: first adjust the initial SMA so that the uncontrolled node step over that
+    many orbits equals DLONG (the GMAS procedure, needed when starting in mode 2). Burns change the mass
+    (rocket equation, ``p.isp_s``)."""
+    from ops import frames, propagator as prop, sun, timescales
+    from ops.elements import keplerian_to_cartesian
+
+    rng = np.random.default_rng(seed)
+    fm = prop.ForceModel.from_dict(force_model or {"gravity": {"model": "field", "degree": 8, "order": 8},
+                                                   "drag": {"model": "harris_priester", "hp_n": 6},
+                                                   "third_body": ["sun", "moon"]})
+    lab = np.datetime64("1858-11-17", "ns") + np.timedelta64(int(round(p.epoch_mjd_utc * 86400e9)), "ns")
+    t0 = float(timescales.utc_to_tt_s(np.array([lab]))[0])
+    s = sun.sun_position_gcrf(np.array([t0]))[0]
+    raan = math.atan2(s[1], s[0]) + math.radians(15.0 * (ltan_h - 12.0))
+    inc = math.radians(p.inclination_deg)
+    r0, v0 = keplerian_to_cartesian(p.sma_m, p.eccentricity, inc, raan, math.radians(argp_deg),
+                                    -math.radians(argp_deg))
+    r0 = np.asarray(r0, float).reshape(3); v0 = np.asarray(v0, float).reshape(3)
+    sc = prop.Spacecraft(p.mass_kg, p.area_m2, p.cd, isp_s=p.isp_s)
+    ctrl = TmlaController(p.dlong_deg, p.gain, p.rate_gain, p.computed_gains, p.start_mode,
+                          p.mode1_gain, p.max_delta_a_m, p.rate_time_unit_s)
+    noise_deg = math.degrees(p.noise_sigma_m / rp.RE_TMLA_M)
+    n = int(p.n_orbits)
+    noises = rng.standard_normal(n) * noise_deg
+    p_guess = float(rp.nodal_period_s(p.sma_m, 0.0, inc))
+    kw = dict(events=("ascending_node", "descending_node"), space_weather=space_weather,
+              max_step_s=max_step_s, rtol=rtol)
+
+    def next_events(t, r, v, mass, burns):
+        sc.mass_kg = mass
+        tr = prop.propagate(t, r, v, [t + 1.15 * p_guess], fm, sc, burns=burns, **kw)
+        ev = [e for e in tr.events if e.t_tt_s > t + 60.0]
+        desc = next(e for e in ev if e.kind == "descending_node")
+        asc = next(e for e in ev if e.kind == "ascending_node" and e.t_tt_s > desc.t_tt_s)
+        m = tr.burns[-1].mass_after_kg if tr.burns else mass
+        return desc, asc, m
+
+    def lon_alt(t, r, v):
+        ri, _ = frames.transform_state(np.array([t]), r.reshape(1, 3), v.reshape(1, 3), "GCRF", "ITRF")
+        x, y, z = ri[0]
+        return math.degrees(math.atan2(y, x)), math.sqrt(x * x + y * y + z * z) - rp.RE_TMLA_M
+
+    def first_node(r0, v0):
+        tr = prop.propagate(t0, r0, v0, [t0 + 1.2 * p_guess], fm, sc, **kw)
+        return next(e for e in tr.events if e.kind == "ascending_node")
+
+    # GMAS procedure (TMLA section 5): "iterate on the initial osculating semimajor axis until the
+    # longitude separation matches DLONG" — mean node step over ``calibrate_orbits`` uncontrolled
+    # orbits, SMA corrected by (step − DLONG)/(dλ/da), three iterations (done when calibrate_orbits > 0)
+    a0 = p.sma_m
+    sens = float(rp.dlong_sensitivity_deg_per_m(a0, 0.0, inc))
+    for _ in range(3 if calibrate_orbits > 0 else 0):
+        r0, v0 = keplerian_to_cartesian(a0, p.eccentricity, inc, raan, math.radians(argp_deg), -math.radians(argp_deg))
+        r0 = np.asarray(r0, float).reshape(3); v0 = np.asarray(v0, float).reshape(3)
+        ev0 = first_node(r0, v0)
+        tr = prop.propagate(ev0.t_tt_s, ev0.r_m, ev0.v_mps, [ev0.t_tt_s + (calibrate_orbits + 0.3) * p_guess],
+                            fm, sc, **kw)
+        nodes = [ev0] + [e for e in tr.events if e.kind == "ascending_node" and e.t_tt_s > ev0.t_tt_s + 60.0]
+        lons = np.array([lon_alt(e.t_tt_s, e.r_m, e.v_mps)[0] for e in nodes])
+        step = float(np.mean(-np.diff(np.unwrap(np.radians(lons))))) * 180.0 / math.pi
+        a0 -= (step - p.dlong_deg) / sens
+    r0, v0 = keplerian_to_cartesian(a0, p.eccentricity, inc, raan, math.radians(argp_deg), -math.radians(argp_deg))
+    r0 = np.asarray(r0, float).reshape(3); v0 = np.asarray(v0, float).reshape(3)
+    first = first_node(r0, v0)
+    t, r, v, mass = first.t_tt_s, first.r_m, first.v_mps, p.mass_kg
+    node_t = np.empty(n); node_lon = np.empty(n); node_err = np.full(n, np.nan)
+    node_mode = np.empty(n, dtype=np.int8); node_a = np.empty(n)
+    cr_lon = np.empty(2 * n); cr_t = np.empty(2 * n)
+    maneuvers = []
+    dv_total = 0.0
+    t_start = t
+    for j in range(n):
+        lam, _ = lon_alt(t, r, v)
+        a_osc = 1.0 / (2.0 / np.linalg.norm(r) - float(v @ v) / rp.MU_M3PS2)
+        a = osculating_to_mean_sma_at_node_m(a_osc, inc)
+        mjd = p.epoch_mjd_utc + (t - t0) / 86400.0
+        f_ctrl = flux.at(mjd - p.flux_delay_days) * p.flux_scale
+        node_t[j] = t - t_start; node_lon[j] = lam; node_a[j] = a
+        dec = ctrl.step(wrap_deg(lam + noises[j]), a, inc, f_ctrl, (a - rp.RE_TMLA_M) / 1e3)
+        node_mode[j] = dec.mode
+        if math.isfinite(dec.grid_lon_deg):
+            node_err[j] = math.radians(wrap_deg(lam - dec.grid_lon_deg)) * rp.RE_TMLA_M
+        burns = []
+        if dec.delta_a_m > 0.0:
+            dv1, dv2 = hohmann_dv_mps(a, a + dec.delta_a_m)
+            burns = [prop.ImpulsiveBurn(t, (0.0, dv1, 0.0)),
+                     prop.ImpulsiveBurn.at_event("descending_node", 1, (0.0, dv2, 0.0))]
+        m_before = mass
+        desc, asc, mass = next_events(t, r, v, mass, burns)
+        if burns:
+            dv = dv1 + dv2
+            dv_total += dv
+            maneuvers.append({"orbit": j, "t_s": t - t_start, "mjd_utc": mjd, "mode": dec.mode,
+                              "error_m": math.radians(dec.error_deg) * rp.RE_TMLA_M, "gain": dec.gain,
+                              "delta_a_m": dec.delta_a_m, "dv1_mps": dv1, "dv2_mps": dv2, "dv_mps": dv,
+                              "fuel_kg": m_before - mass, "mass_after_kg": mass})
+        cr_lon[2 * j] = lam; cr_t[2 * j] = t - t_start
+        cr_lon[2 * j + 1] = lon_alt(desc.t_tt_s, desc.r_m, desc.v_mps)[0]; cr_t[2 * j + 1] = desc.t_tt_s - t_start
+        t, r, v = asc.t_tt_s, asc.r_m, asc.v_mps
+    asc_mask = np.zeros(2 * n, dtype=bool); asc_mask[0::2] = True
+    ncov = min(int(p.n_crossings), 2 * n)
+    cov = equator_coverage(cr_lon, p.swath_m, ncov, radius_m=rp.RE_TMLA_M)
+    return SimResult("numerical", asdict(p), node_t, node_lon, node_err, node_mode, node_a, cr_lon, cr_t,
+                     asc_mask, maneuvers, cov, dv_total, p.mass_kg - mass)

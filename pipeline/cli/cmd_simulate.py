@@ -62,27 +62,34 @@ def builtin_space_weather():
     return SpaceWeatherSeries.from_table(table)
 
 
-def flux_history(cfg: dict, warehouse: str | None = None):
-    """``ops.tmla_sim.FluxHistory`` of daily observed F10.7 per ``control.flux_source``."""
-    from ops.tmla_sim import FluxHistory
-
+def space_weather_series(cfg: dict, warehouse: str | None = None):
+    """The ``ops.spaceweather.SpaceWeatherSeries`` behind ``control.flux_source`` (None for constant)."""
     src = cfg["control"]["flux_source"]
-    mjd0, _ = start_mjd_utc(cfg)
     if src == "constant":
-        return FluxHistory.constant(cfg["control"]["flux_constant_sfu"], mjd0, 2000)
+        return None
     if src == "builtin":
-        series = builtin_space_weather()
-    elif src == "warehouse":
+        return builtin_space_weather()
+    if src == "warehouse":
         from ops.spaceweather import SpaceWeatherSeries
         from pipeline.warehouse import Warehouse
 
         wh = Warehouse(Path(warehouse or "./warehouse"))
         try:
-            series = SpaceWeatherSeries.from_table(wh.read("space_weather"))
+            return SpaceWeatherSeries.from_table(wh.read("space_weather"))
         except Exception as exc:  # noqa: BLE001 - reported as one line
             raise UserError(f"control.flux_source = warehouse: cannot read space_weather: {exc}") from None
-    else:
-        raise UserError(f"control.flux_source: expected builtin | warehouse | constant, got {src!r}")
+    raise UserError(f"control.flux_source: expected builtin | warehouse | constant, got {src!r}")
+
+
+def flux_history(cfg: dict, warehouse: str | None = None, series=None):
+    """``ops.tmla_sim.FluxHistory`` of daily observed F10.7 per ``control.flux_source``."""
+    from ops.tmla_sim import FluxHistory
+
+    if series is None:
+        series = space_weather_series(cfg, warehouse)
+    if series is None:
+        mjd0, _ = start_mjd_utc(cfg)
+        return FluxHistory.constant(cfg["control"]["flux_constant_sfu"], mjd0, 2000)
     day = series.mjd0 + np.arange(len(series.f107_sfu))
     return FluxHistory(day, series.f107_sfu)
 
@@ -125,14 +132,24 @@ def run_config(cfg: dict, warehouse: str | None = None, seed: int | None = None)
     from ops import tmla_sim
 
     p = sim_params(cfg)
-    flux = flux_history(cfg, warehouse)
+    series = space_weather_series(cfg, warehouse)
+    flux = flux_history(cfg, warehouse, series)
     s = cfg["control"]["seed"] if seed is None else seed
     fid = cfg["control"]["fidelity"]
     try:
         if fid == "pc":
             return tmla_sim.simulate_pc(p, flux, seed=s)
         if fid == "numerical":
-            return tmla_sim.simulate_numerical(p, flux, seed=s, force_model=force_model_dict(cfg))
+            fmd = force_model_dict(cfg)
+            sw = None
+            if fmd["drag"]["model"] == "nrlmsise00":
+                if series is None:
+                    from ops.spaceweather import SpaceWeatherSeries
+                    a = cfg["atmosphere"]
+                    series = SpaceWeatherSeries.constant(cfg["control"]["flux_constant_sfu"], a["f107a_sfu"], a["ap"])
+                sw = series
+            return tmla_sim.simulate_numerical(p, flux, seed=s, force_model=fmd, space_weather=sw,
+                                               calibrate_orbits=3 if p.start_mode == 2 else 0)
     except ValueError as exc:
         raise UserError(str(exc)) from None
     raise UserError(f"control.fidelity: expected pc | numerical, got {fid!r}")
