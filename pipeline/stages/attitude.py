@@ -52,9 +52,11 @@ def attitude_grid(t_tab_tt_s: np.ndarray, step_s: float, start_tt_s: float | Non
 
 
 def states_on_grid(t_tab, r_tab, v_tab, t_grid):
-    """GCRF states at the grid epochs: the tabulated ones where they coincide, else Hermite."""
-    if t_tab.size == t_grid.size and np.allclose(t_tab, t_grid, rtol=0, atol=1e-6):
-        return r_tab, v_tab
+    """GCRF states at the grid epochs: the tabulated ones when every grid epoch is tabulated (to 1 µs),
+    else 6-point Hermite interpolation (ops.interpolation)."""
+    k = np.clip(np.searchsorted(t_tab, t_grid - 1e-6), 0, t_tab.size - 1)
+    if np.all(np.abs(t_tab[k] - t_grid) <= 1e-6):
+        return r_tab[k], v_tab[k]
     from ops.interpolation import hermite
 
     return hermite(t_tab, r_tab, v_tab, t_grid, 6)

@@ -92,6 +92,12 @@ def _fmt_epoch(label) -> str:
     return np.datetime_as_string(np.datetime64(us, "us"), unit="us")
 
 
+def _fmt_epochs(labels) -> list:
+    ns = np.asarray(labels).astype("datetime64[ns]").astype("int64")
+    us = (ns + 500) // 1000
+    return list(np.datetime_as_string(us.astype("datetime64[us]"), unit="us"))
+
+
 def _fmt_num(x: float) -> str:
     return format(float(x), ".16e")
 
@@ -136,7 +142,7 @@ def write_aem(epochs_utc, q_b_a, *, object_name: str, object_id: str, version: s
     if ep.size > 1:
         lines += ["INTERPOLATION_METHOD = LINEAR", "INTERPOLATION_DEGREE = 1"]
     lines += ["META_STOP", "", "DATA_START"]
-    eps = [_fmt_epoch(e) for e in ep]
+    eps = _fmt_epochs(ep)
     lines += [f"{e} {_fmt_num(a)} {_fmt_num(b)} {_fmt_num(c)} {_fmt_num(d)}" for e, (a, b, c, d) in zip(eps, q)]
     lines += ["DATA_STOP", ""]
     return "\n".join(lines)
@@ -151,6 +157,46 @@ def _parse_epoch(text: str, file: str, line: int) -> np.datetime64:
         return parse_iso(text)
     except ValueError as exc:
         raise AemFormatError(file, line, str(exc)) from None
+
+
+_CAL_RE = re.compile(r"^\d{4}-\d{2}-\d{2}T\d{2}:\d{2}:\d{2}(\.\d{1,9})?Z?$")
+
+
+def _convert_rows(rows: list, row_lines: list, file: str) -> tuple[np.ndarray, np.ndarray]:
+    """Epochs (datetime64[ns]) and (N,4) values of a data section; vectorized for calendar epochs."""
+    eps = [r[0] for r in rows]
+    if all(_CAL_RE.match(e) for e in eps):
+        try:
+            ep = np.array([e.rstrip("Z") for e in eps], dtype="datetime64[ns]")
+        except ValueError:
+            ep = None
+        if ep is not None:
+            back = np.datetime_as_string(ep, unit="s")
+            bad = np.flatnonzero(back != np.array([e[:19] for e in eps]))
+            if bad.size:  # numpy normalises e.g. 2025-02-30 or hour 24; the standard does not
+                raise AemFormatError(file, row_lines[int(bad[0])], f"epoch {eps[int(bad[0])]!r} is not a valid calendar time")
+    else:
+        ep = None
+    if ep is None:
+        ep = np.array([_parse_epoch(e, file, ln) for e, ln in zip(eps, row_lines)], dtype="datetime64[ns]")
+    try:
+        vals = np.array([r[1:] for r in rows], dtype=float)
+    except ValueError:
+        for r, ln in zip(rows, row_lines):
+            try:
+                [float(x) for x in r[1:]]
+            except ValueError:
+                raise AemFormatError(file, ln, f"not a number in {' '.join(r)[:60]!r}") from None
+        raise
+    fin = ~np.all(np.isfinite(vals), axis=1)
+    if fin.any():
+        raise AemFormatError(file, row_lines[int(np.argmax(fin))], "non-finite quaternion component")
+    nrm = np.linalg.norm(vals, axis=1)
+    bad = np.abs(nrm - 1.0) > 1e-6
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise AemFormatError(file, row_lines[k], f"quaternion norm {nrm[k]:.9f} is not 1")
+    return ep, vals
 
 
 def parse_aem(text: str | bytes, file: str = "aem") -> AemFile:
@@ -227,7 +273,7 @@ def parse_aem(text: str | bytes, file: str = "aem") -> AemFile:
             if s == "DATA_STOP":
                 if not rows:
                     raise AemFormatError(file, i, "empty data section")
-                ep = np.array([r[0] for r in rows], dtype="datetime64[ns]")
+                ep, vals = _convert_rows(rows, row_lines, file)
                 if np.any(np.diff(ep.astype("int64")) < 0):
                     j = int(np.argmax(np.diff(ep.astype("int64")) < 0)) + 1
                     raise AemFormatError(file, row_lines[j], "epochs go backwards")
@@ -236,23 +282,13 @@ def parse_aem(text: str | bytes, file: str = "aem") -> AemFile:
                 if ep[0] < t0 or ep[-1] > t1:
                     raise AemFormatError(file, row_lines[0] if ep[0] < t0 else row_lines[-1],
                                          "data epoch outside START_TIME..STOP_TIME")
-                segments.append(AemSegment(dict(meta), ep, np.array([r[1] for r in rows]), seg_comments))
+                segments.append(AemSegment(dict(meta), ep, vals, seg_comments))
                 state = "after"
                 continue
             parts = s.split()
             if len(parts) != 5:
                 raise AemFormatError(file, i, f"quaternion line needs an epoch and 4 numbers, found {len(parts)} fields")
-            ep = _parse_epoch(parts[0], file, i)
-            try:
-                vals = [float(x) for x in parts[1:]]
-            except ValueError:
-                raise AemFormatError(file, i, f"not a number in {s[:60]!r}") from None
-            if not all(np.isfinite(vals)):
-                raise AemFormatError(file, i, "non-finite quaternion component")
-            nrm = np.linalg.norm(vals)
-            if abs(nrm - 1.0) > 1e-6:
-                raise AemFormatError(file, i, f"quaternion norm {nrm:.9f} is not 1")
-            rows.append((ep, vals))
+            rows.append(parts)
             row_lines.append(i)
         else:  # after a segment
             if s == "META_START":
