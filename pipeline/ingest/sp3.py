@@ -109,7 +109,7 @@ def _norm_id(raw: bytes) -> str:
     return f"{letter}{int(num):02d}" if num.isdigit() else s.strip()
 
 
-def _header(lines: list[bytes], src: SourceFile) -> dict:
+def _header(lines: list[bytes], src: SourceFile, n_total: int | None = None) -> dict:
     l1 = lines[0].decode("latin-1")
     if len(l1) < 39:
         raise IngestError(src.name, 1, "SP3 first line too short",
@@ -146,7 +146,7 @@ def _header(lines: list[bytes], src: SourceFile) -> dict:
         elif ln.startswith(b"%c") and tsys is None:
             tsys = ln[9:12].decode("latin-1").strip()
     if body is None:
-        raise IngestError(src.name, len(lines), "no epoch ('*') line found: truncated SP3 file?")
+        raise IngestError(src.name, n_total or len(lines), "no epoch ('*') line found: truncated SP3 file?")
     if nsat is None:
         raise IngestError(src.name, 3, "no '+' satellite-list line in the header")
     h["ids"] = [_norm_id(x) for x in ids[:nsat]]
@@ -164,7 +164,7 @@ def parse(data: bytes, source: SourceFile, options: IngestOptions) -> ParseResul
     star = np.flatnonzero(L.first == ord("*"))
     n_head = int(star[0]) + 1 if star.size else min(L.n, 400)
     lines = [L.line(i) for i in range(n_head)]
-    h = _header(lines, src)
+    h = _header(lines, src, L.n)
     warnings: list[str] = []
 
     tsys = h["time_system"]
