@@ -7,7 +7,10 @@ Stage order (each a module of ``pipeline/stages/`` following ``pipeline/stages/b
 
 For every (date, stage) the runner computes a fingerprint: the stage's name and ``VERSION``, the
 mission-config hash, and the sha256 of every warehouse file of the stage's ``INPUTS`` tables inside the
-stage's input window (``INPUT_DAYS``, default the day before to the day after). A stage whose last
+stage's input window (``INPUT_DAYS``, default the day before to the day after). ``REQUIRES``
+(default: all ``INPUTS``) names the tables without which the stage cannot run: when the stage that
+produces one of them failed or had no input for the date, the stage is recorded ``no_input``; the
+``products`` and ``report`` stages require nothing, so they always run and show what went wrong. A stage whose last
 recorded run has status ``ok`` with the same fingerprint, and whose outputs are still intact
 (checksums match), is **skipped**; otherwise it runs and the ``runs`` row says why (first run, which
 inputs changed, config changed, forced, previous run failed or was interrupted). Since stage writes
@@ -202,7 +205,7 @@ def run_stage(wh: Warehouse, stage, date: str, cfg: dict, satellite: str, run_id
     if reason is None:
         return StageOutcome(stage.NAME, date, "skipped", "inputs, config and outputs unchanged", "", 0.0)
     started = time.time()
-    blocked = sorted(set(stage.INPUTS) & (failed_tables or set()))
+    blocked = sorted(set(getattr(stage, "REQUIRES", stage.INPUTS)) & (failed_tables or set()))
     if blocked:
         result = StageResult("no_input", message=f"upstream stage failed for {', '.join(blocked)}")
     else:

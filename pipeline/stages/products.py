@@ -21,6 +21,7 @@ NAME = "products"
 VERSION = 1
 INPUTS = ["roll_polynomials", "attitude_quaternions", "maneuver_plan", "predicted_ephemeris"]
 OUTPUTS = ["products"]
+REQUIRES: list[str] = []  # catalog whatever was rendered, even when a product stage failed
 INPUT_DAYS = {t: (0, 0) for t in INPUTS}
 
 

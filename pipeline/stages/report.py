@@ -20,6 +20,7 @@ from schemas import base as schemas
 NAME = "report"
 VERSION = 1
 OUTPUTS: list[str] = []
+REQUIRES: list[str] = []  # always report, failures included
 _WANTED = ["ingest_log", "ephemeris", "orbit_fit", "ground_track_error", "node_crossings", "maneuver_plan",
            "roll_profile", "roll_polynomials", "attitude_quaternions", "coverage_summary", "products"]
 # ``runs`` is read for the status line but is not an input: the report's own run record would
