@@ -157,3 +157,46 @@ def test_refusals_carry_reasons():
     assert "outside the requested window" in reasons["LATE"]
     assert "tracking needs" in reasons["FAST"]
     assert not (tab.mode == "target").any()
+
+
+# ------------------------------------------------------------------------------- request file parser
+HEADER = "name,lat_deg,lon_deg,h_m,earliest_utc,latest_utc\n"
+
+
+def test_request_file_parses_with_comments_and_wraps_longitude():
+    from pipeline.ingest.targets import detect, parse_targets
+
+    text = ("# targets of opportunity\n\n" + HEADER +
+            "Summit,72.5796,321.5408,3216.0,2025-10-01T00:00:00Z,2025-10-02T00:00:00Z\n"
+            "# a comment between rows\n"
+            "Vostok,-78.4645,106.8339,3488,2025-10-01T06:00:00Z,2025-10-01T18:00:00Z\n")
+    assert detect(text.encode(), "x.csv")
+    tg, tab = parse_targets(text.encode(), "req.csv")
+    assert [t.name for t in tg] == ["Summit", "Vostok"]
+    assert tg[0].lon_deg == pytest.approx(321.5408 - 360.0, abs=1e-12)
+    assert tab.column("source_line").to_pylist() == [4, 6]
+    # the window is converted through UTC -> TT (69.184 s in 2025)
+    assert tg[1].earliest_tt_s == pytest.approx(
+        float(ts.utc_to_tt_s(np.array([np.datetime64("2025-10-01T06:00:00", "ns")]))[0]), abs=1e-6)
+
+
+@pytest.mark.parametrize("body,line,msg", [
+    ("name,lat,lon\n", 1, "header must be exactly"),
+    (HEADER + "A,1,2,3,2025-10-01T00:00:00Z\n", 2, "5 fields, expected 6"),
+    (HEADER + "A B,1,2,3,2025-10-01T00:00:00Z,2025-10-02T00:00:00Z\n", 2, "name 'A B'"),
+    (HEADER + "A,x,2,3,2025-10-01T00:00:00Z,2025-10-02T00:00:00Z\n", 2, "lat_deg 'x' is not a number"),
+    (HEADER + "A,1,2,nan,2025-10-01T00:00:00Z,2025-10-02T00:00:00Z\n", 2, "not finite"),
+    (HEADER + "A,1,2,9999,2025-10-01T00:00:00Z,2025-10-02T00:00:00Z\n", 2, "h_m 9999.0 outside"),
+    (HEADER + "A,1,2,3,2025-10-01T00:00:00,2025-10-02T00:00:00Z\n", 2, "must be ISO 8601 UTC ending in Z"),
+    (HEADER + "A,1,2,3,2025-10-02T00:00:00Z,2025-10-01T00:00:00Z\n", 2, "latest_utc is before earliest_utc"),
+    (HEADER + "A,1,2,3,2025-10-01T00:00:00Z,2025-10-02T00:00:00Z\nA,1,2,3,2025-10-01T00:00:00Z,2025-10-02T00:00:00Z\n",
+     3, "already used on line 2"),
+    ("# only a comment\n", 0, "no header line"),
+])
+def test_request_file_errors_name_file_and_line(body, line, msg):
+    from pipeline.ingest.base import IngestError
+    from pipeline.ingest.targets import parse_targets
+
+    with pytest.raises(IngestError, match=msg) as exc:
+        parse_targets(body.encode(), "req.csv")
+    assert exc.value.file == "req.csv" and exc.value.line == line
