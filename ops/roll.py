@@ -285,20 +285,21 @@ def track_pieces(track_itrf_m, max_gap_factor: float = 5.0) -> tuple[np.ndarray,
 
 def roll_profile(t_tt_s, r_gcrf_m, v_gcrf_mps, track_itrf_m, *, gcrf_to_itrf: np.ndarray | None = None,
                  roll_limit_deg: float = 5.0, max_gap_factor: float = 5.0,
-                 reacquire_every: int = 30) -> RollProfile:
+                 reacquire_every: int = 30, geometry: RollGeometry | None = None) -> RollProfile:
     """GLAS roll (memo steps 1-7) at each epoch of a GCRF ephemeris toward an ITRF reference track.
 
     t_tt_s (N,) increasing TT seconds; r_gcrf_m, v_gcrf_mps (N,3) GCRF; track_itrf_m (M,3) the
     reference points in the order the satellite flies them (time order), each at its height above the
     ellipsoid (topography included). Returns a :class:`RollProfile`; rows whose status is not ``ok``
-    carry NaN roll and target. The window is acquired at the first epoch (nearest track point flown in
+    carry NaN roll and target. ``geometry``: a precomputed :func:`roll_geometry` of the same epochs
+    (then the states may be None). The window is acquired at the first epoch (nearest track point flown in
     the same direction, O(M)) and re-acquired at most every ``reacquire_every`` epochs while the track
     is lost (status not ``ok``), so a profile that is ``ok`` throughout costs O(N + M). After losing
     the track (epochs beyond its ends), re-acquisition can lock onto another rev of the same track
     where revs converge near the poles within the roll limit: give a track that covers the epochs.
     """
     t = np.atleast_1d(np.asarray(t_tt_s, float))
-    geo = roll_geometry(t, r_gcrf_m, v_gcrf_mps, gcrf_to_itrf)
+    geo = geometry if geometry is not None else roll_geometry(t, r_gcrf_m, v_gcrf_mps, gcrf_to_itrf)
     g = np.ascontiguousarray(np.asarray(track_itrf_m, float))
     if g.ndim != 2 or g.shape[1] != 3 or g.shape[0] < 2:
         raise ValueError("reference track must be an (M>=2, 3) array of ITRF metres")

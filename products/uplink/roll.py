@@ -146,3 +146,22 @@ def verify_roll_load(text: str | bytes, t_tt_s, roll_arcsec, tolerance_arcsec: f
                                     f"arcsec (at {when})", mx, rms, int(inside.sum()), len(segs), ncoef,
                                     tolerance_arcsec)
     return RollLoadVerification(True, "", mx, rms, int(inside.sum()), len(segs), ncoef, tolerance_arcsec)
+
+
+def verify_product(path, warehouse, date: str) -> tuple[bool, str]:
+    """``products.verify`` hook: re-parse ``roll_<date>.load`` and verify it against the stored 1 Hz
+    truth (``roll_profile`` of ``date``) with the default mission's [pointing] tolerance_arcsec
+    (5 arcsec; the hook's signature carries no mission file)."""
+    from pathlib import Path
+
+    p = Path(path)
+    if date not in warehouse.dates("roll_profile"):
+        return False, f"no roll_profile stored for {date} to verify against"
+    tab = warehouse.read("roll_profile", [date])
+    t = tab.column("epoch_tt_s").to_numpy()
+    y = np.asarray(tab.column("roll_arcsec").to_pylist(), dtype=float)
+    from pipeline.config import load_mission
+
+    tol = float(load_mission()["pointing"]["tolerance_arcsec"])
+    v = verify_roll_load(p.read_bytes(), t, y, tol, file=p.name)
+    return v.released, v.message()

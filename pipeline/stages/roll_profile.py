@@ -1,0 +1,147 @@
+"""Stage ``roll_profile``: the 1 Hz roll truth of day D (GLAS roll algorithm, ``ops.roll``).
+
+Inputs: ``predicted_ephemeris`` of D (GCRF states of the satellite; Hermite-interpolated to the
+[pointing] ``step_s`` grid over [D, D+1) unless already on it) and ``reference_track`` (all stored
+tracks). Track points: the ``vertex`` rows in (track_id, point_index) order — the order the satellite
+flies them; when the track carries time tags that overlap [D − 1 h, D + 1 + 1 h], only those points
+(that window) are used, otherwise all vertices (a reference track from an earlier repeat cycle).
+Heights: the track's own ``h_m``, or the [pointing] ``topography_file`` grid where it has data
+(``pipeline.topography``, memo's topography note). Output: ``roll_profile`` partition D.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pyarrow as pa
+
+from ops import timescales as ts
+from ops.roll import STATUS_NAMES, RollProfile, roll_profile
+from ops.topography import apply_topography
+from pipeline.stages.base import StageContext, StageResult
+from schemas import base as schemas
+
+NAME = "roll_profile"
+VERSION = 1
+INPUTS = ["predicted_ephemeris", "reference_track"]
+OUTPUTS = ["roll_profile"]
+INPUT_DAYS = {"predicted_ephemeris": (0, 0)}
+TRACK_MARGIN_S = 3600.0
+
+
+def track_points(t: pa.Table, window_tt_s: tuple[float, float] | None = None, topography=None):
+    """Reference-track arrays from ``reference_track`` rows: (xyz ITRF (M,3) m, lat_deg, lon_deg, h_m,
+    epoch_tt_s or NaN), vertices only, in (track_id, point_index) order; time window as in the module
+    docstring; heights from the topography grid where it has data."""
+    if t.num_rows == 0:
+        raise ValueError("reference track is empty")
+    kind = np.asarray(t.column("point_kind").to_pylist(), dtype=object)
+    keep = kind == "vertex"
+    if not keep.any():
+        keep = np.ones(t.num_rows, bool)
+    tid = np.asarray(t.column("track_id").to_numpy(zero_copy_only=False))[keep]
+    pidx = np.asarray(t.column("point_index").to_numpy(zero_copy_only=False))[keep]
+    col = {c: np.asarray(t.column(c).to_pylist(), dtype=float)[keep]
+           for c in ("lat_deg", "lon_deg", "h_m", "epoch_tt_s")}
+    o = np.lexsort((pidx, tid))
+    col = {k: v[o] for k, v in col.items()}
+    if window_tt_s is not None and np.isfinite(col["epoch_tt_s"]).any():
+        et = col["epoch_tt_s"]
+        inwin = np.isfinite(et) & (et >= window_tt_s[0] - TRACK_MARGIN_S) & (et <= window_tt_s[1] + TRACK_MARGIN_S)
+        if inwin.sum() >= 4:
+            k = np.flatnonzero(inwin)
+            sl = slice(k[0], k[-1] + 1)          # keep untagged vertices between tagged ones
+            col = {kk: v[sl] for kk, v in col.items()}
+    h, xyz = apply_topography(col["lat_deg"], col["lon_deg"], col["h_m"], topography)
+    return xyz, col["lat_deg"], col["lon_deg"], h, col["epoch_tt_s"]
+
+
+def profile_table(rp: RollProfile) -> pa.Table:
+    """A ``roll_profile`` table from an :class:`ops.roll.RollProfile`."""
+    utc = ts.tt_s_to_utc(rp.t_tt_s)
+    ns = utc.astype("datetime64[ns]").astype(np.int64)
+    utc_us = (((ns + 500) // 1000) * 1000).astype("datetime64[ns]")   # Arrow/Python carry µs
+    data = {
+        "epoch_utc": pa.array(utc_us, pa.timestamp("ns", tz="UTC")),
+        "epoch_tt_s": rp.t_tt_s,
+        "roll_arcsec": pa.array(rp.roll_arcsec, from_pandas=True),
+        "target_lat_deg": pa.array(rp.target_lat_deg, from_pandas=True),
+        "target_lon_deg": pa.array(rp.target_lon_deg, from_pandas=True),
+        "target_h_m": pa.array(rp.target_h_m, from_pandas=True),
+        "target_x_itrf_m": pa.array(rp.target_itrf_m[:, 0], from_pandas=True),
+        "target_y_itrf_m": pa.array(rp.target_itrf_m[:, 1], from_pandas=True),
+        "target_z_itrf_m": pa.array(rp.target_itrf_m[:, 2], from_pandas=True),
+        "status": np.asarray(STATUS_NAMES, dtype=object)[rp.status].tolist(),
+        "track_index": pa.array(rp.track_index, from_pandas=True),
+    }
+    return schemas.get("roll_profile").conform(pa.table(data))
+
+
+def day_grid(t_tab: np.ndarray, step_s: float, d0: float, d1: float) -> np.ndarray:
+    lo = max(d0, float(t_tab[0]))
+    hi = min(d1 - 1e-6, float(t_tab[-1]))
+    k0 = int(np.ceil((lo - d0) / step_s - 1e-9))
+    k1 = int(np.floor((hi - d0) / step_s + 1e-9))
+    return d0 + step_s * np.arange(k0, k1 + 1, dtype=float)
+
+
+def states_on(t_tab, r_tab, v_tab, grid):
+    if t_tab.size == grid.size and np.allclose(t_tab, grid, rtol=0, atol=1e-6):
+        return r_tab, v_tab
+    from ops.interpolation import hermite
+
+    return hermite(t_tab, r_tab, v_tab, grid, 6)
+
+
+def _read_states(ctx: StageContext):
+    t = ctx.warehouse.read("predicted_ephemeris", [ctx.date])
+    if "object_id" in t.column_names:
+        t = t.filter(pa.array(np.asarray(t.column("object_id").to_pylist(), dtype=object) == ctx.satellite))
+    if t.num_rows == 0:
+        return None
+    tt = t.column("epoch_tt_s").to_numpy()
+    o = np.argsort(tt)
+    r = np.stack([t.column(c).to_numpy()[o] for c in ("x_m", "y_m", "z_m")], axis=1)
+    v = np.stack([t.column(c).to_numpy()[o] for c in ("vx_mps", "vy_mps", "vz_mps")], axis=1)
+    return tt[o], r, v
+
+
+def run(ctx: StageContext) -> StageResult:
+    wh, cfg = ctx.warehouse, ctx.config
+    pc = cfg["pointing"]
+    if ctx.date not in wh.dates("predicted_ephemeris"):
+        return StageResult("no_input", message=f"no predicted_ephemeris for {ctx.date}")
+    states = _read_states(ctx)
+    if states is None:
+        return StageResult("no_input", message=f"no predicted_ephemeris rows of {ctx.satellite} on {ctx.date}")
+    if not wh.files("reference_track"):
+        return StageResult("no_input", message="no reference_track stored")
+    d0, d1 = ts.utc_day_bounds_tt_s(ctx.date)
+    grid = day_grid(states[0], float(pc["step_s"]), d0, d1)
+    if grid.size < 2:
+        return StageResult("no_input", message=f"predicted_ephemeris does not cover {ctx.date}")
+    r, v = states_on(*states, grid)
+    topo = None
+    if pc["topography_file"]:
+        from pipeline.ingest.base import IngestError
+        from pipeline.topography import read_topography
+
+        try:
+            topo = read_topography(pc["topography_file"])
+        except IngestError as exc:
+            return StageResult("failed", message=f"topography file: {exc}")
+    try:
+        xyz, *_ = track_points(wh.read("reference_track"), (d0, d1), topo)
+    except ValueError as exc:
+        return StageResult("no_input", message=str(exc))
+    rp = roll_profile(grid, r, v, xyz, roll_limit_deg=float(pc["roll_limit_deg"]))
+    table = profile_table(rp)
+    out = wh.write("roll_profile", table, date=ctx.date)
+    counts = {n: int(np.sum(rp.status == k)) for k, n in enumerate(STATUS_NAMES) if np.any(rp.status == k)}
+    ok = rp.status == 0
+    cover = f"{grid.size} epochs at {pc['step_s']} s"
+    if not ok.any():
+        return StageResult("partial", rows=table.num_rows, outputs=[str(out)],
+                           message=f"{cover}: no epoch reaches the reference track ({counts})")
+    msg = (f"{cover}; roll {np.nanmin(rp.roll_arcsec):.1f}..{np.nanmax(rp.roll_arcsec):.1f} arcsec; "
+           f"statuses {counts}; day coverage {grid.size * float(pc['step_s']) / (d1 - d0):.1%}")
+    status = "ok" if ok.all() and grid[0] == d0 and grid[-1] >= d1 - float(pc["step_s"]) - 1e-6 else "partial"
+    return StageResult(status, rows=table.num_rows, message=msg, outputs=[str(out)])
