@@ -142,7 +142,7 @@ def run(args) -> int:
     if fmt == "csv":
         out = sys.stdout
         out.write(",".join(CSV_COLUMNS) + "\n")
-        iso = ts.format_iso_utc(labels)
+        iso = [e + "Z" for e in np.datetime_as_string(np.asarray(labels).astype("datetime64[us]"), unit="us")]
         cols = [att.q[:, 0], att.q[:, 1], att.q[:, 2], att.q[:, 3], roll_as, att.yaw_deg, att.beta_prime_deg]
         lists = [c.tolist() for c in cols]
         buf = [",".join([e] + [repr(x) for x in vals]) for e, *vals in zip(iso, *lists)]
