@@ -2,7 +2,8 @@
 
 - GCRF ↔ ITRF: the CIO-based transformation of IERS Conventions 2010 ch. 5,
   ``r_ITRF = W(x_p, y_p, s') · R3(ERA) · Q(X+dX, Y+dY, s) · r_GCRF`` (ERFA ``xys06a``, ``c2ixys``, ``era00``,
-  ``sp00``, ``pom00``); velocities carry the Earth-rotation term ``-ω × r`` with ω from LOD.
+  ``sp00``, ``pom00``); velocities carry the Earth-rotation term ``-ω × r`` with ω from LOD and the
+  precession-nutation rate ``dQ/dt · r`` (central difference of Q over ±60 s; ~0.05 mm/s at LEO).
   X, Y, s are evaluated exactly on an hourly grid and interpolated (4-point Lagrange, error ≪ 1 µas)
   when many epochs are asked for; EOP come from :mod:`ops.eop`.
 - GCRF ↔ EME2000: the constant IAU 2000 frame-bias matrix (ERFA ``bp00`` at J2000, the bias part).
@@ -32,6 +33,7 @@ FRAME_ALIASES = {
 OMEGA_EARTH_RAD_S = 7.292115146706979e-5  # IERS Conventions 2010, nominal mean angular velocity
 _GRID_STEP_S = 3600.0
 _DIRECT_MAX = 48
+_XYS_RATE_STEP_S = 60.0  # central difference for dQ/dt: truncation ~ (h·2π/13.7 d)² ≈ 1e-8 relative
 
 
 def canonical_frame(name: str) -> str:
@@ -50,6 +52,7 @@ class EarthOrientation:
     """Components of GCRF → ITRF at N epochs (ERFA conventions)."""
 
     rc2i: np.ndarray   # (N,3,3) GCRF → CIRS
+    rc2i_dot: np.ndarray  # (N,3,3) its time derivative [1/s] (precession-nutation rate, ~1e-11 rad/s)
     era_rad: np.ndarray  # (N,) Earth rotation angle
     rpom: np.ndarray   # (N,3,3) TIRS → ITRF (polar motion)
     omega_rad_s: np.ndarray  # (N,) Earth angular velocity from LOD
@@ -91,8 +94,13 @@ def earth_orientation(t_tt_s, eop: _eop.EOPTable | None = None) -> EarthOrientat
     utc = ts.tt_s_to_utc(t)
     mjd_utc = ts.mjd_from_labels(utc)
     e = table.at_mjd_utc(mjd_utc)
-    x, y, s = _xys(t)
-    rc2i = erfa.c2ixys(x + e.dx_rad, y + e.dy_rad, s)
+    h = _XYS_RATE_STEP_S
+    x, y, s = _xys(np.concatenate([t, t - h, t + h]))
+    n = len(t)
+    dx, dy = np.tile(e.dx_rad, 3), np.tile(e.dy_rad, 3)
+    q = erfa.c2ixys(x + dx, y + dy, s)
+    rc2i = q[:n]
+    rc2i_dot = (q[2 * n:] - q[n:2 * n]) / (2 * h)
     # UT1 as seconds since the J2000 label: UTC label seconds + (UT1-UTC)
     utc_s = (mjd_utc - ts.MJD_J2000) * ts.SECONDS_PER_DAY
     ut1_days = (utc_s + e.ut1_minus_utc_s) / ts.SECONDS_PER_DAY
@@ -102,7 +110,7 @@ def earth_orientation(t_tt_s, eop: _eop.EOPTable | None = None) -> EarthOrientat
     rpom = erfa.pom00(e.xp_rad, e.yp_rad, sp)
     gmst82 = erfa.gmst82(np.full_like(ut1_days, 2451545.0), ut1_days)
     omega = OMEGA_EARTH_RAD_S * (1.0 - e.lod_s / ts.SECONDS_PER_DAY)
-    return EarthOrientation(rc2i, era, rpom, omega, gmst82, e.xp_rad, e.yp_rad)
+    return EarthOrientation(rc2i, rc2i_dot, era, rpom, omega, gmst82, e.xp_rad, e.yp_rad)
 
 
 def gcrf_to_itrf_matrix(t_tt_s, eop: _eop.EOPTable | None = None) -> np.ndarray:
@@ -146,7 +154,7 @@ def _to_gcrf(frame, r, v, eo_fn):
     r3 = _r3(eo.era_rad)
     r_cirs = _mtv(r3, r_tirs)
     v_cirs = _mtv(r3, v_tirs + _omega_cross(eo.omega_rad_s, r_tirs))
-    return _mtv(eo.rc2i, r_cirs), _mtv(eo.rc2i, v_cirs)
+    return _mtv(eo.rc2i, r_cirs), _mtv(eo.rc2i, v_cirs) + _mtv(eo.rc2i_dot, r_cirs)
 
 
 def _from_gcrf(frame, r, v, eo_fn):
@@ -158,7 +166,8 @@ def _from_gcrf(frame, r, v, eo_fn):
     eo = eo_fn()
     r3 = _r3(eo.era_rad)
     r_tirs = _mv(r3, _mv(eo.rc2i, r))
-    v_tirs = _mv(r3, _mv(eo.rc2i, v)) - _omega_cross(eo.omega_rad_s, r_tirs)
+    v_cirs = _mv(eo.rc2i, v) + _mv(eo.rc2i_dot, r)
+    v_tirs = _mv(r3, v_cirs) - _omega_cross(eo.omega_rad_s, r_tirs)
     r_itrf, v_itrf = _mv(eo.rpom, r_tirs), _mv(eo.rpom, v_tirs)
     if frame == "TEME":
         return _itrf_to_teme(eo, r_itrf, v_itrf)
