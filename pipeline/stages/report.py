@@ -84,7 +84,7 @@ def build_context(ctx: StageContext) -> dict:
     latest = {}
     for r in runs:
         latest[r["stage"]] = r
-    stages = [{"stage": k, "status": v["status"]} for k, v in latest.items()]
+    stages = [{"stage": k, "status": v["status"]} for k, v in latest.items() if k != NAME]
     warnings = sorted({w for r in latest.values() for w in json.loads(r["warnings_json"] or "[]")})
     sections = []
 
@@ -106,7 +106,12 @@ def build_context(ctx: StageContext) -> dict:
 
     # orbit fit
     fit = _rows(wh, "orbit_fit", [date])
-    sections.append(_table_section("Orbit fit to GPS data", fit, empty="no orbit fit for this date"))
+    sections.append(_table_section(
+        "Orbit fit to GPS data", fit,
+        ["epoch_utc", "status", "n_used", "n_rejected", "iterations", "rms_m", "rms_radial_m", "rms_along_m",
+         "rms_cross_m", "drag_scale", "fit_start_utc", "fit_end_utc", "message"],
+        note="residuals of the fitted orbit to the GPS-derived positions (radial / along-track / cross-track)",
+        empty="no orbit fit for this date", bad=lambda r: r.get("status") not in ("ok", "converged")))
 
     # ground-track error history and predicted drift
     gte = _rows(wh, "ground_track_error")
@@ -126,16 +131,34 @@ def build_context(ctx: StageContext) -> dict:
 
     # maneuvers
     man = _rows(wh, "maneuver_plan", [date])
-    sections.append(_table_section("Next maneuver", man, empty="no maneuver planned in the horizon"))
+    sections.append(_table_section(
+        "Next maneuver", man,
+        ["maneuver_id", "kind", "burn_index", "ignition_utc", "arg_lat_deg", "dv_t_mps", "burn_s", "fuel_kg",
+         "mass_after_kg", "delta_sma_m", "cycle_days", "sim_offset_min_m", "sim_offset_max_m",
+         "verification_status"],
+        note=(man[0].get("message") if man else None), empty="no maneuver planned in the horizon",
+        bad=lambda r: r.get("verified") is False))
 
     # roll
     roll = _rows(wh, "roll_profile", [date])
-    sec = _table_section("Roll profile and polynomial fit", _rows(wh, "roll_polynomials", [date]),
-                         empty="no roll polynomial set for this date")
+    polys = _rows(wh, "roll_polynomials", [date])
+    tol = float(cfg["pointing"]["tolerance_arcsec"])
+    sec = _table_section("Roll profile and polynomial fit", polys,
+                         ["segment", "start_utc", "end_utc", "order", "basis", "rms_error_arcsec", "max_error_arcsec",
+                          "n_samples"], note=f"uplinked polynomial set against the 1 Hz truth; tolerance {tol:g} arcsec",
+                         empty="no roll polynomial set for this date",
+                         bad=lambda r: (r.get("max_error_arcsec") or 0.0) > tol)
     if roll:
         sec["plots"].append(svg.line_plot([{"x": _hours([r["epoch_utc"] for r in roll], day0),
                                             "y": [r["roll_arcsec"] for r in roll], "label": "roll (1 Hz truth)"}],
                                           title="commanded roll", xlabel="hours (UTC)", ylabel="roll [arcsec]"))
+    if polys:
+        mid = [((r["start_utc"] - day0).total_seconds() + (r["end_utc"] - day0).total_seconds()) / 7200 for r in polys]
+        sec["plots"].append(svg.line_plot(
+            [{"x": mid, "y": [r["max_error_arcsec"] for r in polys], "label": "max", "markers": True},
+             {"x": mid, "y": [r["rms_error_arcsec"] for r in polys], "label": "rms", "markers": True}],
+            title="polynomial fit error per segment", xlabel="hours (UTC), segment centre",
+            ylabel="error [arcsec]", hbands=[(0.0, tol)]))
     sections.append(sec)
 
     # attitude
@@ -149,8 +172,12 @@ def build_context(ctx: StageContext) -> dict:
     sections.append(sec)
 
     # coverage
-    sections.append(_table_section("Coverage to date", _rows(wh, "coverage_summary", [date]),
-                                   empty="no coverage summary"))
+    sections.append(_table_section(
+        "Coverage to date", _rows(wh, "coverage_summary", [date]),
+        ["first_epoch_utc", "last_epoch_utc", "n_crossings", "n_min_crossings", "coverage_percent", "n_gaps",
+         "gap_max_km", "spacing_mean_km", "swath_km", "complete_cycle"],
+        note="equator coverage from the ascending and descending node longitudes to date (TMLA section 5)",
+        empty="no coverage summary"))
     # products
     prods = _rows(wh, "products", [date])
     sections.append(_table_section("Products and their verification", prods,
