@@ -89,10 +89,15 @@ def _positions(epoch, x, t_obs, force, sc, space_weather, with_drag, integrator)
 def fit_orbit(t_obs_tt_s, r_obs_gcrf_m, epoch_tt_s: float, r0_gcrf_m, v0_gcrf_mps,
               force: "prop.ForceModel", spacecraft: "prop.Spacecraft", *, estimate_drag_scale: bool = True,
               max_iterations: int = 10, outlier_sigma: float = 4.0, convergence_m: float = 1e-3,
-              min_points: int = 20, space_weather=None, integrator: str = "numba") -> OrbitFitResult:
+              min_points: int = 20, space_weather=None, integrator: str = "numba",
+              partials_force: "prop.ForceModel | None" = None) -> OrbitFitResult:
     """Fit the GCRF state at ``epoch_tt_s`` (initial guess r0, v0) and optionally the drag scale.
 
     t_obs_tt_s (N,) TT s; r_obs_gcrf_m (N, 3) m. ``outlier_sigma`` ≤ 0 disables editing.
+    ``partials_force``: a cheaper force model (J2 only) for the six state partials — the Jacobian
+    only steers the Gauss-Newton steps, so the solution is the same (residuals always use ``force``);
+    the drag-scale partial always uses ``force``. Two-body partials are too crude over a day (J2
+    moves the node and the along-track phase): the iterations then contract by only ~0.7 each.
     Returns :class:`OrbitFitResult`; raises :class:`OrbitFitError`."""
     t = np.asarray(t_obs_tt_s, float)
     y = np.asarray(r_obs_gcrf_m, float)
@@ -122,11 +127,18 @@ def fit_orbit(t_obs_tt_s, r_obs_gcrf_m, epoch_tt_s: float, r0_gcrf_m, v0_gcrf_mp
         if not np.isfinite(rms) or (it > 1 and rms > 1e5 and rms > history[-2]):
             raise OrbitFitError(f"orbit fit diverged: RMS {rms:.3g} m at iteration {it}", history)
         H = np.empty((t.size, 3, n_par))
+        if partials_force is not None:
+            pw = partials_force.drag_model != "none"
+            rbase, _ = _positions(epoch_tt_s, x, t, partials_force, spacecraft, space_weather, pw, integrator)
         for k in range(n_par):
             xk = x.copy()
             xk[k] += steps[k]
-            rk, _ = _positions(epoch_tt_s, xk, t, force, spacecraft, space_weather, with_drag, integrator)
-            H[:, :, k] = (rk - rc) / steps[k]
+            if k < 6 and partials_force is not None:
+                rk, _ = _positions(epoch_tt_s, xk, t, partials_force, spacecraft, space_weather, pw, integrator)
+                H[:, :, k] = (rk - rbase) / steps[k]
+            else:
+                rk, _ = _positions(epoch_tt_s, xk, t, force, spacecraft, space_weather, with_drag, integrator)
+                H[:, :, k] = (rk - rc) / steps[k]
         A = H[used].reshape(-1, n_par)
         b = res[used].reshape(-1)
         scale = np.linalg.norm(A, axis=0)

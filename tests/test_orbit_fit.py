@@ -43,7 +43,7 @@ def test_synthetic_truth_recovered_within_noise(synthetic):
     dv = np.linalg.norm(f.v_gcrf_mps - v0)
     sig = np.sqrt(np.diag(f.covariance))
     print(f"synthetic: {f.iterations} iterations, RMS {f.rms_m:.3f} m (1.73 m expected), |dr| {dr:.3f} m "
-          f"(sigma {np.linalg.norm(sig[:3]):.3f}), |dv| {dv * 1e3:.4f} mm/s, drag scale {f.drag_scale:.4f} "
+          f"(sigma {np.linalg.norm(sig[:3]):.3f}), |dv| {dv * 1e3:.4f} mm/s (sigma {np.linalg.norm(sig[3:6]) * 1e3:.4f}), drag scale {f.drag_scale:.4f} "
           f"+- {sig[6]:.4f} (truth 1.3), rejected {f.n_rejected}")
     assert set(np.nonzero(~f.used)[0]) == set(bad)
     # 3-D RMS of unit white noise per axis is sqrt(3); 1441 points pin it to a few %
@@ -54,6 +54,13 @@ def test_synthetic_truth_recovered_within_noise(synthetic):
     assert abs(f.drag_scale - 1.3) < 5 * sig[6]
     assert dr < 1.0        # 1 m noise over 1441 points: the epoch position is known to decimetres
     assert np.allclose((f.rms_rtn_m ** 2).sum(), f.rms_m ** 2, rtol=1e-9)
+    # cheaper state partials (J2 without drag) steer the iterations but cannot move the solution
+    f2 = fit_orbit(t, y, T0, r0 + [100.0, -60.0, 40.0], v0 + [0.1, -0.05, 0.08], force, guess_sc,
+                   partials_force=prop.ForceModel(gravity_model="j2"))
+    print(f"J2-only partials: {f2.iterations} iterations, state difference "
+          f"{np.linalg.norm(f2.r_gcrf_m - f.r_gcrf_m) * 1e3:.2f} mm")
+    # converged to 1 mm RMS change: solutions agree to well under the 0.1 m formal sigma
+    assert np.linalg.norm(f2.r_gcrf_m - f.r_gcrf_m) < 0.01 and abs(f2.drag_scale - f.drag_scale) < sig[6]
 
 
 def test_failures_raise_orbit_fit_error(synthetic):
@@ -78,7 +85,7 @@ def test_sentinel3a_fit_one_day_predict_next(data_dir):
     force = prop.ForceModel(gravity_model="field", gravity_file=str(data_dir / "gravity/EGM2008_120.gfc"),
                             degree=40, order=40, drag_model="harris_priester", third_body=("sun", "moon"))
     sc = prop.Spacecraft(1150.0, 10.0, 2.2)          # Sentinel-3A: ~1150 kg; area a round guess
-    f = fit_orbit(t, r, ep, r0 + 30.0, v0 + 0.03, force, sc)
+    f = fit_orbit(t, r, ep, r0 + 30.0, v0 + 0.03, force, sc, partials_force=prop.ForceModel(gravity_model="j2"))
     pred_sel = (e.t_tt_s >= d0) & (e.t_tt_s < d0 + 86400.0)
     tp = prop.propagate(ep, f.r_gcrf_m, f.v_gcrf_mps, e.t_tt_s[pred_sel], force,
                         prop.Spacecraft(1150.0, 10.0, 2.2, drag_scale=f.drag_scale))
