@@ -7,6 +7,8 @@ dΩ/dt = −1.5 n J2 (R/p)² cos i) — a realistic history that crosses every b
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 
@@ -18,6 +20,7 @@ CFG = load_mission()["attitude"]
 T0 = float(ts.utc_to_tt_s(np.array([np.datetime64("2025-10-01T00:00:00", "ns")]))[0])
 
 
+@functools.lru_cache(maxsize=2)
 def _year_history(step_s=600.0):
     mu, j2, re = 3.986004418e14, 1.08262668e-3, 6378137.0
     a, inc = re + 590e3, np.deg2rad(94.0)
@@ -109,3 +112,28 @@ def test_yaw_slew_rate_and_end_value():
     # the slew takes 180 / rate seconds
     done = np.argmax(yaw == 180.0)
     assert t[done] - (T0 + 1000.0) == pytest.approx(180.0 / CFG["max_slew_rate_degps"], abs=1.0)
+
+
+def test_day_by_day_equals_one_run():
+    """The stage runs one day at a time, passing the last regime and the last change of the previous
+    day (pipeline.stages.attitude.history_from_table); with the default dwell (1 day) that gives the
+    same timeline as one run over the whole span."""
+    import pyarrow as pa
+
+    from pipeline.stages.attitude import history_from_table
+
+    thr, hyst, dwell = CFG["yaw_beta_threshold_deg"], CFG["hysteresis_deg"], CFG["min_dwell_s"]
+    t, b = _year_history()  # 600 s: 144 samples a day
+    per_day = 144
+    first = A.yaw_regime_timeline(t, b, thr, hyst, dwell).switches[0]["index"]
+    start = (first // per_day - 30) * per_day
+    t, b = t[start: start + 60 * per_day], b[start: start + 60 * per_day]  # 60 days around a change
+    whole = A.yaw_regime_timeline(t, b, thr, hyst, dwell)
+    assert len(whole.switches) >= 1
+    hist, codes = {}, []
+    for d in range(60):
+        sl = slice(d * per_day, (d + 1) * per_day)
+        tl = A.yaw_regime_timeline(t[sl], b[sl], thr, hyst, dwell, hist.get("regime"), hist.get("last_switch_tt_s"))
+        codes.append(tl.codes)
+        hist = history_from_table(pa.table({"epoch_tt_s": t[sl], "regime": list(tl.names)}))
+    assert np.array_equal(np.concatenate(codes), whole.codes)
