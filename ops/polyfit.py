@@ -155,16 +155,19 @@ def evaluate(segments: list[RollSegment], t_tt_s) -> np.ndarray:
 def fit_fixed(t_tt_s, roll_arcsec, start_tt_s: float, end_tt_s: float, segment_s: float = 4320.0,
               order: int = 7, basis: str = "CHEBYSHEV", method: str = "minimax") -> list[RollSegment]:
     """GLAS scheme: consecutive ``segment_s`` segments from ``start_tt_s`` to ``end_tt_s`` (the last one
-    shortened if the span is not a multiple)."""
+    shortened if the span is not a multiple; a last piece with fewer than 2 (order + 1) valid samples
+    is joined to the one before)."""
     if segment_s <= 0 or end_tt_s <= start_tt_s:
         raise ValueError("segment_s must be > 0 and end after start")
     n = int(np.ceil((end_tt_s - start_tt_s) / segment_s - 1e-9))
-    segs = []
-    for k in range(n):
-        s0 = start_tt_s + k * segment_s
-        dur = min(segment_s, end_tt_s - s0)
-        segs.append(fit_segment(t_tt_s, roll_arcsec, s0, dur, order, basis, method))
-    return segs
+    bounds = [(start_tt_s + k * segment_s, min(start_tt_s + (k + 1) * segment_s, end_tt_s)) for k in range(n)]
+    t = np.asarray(t_tt_s, float)
+    y = np.asarray(roll_arcsec, float)
+    if len(bounds) > 1:
+        a, b = bounds[-1]
+        if np.sum((t >= a) & (t < b) & np.isfinite(y)) < 2 * (order + 1):   # a sliver: join the previous
+            bounds[-2:] = [(bounds[-2][0], b)]
+    return [fit_segment(t, y, a, b - a, order, basis, method) for a, b in bounds]
 
 
 def _max_err(t, y, i0, i1, order, basis, method, iterations, stride=1):
