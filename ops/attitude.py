@@ -344,24 +344,32 @@ def wrap_deg(a) -> np.ndarray:
 
 
 def yaw_profile_deg(t_tt_s, timeline: RegimeTimeline, max_rate_degps: float | None,
-                    initial_yaw_deg: float | None = None) -> np.ndarray:
+                    initial_yaw_deg: float | None = None, initial_yaw_tt_s: float | None = None) -> np.ndarray:
     """Commanded yaw ψ (deg, (−180, 180]) at each epoch: the regime yaw, reached after each switch by
     a constant-rate slew about the boresight at ``max_rate_degps`` ([attitude] max_slew_rate_degps)
     along the shorter way (+180° for a half turn). ``None`` or 0 = instantaneous. A yaw about the
-    boresight does not move the laser spot, so pointing holds through the slew."""
+    boresight does not move the laser spot, so pointing holds through the slew. ``initial_yaw_deg``
+    (the previous day's last yaw, reached at ``initial_yaw_tt_s``) continues a slew the previous day
+    did not finish."""
     t = np.asarray(t_tt_s, dtype=float)
     yaw = timeline.yaw_deg.astype(float).copy()
-    if not max_rate_degps or not timeline.switches:
+    switches = list(timeline.switches)
+    if (initial_yaw_deg is not None and yaw.size and abs(float(wrap_deg(yaw[0] - initial_yaw_deg))) > 1e-12
+            and not (switches and switches[0]["index"] == 0)):
+        # the previous day ended inside a yaw slew: continue it from the yaw it had reached
+        switches.insert(0, {"index": 0, "to": REGIMES[int(timeline.codes[0])],
+                            "t_ref": t[0] if initial_yaw_tt_s is None else float(initial_yaw_tt_s)})
+    if not max_rate_degps or not switches:
         return wrap_deg(yaw)
     current = yaw[0] if initial_yaw_deg is None else float(initial_yaw_deg)
-    bounds = [s["index"] for s in timeline.switches] + [t.size]
-    for s, end in zip(timeline.switches, bounds[1:]):
+    bounds = [s["index"] for s in switches] + [t.size]
+    for s, end in zip(switches, bounds[1:]):
         j = s["index"]
         if j > 0:
             current = yaw[j - 1]
         target = REGIME_YAW_DEG[s["to"]]
         delta = float(wrap_deg(target - current))
-        dt = t[j:end] - t[j]
+        dt = t[j:end] - s.get("t_ref", t[j])
         step = np.minimum(max_rate_degps * dt, abs(delta))
         yaw[j:end] = current + np.sign(delta) * step
     return wrap_deg(yaw)
@@ -389,7 +397,8 @@ def compute_attitude(t_tt_s, r_gcrf_m, v_gcrf_mps, roll_rad, *, threshold_deg: f
                      hysteresis_deg: float = 0.5, min_dwell_s: float = 86400.0,
                      max_slew_rate_degps: float = 0.5, initial_regime: str | None = None,
                      last_switch_tt_s: float | None = None, targets=None, roll_limit_deg: float = 5.0,
-                     track_s: float = 20.0, max_track_rate_degps: float = 1.0) -> AttitudeTable:
+                     track_s: float = 20.0, max_track_rate_degps: float = 1.0,
+                     initial_yaw_deg: float | None = None, initial_yaw_tt_s: float | None = None) -> AttitudeTable:
     """Command quaternions over a grid (memo steps 1-5): β′ (ops.sun), the yaw regime timeline with
     hysteresis/dwell and rate-limited yaw slews, nominal roll (NaN roll = ``no_roll`` rows at roll 0),
     then targets of opportunity (ops.targets) overriding their pointing windows."""
@@ -405,8 +414,9 @@ def compute_attitude(t_tt_s, r_gcrf_m, v_gcrf_mps, roll_rad, *, threshold_deg: f
     beta = np.rad2deg(_sun.beta_prime_rad(t, r, v))
     tl = yaw_regime_timeline(t, beta, threshold_deg, hysteresis_deg, min_dwell_s, initial_regime,
                              last_switch_tt_s)
-    initial_yaw = REGIME_YAW_DEG[initial_regime] if initial_regime else None
-    yaw = yaw_profile_deg(t, tl, max_slew_rate_degps, initial_yaw)
+    if initial_yaw_deg is None and initial_regime:
+        initial_yaw_deg = REGIME_YAW_DEG[initial_regime]
+    yaw = yaw_profile_deg(t, tl, max_slew_rate_degps, initial_yaw_deg, initial_yaw_tt_s)
     gm = gcrf_to_itrf_matrices(t)
     yaw_rad = np.deg2rad(yaw)
     q = command_quaternions(t, r, v, roll, yaw_rad, 0.0, gm)

@@ -137,3 +137,21 @@ def test_day_by_day_equals_one_run():
         codes.append(tl.codes)
         hist = history_from_table(pa.table({"epoch_tt_s": t[sl], "regime": list(tl.names)}))
     assert np.array_equal(np.concatenate(codes), whole.codes)
+
+
+def test_yaw_slew_continues_across_the_day_boundary():
+    from pipeline.stages.attitude import history_from_table
+    import pyarrow as pa
+
+    t = T0 + np.arange(0.0, 2000.0, 1.0)
+    b = np.where(t < T0 + 900.0, 10.0, -10.0)  # pos_low -> neg_low at 900 s: a 360 s half turn
+    rate = CFG["max_slew_rate_degps"]
+    whole = A.yaw_profile_deg(t, A.yaw_regime_timeline(t, b, 32.0, 0.5, 0.0), rate)
+    cut = 1000  # the "day" ends 100 s into the slew
+    tl1 = A.yaw_regime_timeline(t[:cut], b[:cut], 32.0, 0.5, 0.0)
+    y1 = A.yaw_profile_deg(t[:cut], tl1, rate)
+    hist = history_from_table(pa.table({"epoch_tt_s": t[:cut], "regime": list(tl1.names), "yaw_deg": y1}))
+    assert hist["regime"] == "neg_low" and 0.0 < hist["yaw_deg"] < 180.0
+    tl2 = A.yaw_regime_timeline(t[cut:], b[cut:], 32.0, 0.5, 0.0, hist["regime"], hist["last_switch_tt_s"])
+    y2 = A.yaw_profile_deg(t[cut:], tl2, rate, hist["yaw_deg"], hist["yaw_epoch_tt_s"])
+    assert np.abs(np.concatenate([y1, y2]) - whole).max() < 1e-9

@@ -4,7 +4,8 @@ Inputs (date D covers [D, D+1) UTC): ``predicted_ephemeris`` of D (``epoch_tt_s,
 the satellite's rows), ``roll_profile`` of D (``epoch_tt_s, roll_arcsec``; rows without a finite roll
 give ``no_roll`` epochs at roll 0), and the previous day's ``attitude_quaternions`` (its last regime and
 its last regime change, so the hysteresis/dwell rule of :func:`ops.attitude.yaw_regime_timeline`
-continues across days; a previous day without a change counts as "changed long ago"). The targets of
+continues across days; a previous day without a change counts as "changed long ago"; its last yaw
+continues an unfinished yaw slew). The targets of
 opportunity come from the request file named by ``[attitude] targets_file`` (``schemas/targets.py``;
 empty = none).
 
@@ -97,7 +98,8 @@ def attitude_for_config(t, r, v, roll_rad, cfg: dict, targets=None, history: dic
         min_dwell_s=att["min_dwell_s"], max_slew_rate_degps=att["max_slew_rate_degps"],
         initial_regime=history.get("regime"), last_switch_tt_s=history.get("last_switch_tt_s"),
         targets=targets, roll_limit_deg=pnt["roll_limit_deg"], track_s=att["target_track_s"],
-        max_track_rate_degps=att["max_track_rate_degps"])
+        max_track_rate_degps=att["max_track_rate_degps"], initial_yaw_deg=history.get("yaw_deg"),
+        initial_yaw_tt_s=history.get("yaw_epoch_tt_s"))
 
 
 def table_from_attitude(att: A.AttitudeTable) -> pa.Table:
@@ -127,7 +129,11 @@ def history_from_table(prev: pa.Table | None) -> dict:
     reg = np.asarray(prev.column("regime").to_pylist(), dtype=object)[o]
     tt = tt[o]
     ch = np.flatnonzero(reg[1:] != reg[:-1])
-    return {"regime": str(reg[-1]), "last_switch_tt_s": float(tt[ch[-1] + 1]) if ch.size else None}
+    out = {"regime": str(reg[-1]), "last_switch_tt_s": float(tt[ch[-1] + 1]) if ch.size else None}
+    if "yaw_deg" in prev.column_names:
+        out["yaw_deg"] = float(prev.column("yaw_deg").to_numpy(zero_copy_only=False)[o][-1])
+        out["yaw_epoch_tt_s"] = float(tt[-1])
+    return out
 
 
 def render_products(att: A.AttitudeTable, cfg: dict, satellite: str, date: str,
