@@ -71,8 +71,8 @@ def _prep(t_tab_s, values, t_q_s, n_points):
     return y, win, tw, s, h
 
 
-def hermite(t_tab_s, r_tab, v_tab, t_q_s, n_points: int = 6) -> tuple[np.ndarray, np.ndarray]:
-    """Hermite interpolation of positions with their velocities, vectorized over queries.
+def hermite_reference(t_tab_s, r_tab, v_tab, t_q_s, n_points: int = 6) -> tuple[np.ndarray, np.ndarray]:
+    """Plain reference path of :func:`hermite`: the Lagrange-basis form evaluated per query.
 
     t_tab_s (N,) strictly increasing seconds; r_tab (N, 3) [m]; v_tab (N, 3) [m/s] (d r / d t in the
     same frame); t_q_s (Q,). Uses n_points samples per query (polynomial degree 2·n_points − 1;
@@ -99,8 +99,8 @@ def hermite(t_tab_s, r_tab, v_tab, t_q_s, n_points: int = 6) -> tuple[np.ndarray
     return r, v
 
 
-def lagrange(t_tab_s, r_tab, t_q_s, n_points: int = 9) -> tuple[np.ndarray, np.ndarray]:
-    """Lagrange interpolation of positions (order n_points − 1; 9-11 points = order 8-10), vectorized.
+def lagrange_reference(t_tab_s, r_tab, t_q_s, n_points: int = 9) -> tuple[np.ndarray, np.ndarray]:
+    """Plain reference path of :func:`lagrange`: the Lagrange-basis form evaluated per query.
 
     t_tab_s (N,) seconds; r_tab (N, k) any unit; t_q_s (Q,). Returns (value (Q, k), derivative (Q, k)
     per second), the derivative being that of the interpolating polynomial.
@@ -109,6 +109,87 @@ def lagrange(t_tab_s, r_tab, t_q_s, n_points: int = 9) -> tuple[np.ndarray, np.n
     L, dL = _lagrange_basis(tw, s)
     yw = y[win]
     return np.einsum("qm,qmk->qk", L, yw), np.einsum("qm,qmk->qk", dL, yw) / h[:, None]
+
+
+def _divided_differences(z: np.ndarray, f: np.ndarray, df: np.ndarray | None) -> np.ndarray:
+    """Newton divided-difference coefficients per window (Burden & Faires alg. 3.2 / 3.3 for repeated
+    nodes). z (U, K) nodes (each node twice for Hermite), f (U, K, D) values, df (U, K, D) derivatives
+    at repeated nodes or None. Returns c (U, K, D) with p(x) = Σ c_k Π_{j<k} (x − z_j)."""
+    U, K, D = f.shape
+    c = f.copy()
+    out = np.empty_like(c)
+    out[:, 0] = c[:, 0]
+    for k in range(1, K):
+        dz = z[:, k:] - z[:, :-k]                          # (U, K-k)
+        num = c[:, 1:K - k + 1] - c[:, :K - k]
+        if k == 1 and df is not None:
+            rep = dz == 0
+            c_new = np.where(rep[:, :, None], df[:, 1:], num / np.where(rep, 1.0, dz)[:, :, None])
+        else:
+            c_new = num / dz[:, :, None]
+        c = c_new
+        out[:, k] = c[:, 0]
+    return out
+
+
+def _newton_eval(coef: np.ndarray, z: np.ndarray, x: np.ndarray):
+    """Value and derivative of the Newton form at x. coef (Q, K, D), z (Q, K), x (Q,)."""
+    K = coef.shape[1]
+    p = coef[:, K - 1].copy()
+    dp = np.zeros_like(p)
+    for k in range(K - 2, -1, -1):
+        w = (x - z[:, k])[:, None]
+        dp = dp * w + p
+        p = p * w + coef[:, k]
+    return p, dp
+
+
+def _windowed(t_tab_s, y, dy, t_q_s, n_points):
+    """Shared fast path: one Newton polynomial per distinct window, evaluated at its queries."""
+    t_tab = np.asarray(t_tab_s, dtype=float)
+    y = np.asarray(y, dtype=float)
+    tq = np.atleast_1d(np.asarray(t_q_s, dtype=float))
+    if y.shape[0] != t_tab.size:
+        raise ValueError(f"{y.shape[0]} values for {t_tab.size} epochs")
+    start = _windows(t_tab, tq, n_points)
+    uniq, inv = np.unique(start, return_inverse=True)
+    win = uniq[:, None] + np.arange(n_points)[None, :]      # (U, m)
+    t0 = t_tab[win[:, n_points // 2]]
+    h = np.maximum(t_tab[win[:, -1]] - t_tab[win[:, 0]], 1e-12)
+    s = (t_tab[win] - t0[:, None]) / h[:, None]             # scaled nodes, (U, m)
+    if dy is None:
+        z, f, df = s, y[win], None
+    else:
+        z = np.repeat(s, 2, axis=1)
+        f = np.repeat(y[win], 2, axis=1)
+        df = np.repeat(np.asarray(dy, float)[win] * h[:, None, None], 2, axis=1)
+    coef = _divided_differences(z, f, df)
+    x = (tq - t0[inv]) / h[inv]
+    p, dp = _newton_eval(coef[inv], z[inv], x)
+    return p, dp / h[inv][:, None]
+
+
+def hermite(t_tab_s, r_tab, v_tab, t_q_s, n_points: int = 6) -> tuple[np.ndarray, np.ndarray]:
+    """Hermite interpolation of positions with their velocities, vectorized over queries.
+
+    t_tab_s (N,) strictly increasing seconds; r_tab (N, 3) [m]; v_tab (N, 3) [m/s] (d r / d t in the
+    same frame); t_q_s (Q,). Uses n_points samples per query (polynomial degree 2·n_points − 1;
+    6 points at 60 s reproduce a LEO orbit to ~1e-7 m). Newton form with confluent divided differences
+    computed once per distinct window (Burden & Faires alg. 3.3); :func:`hermite_reference` is the
+    plain per-query Lagrange-basis path (tests/test_nodes.py checks they agree).
+    Returns (r (Q, 3) [m], v (Q, 3) [m/s]).
+    """
+    return _windowed(t_tab_s, r_tab, v_tab, t_q_s, n_points)
+
+
+def lagrange(t_tab_s, r_tab, t_q_s, n_points: int = 9) -> tuple[np.ndarray, np.ndarray]:
+    """Lagrange interpolation of positions (order n_points − 1; 9-11 points = order 8-10), vectorized.
+
+    t_tab_s (N,) seconds; r_tab (N, k) any unit; t_q_s (Q,). Returns (value (Q, k), derivative (Q, k)
+    per second). Newton divided differences once per distinct window; :func:`lagrange_reference` is the
+    plain path.
+    """
+    return _windowed(t_tab_s, r_tab, None, t_q_s, n_points)
 
 
 def interpolate_states(t_tab_s, r_tab, v_tab, t_q_s, method: str = "hermite",

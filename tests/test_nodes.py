@@ -14,7 +14,7 @@ import pytest
 
 from ops import timescales
 from ops.geodesy import WGS84_A_M
-from ops.interpolation import hermite, lagrange
+from ops.interpolation import hermite, hermite_reference, lagrange, lagrange_reference
 from ops.nodes import find_nodes, ground_track_error
 
 S3A = "ephemeris/sp3/ssas3a20.b18358.e19003.DG_.sp3"
@@ -42,6 +42,12 @@ def test_interpolation_against_analytic_kepler_orbit():
     # keeps ~1000x margin over the measured 1e-8 m while catching any wrong basis function)
     assert eh < 1e-4 and el < 1e-4
     assert np.abs(vh - vq).max() < 1e-6 and np.abs(vl - vq).max() < 1e-6
+    # fast Newton-form path vs the plain Lagrange-basis reference path: same polynomial, round-off only
+    rh2, vh2 = hermite_reference(t, r, v, tq, 6)
+    rl2, vl2 = lagrange_reference(t, r, tq, 11)
+    print(f"fast vs reference: Hermite {np.abs(rh - rh2).max():.1e} m, Lagrange {np.abs(rl - rl2).max():.1e} m")
+    assert np.abs(rh - rh2).max() < 1e-6 and np.abs(rl - rl2).max() < 1e-6
+    assert np.abs(vh - vh2).max() < 1e-8 and np.abs(vl - vl2).max() < 1e-8
     with pytest.raises(ValueError, match="outside"):
         hermite(t, r, v, np.array([t[-1] + 1.0]))
 
