@@ -48,6 +48,11 @@ HP_H_M = HP_TABLE[:, 0] * 1e3
 HP_RHO_MIN = HP_TABLE[:, 1] * 1e-12   # g/km³ → kg/m³
 HP_RHO_MAX = HP_TABLE[:, 2] * 1e-12
 HP_LAG_RAD = math.radians(30.0)
+# (N, 5): h [m], ρ_min, ρ_max [kg/m³], 1/H_min, 1/H_max [1/m] of each interval (M&G eq. 3.102)
+HP_TAB = np.zeros((len(HP_H_M), 5))
+HP_TAB[:, 0], HP_TAB[:, 1], HP_TAB[:, 2] = HP_H_M, HP_RHO_MIN, HP_RHO_MAX
+HP_TAB[:-1, 3] = np.log(HP_RHO_MIN[:-1] / HP_RHO_MIN[1:]) / np.diff(HP_H_M)
+HP_TAB[:-1, 4] = np.log(HP_RHO_MAX[:-1] / HP_RHO_MAX[1:]) / np.diff(HP_H_M)
 
 TMLA_FITS = {80: (5.761091, 0.0216952), 240: (4.142531, 0.01566959)}  # seed 000 eqs. 12, 13
 
@@ -75,21 +80,21 @@ def geodetic_height_m(x, y, z):
 
 
 @njit(cache=True)
-def hp_density(x, y, z, sx, sy, sz, n_exp, h_tab, rmin_tab, rmax_tab):
+def hp_density(x, y, z, sx, sy, sz, n_exp, tab):
     """Harris-Priester density [kg/m³] at Earth-fixed (x,y,z) [m] with the Sun at (sx,sy,sz) in the same
-    frame (M&G eqs. 3.102-3.104)."""
+    frame (M&G eqs. 3.102-3.104); ``tab`` = :data:`HP_TAB`."""
     h, _lat = geodetic_height_m(x, y, z)
-    if h >= h_tab[-1]:
+    nt = tab.shape[0]
+    if h >= tab[nt - 1, 0]:
         return 0.0
-    if h < h_tab[0]:
+    if h < tab[0, 0]:
         return np.nan
     i = 0
-    while h_tab[i + 1] <= h:
+    while tab[i + 1, 0] <= h:
         i += 1
-    hmin = (h_tab[i] - h_tab[i + 1]) / math.log(rmin_tab[i + 1] / rmin_tab[i])
-    hmax = (h_tab[i] - h_tab[i + 1]) / math.log(rmax_tab[i + 1] / rmax_tab[i])
-    dmin = rmin_tab[i] * math.exp((h_tab[i] - h) / hmin)
-    dmax = rmax_tab[i] * math.exp((h_tab[i] - h) / hmax)
+    dh = tab[i, 0] - h
+    dmin = tab[i, 1] * math.exp(dh * tab[i, 3])
+    dmax = tab[i, 2] * math.exp(dh * tab[i, 4])
     cl = math.cos(HP_LAG_RAD)
     sl = math.sin(HP_LAG_RAD)
     bx = sx * cl - sy * sl
@@ -107,7 +112,7 @@ def harris_priester_density(r_itrf_m, sun_itrf_m, n: float = 6.0) -> np.ndarray:
     """Vectorized Harris-Priester density [kg/m³]; (N,3) Earth-fixed satellite and Sun positions [m]."""
     r = np.atleast_2d(r_itrf_m)
     s = np.broadcast_to(np.atleast_2d(sun_itrf_m), r.shape)
-    return np.array([hp_density(*r[k], *s[k], float(n), HP_H_M, HP_RHO_MIN, HP_RHO_MAX) for k in range(len(r))])
+    return np.array([hp_density(*r[k], *s[k], float(n), HP_TAB) for k in range(len(r))])
 
 
 @njit(cache=True)

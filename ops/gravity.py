@@ -21,7 +21,7 @@ in its fully normalized form — the V̄nm/W̄nm recursion coefficients are the 
 sectorial sqrt((2m+1)/(2m))) and the acceleration sums carry the normalization ratios N_nm/N_{n+1,m±1}
 in closed form, so nothing overflows at high degree and there is no pole singularity.
 Input/output in the Earth-fixed frame (ITRF), metres and m/s². Two implementations:
-:func:`accel_field_one` (numba ``@njit``, one point, used by the propagator) and
+:func:`accel_field_tab` (numba ``@njit``, one point, precomputed factors, used by the propagator) and
 :func:`accel_field_numpy` (plain numpy, vectorized over N points, reference path).
 """
 from __future__ import annotations
@@ -36,7 +36,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["GravityField", "GravityFileError", "parse_gfc", "parse_egm", "load_gravity",
-           "accel_field_one", "accel_field_numpy", "accel_j2_numpy", "DEFAULT_MODEL"]
+           "accel_field_one", "accel_field_tab", "field_tables", "accel_field_numpy", "accel_j2_numpy", "DEFAULT_MODEL"]
 
 DEFAULT_MODEL = "EGM2008_20.gfc"
 PACKAGED_MODELS = ("EGM2008_20.gfc",)
@@ -261,10 +261,37 @@ def load_gravity(file: str = DEFAULT_MODEL, degree: int | None = None, order: in
 # Acceleration: normalized Cunningham V/W recursion
 # ----------------------------------------------------------------------------------------------
 
+def field_tables(nmax: int) -> np.ndarray:
+    """Precomputed recursion and acceleration factors for degree ``nmax`` (array (nmax+2, nmax+2, 5)):
+    [..., 0] a_nm (sectorial sqrt((2m+1)/(2m)) on the diagonal, sqrt(2m+3) below it), [..., 1] b_nm,
+    [..., 2] fp (m = 0: the x/y factor sqrt(½ q (n+1)(n+2))), [..., 3] fm, [..., 4] fz; q = (2n+1)/(2n+3)."""
+    N = nmax + 2
+    t = np.zeros((N, N, 5))
+    for m in range(N):
+        t[m, m, 0] = 0.0 if m == 0 else (math.sqrt(3.0) if m == 1 else math.sqrt((2.0 * m + 1.0) / (2.0 * m)))
+        if m + 1 < N:
+            t[m + 1, m, 0] = math.sqrt(2.0 * m + 3.0)
+        for n in range(m + 2, N):
+            t[n, m, 0] = math.sqrt((2.0 * n + 1.0) * (2.0 * n - 1.0) / ((n - m) * (n + m)))
+            t[n, m, 1] = math.sqrt((2.0 * n + 1.0) * (n + m - 1.0) * (n - m - 1.0) / ((n - m) * (n + m) * (2.0 * n - 3.0)))
+    for n in range(2, nmax + 1):
+        q = (2.0 * n + 1.0) / (2.0 * n + 3.0)
+        t[n, 0, 2] = math.sqrt(0.5 * q * (n + 1.0) * (n + 2.0))
+        t[n, 0, 4] = math.sqrt(q) * (n + 1.0)
+        for m in range(1, n + 1):
+            t[n, m, 2] = math.sqrt(q * (n + m + 1.0) * (n + m + 2.0))
+            t[n, m, 3] = math.sqrt((2.0 if m == 1 else 1.0) * q * (n - m + 2.0) * (n - m + 1.0))
+            t[n, m, 4] = math.sqrt(q * (n + m + 1.0) * (n - m + 1.0))
+    return t
+
+
 @njit(cache=True)
-def _vw_one(x, y, z, re, nmax, v, w):
-    """Fill V̄nm, W̄nm (0 ≤ m ≤ n ≤ nmax) at Earth-fixed (x, y, z) [m] for radius re (normalized form of
-    M&G eqs. 3.29-3.31)."""
+def accel_field_tab(x, y, z, mu, re, c, s, nmax, mmax, tab, vw, out):
+    """Acceleration [m/s²] at Earth-fixed (x, y, z) [m]: central term + degrees 2..nmax, orders ≤ mmax,
+    with precomputed :func:`field_tables` ``tab`` and a work array ``vw`` (2, nmax+2, nmax+2)."""
+    v = vw[0]
+    w = vw[1]
+    N = nmax + 1
     r2 = x * x + y * y + z * z
     rho = re * re / r2
     x0 = re * x / r2
@@ -272,57 +299,52 @@ def _vw_one(x, y, z, re, nmax, v, w):
     z0 = re * z / r2
     v[0, 0] = re / math.sqrt(r2)
     w[0, 0] = 0.0
-    for m in range(nmax + 1):
+    for m in range(min(N, mmax + 1) + 1):
         if m > 0:
-            f = math.sqrt(3.0) if m == 1 else math.sqrt((2.0 * m + 1.0) / (2.0 * m))
+            f = tab[m, m, 0]
             v[m, m] = f * (x0 * v[m - 1, m - 1] - y0 * w[m - 1, m - 1])
             w[m, m] = f * (x0 * w[m - 1, m - 1] + y0 * v[m - 1, m - 1])
-        if m + 1 <= nmax:
-            a = math.sqrt(2.0 * m + 3.0)
+        if m + 1 <= N:
+            a = tab[m + 1, m, 0]
             v[m + 1, m] = a * z0 * v[m, m]
             w[m + 1, m] = a * z0 * w[m, m]
-        for n in range(m + 2, nmax + 1):
-            a = math.sqrt((2.0 * n + 1.0) * (2.0 * n - 1.0) / ((n - m) * (n + m)))
-            b = math.sqrt((2.0 * n + 1.0) * (n + m - 1.0) * (n - m - 1.0) / ((n - m) * (n + m) * (2.0 * n - 3.0)))
-            v[n, m] = a * z0 * v[n - 1, m] - b * rho * v[n - 2, m]
-            w[n, m] = a * z0 * w[n - 1, m] - b * rho * w[n - 2, m]
-
-
-@njit(cache=True)
-def accel_field_one(x, y, z, mu, re, c, s, nmax, mmax, out):
-    """Acceleration [m/s²] at Earth-fixed (x, y, z) [m] of the non-central part (n ≥ 2) of the field
-    plus the central term μ/r²; written into ``out`` (3,). ``nmax``/``mmax`` = degree/order used."""
-    v = np.empty((nmax + 2, nmax + 2))
-    w = np.empty((nmax + 2, nmax + 2))
-    _vw_one(x, y, z, re, nmax + 1, v, w)
+        for n in range(m + 2, N + 1):
+            a = tab[n, m, 0]
+            b = tab[n, m, 1] * rho
+            v[n, m] = a * z0 * v[n - 1, m] - b * v[n - 2, m]
+            w[n, m] = a * z0 * w[n - 1, m] - b * w[n - 2, m]
     ax = 0.0
     ay = 0.0
     az = 0.0
     for n in range(2, nmax + 1):
-        q = (2.0 * n + 1.0) / (2.0 * n + 3.0)
-        # m = 0
         cn = c[n, 0]
-        f1 = math.sqrt(0.5 * q * (n + 1.0) * (n + 2.0))
+        f1 = tab[n, 0, 2]
         ax -= cn * f1 * v[n + 1, 1]
         ay -= cn * f1 * w[n + 1, 1]
-        az -= cn * math.sqrt(q * (n + 1.0) * (n + 1.0)) * v[n + 1, 0]
+        az -= cn * tab[n, 0, 4] * v[n + 1, 0]
         for m in range(1, min(n, mmax) + 1):
             cnm = c[n, m]
             snm = s[n, m]
-            fp = math.sqrt(q * (n + m + 1.0) * (n + m + 2.0))
-            fm = math.sqrt((2.0 if m == 1 else 1.0) * q * (n - m + 2.0) * (n - m + 1.0))
-            fz = math.sqrt(q * (n + m + 1.0) * (n - m + 1.0))
+            fp = tab[n, m, 2]
+            fm = tab[n, m, 3]
+            fz = tab[n, m, 4]
             ax += 0.5 * (-fp * (cnm * v[n + 1, m + 1] + snm * w[n + 1, m + 1])
                          + fm * (cnm * v[n + 1, m - 1] + snm * w[n + 1, m - 1]))
             ay += 0.5 * (fp * (-cnm * w[n + 1, m + 1] + snm * v[n + 1, m + 1])
                          + fm * (-cnm * w[n + 1, m - 1] + snm * v[n + 1, m - 1]))
             az += fz * (-cnm * v[n + 1, m] - snm * w[n + 1, m])
     g = mu / (re * re)
-    r2 = x * x + y * y + z * z
     r3 = r2 * math.sqrt(r2)
     out[0] = g * ax - mu * x / r3
     out[1] = g * ay - mu * y / r3
     out[2] = g * az - mu * z / r3
+
+
+def accel_field_one(x, y, z, mu, re, c, s, nmax, mmax, out):
+    """One point, convenience wrapper of :func:`accel_field_tab` (builds the tables each call)."""
+    tab = field_tables(nmax)
+    vw = np.zeros((2, nmax + 2, nmax + 2))
+    accel_field_tab(float(x), float(y), float(z), float(mu), float(re), c, s, int(nmax), int(mmax), tab, vw, out)
 
 
 def accel_field_numpy(r_itrf_m, field: GravityField, degree: int | None = None,

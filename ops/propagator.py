@@ -329,6 +329,9 @@ def _earth_matrix(t, par, ipar, eo_q, eo_w, eo_era, m, pole):
     return om
 
 
+_LAG8_INV_DEN = np.array([1.0 / np.prod([j - k for k in range(8) if k != j]) for j in range(8)])
+
+
 @njit(cache=True)
 def _bodies(t, par, ipar, bg, out):
     """Sun (out[0:3]) and Moon (out[3:6]) GCRF positions by 8-point Lagrange on the body grid."""
@@ -342,11 +345,16 @@ def _bodies(t, par, ipar, bg, out):
     x = u - i0
     for k in range(6):
         out[k] = 0.0
+    # w_j = Π_{k≠j}(x-k) / Π_{k≠j}(j-k): prefix/suffix products, constant denominators
+    pre = np.empty(9)
+    suf = np.empty(9)
+    pre[0] = 1.0
+    suf[8] = 1.0
     for j in range(8):
-        w = 1.0
-        for k in range(8):
-            if k != j:
-                w *= (x - k) / (j - k)
+        pre[j + 1] = pre[j] * (x - j)
+        suf[7 - j] = suf[8 - j] * (x - (7 - j))
+    for j in range(8):
+        w = pre[j] * suf[j + 1] * _LAG8_INV_DEN[j]
         for k in range(6):
             out[k] += w * bg[i0 + j, k]
 
@@ -356,19 +364,22 @@ def _tb(rx, ry, rz, sx, sy, sz, gm, a):
     dx = sx - rx
     dy = sy - ry
     dz = sz - rz
-    d3 = (dx * dx + dy * dy + dz * dz) ** 1.5
-    s3 = (sx * sx + sy * sy + sz * sz) ** 1.5
+    d2 = dx * dx + dy * dy + dz * dz
+    s2 = sx * sx + sy * sy + sz * sz
+    d3 = d2 * math.sqrt(d2)
+    s3 = s2 * math.sqrt(s2)
     a[0] += gm * (dx / d3 - sx / s3)
     a[1] += gm * (dy / d3 - sy / s3)
     a[2] += gm * (dz / d3 - sz / s3)
 
 
 @njit(cache=True)
-def _accel(t, y, out, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_h, hp_min, hp_max):
+def _accel(t, y, out, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw):
     """Total acceleration [m/s²] GCRF at TT t for state y (6,) [m, m/s]; writes out (3,)."""
     rx, ry, rz = y[0], y[1], y[2]
     if ipar[7] == 1 and ipar[2] == 0 and ipar[3] == 0 and ipar[4] == 0:
-        r3 = (rx * rx + ry * ry + rz * rz) ** 1.5
+        r2 = rx * rx + ry * ry + rz * rz
+        r3 = r2 * math.sqrt(r2)
         out[0] = -par[0] * rx / r3
         out[1] = -par[0] * ry / r3
         out[2] = -par[0] * rz / r3
@@ -381,12 +392,13 @@ def _accel(t, y, out, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_h, hp_min, hp_
     ze = m[2, 0] * rx + m[2, 1] * ry + m[2, 2] * rz
     ae = np.empty(3)
     if ipar[7] == 1:
-        r3 = (xe * xe + ye * ye + ze * ze) ** 1.5
+        r2 = xe * xe + ye * ye + ze * ze
+        r3 = r2 * math.sqrt(r2)
         ae[0] = -par[0] * xe / r3
         ae[1] = -par[0] * ye / r3
         ae[2] = -par[0] * ze / r3
     else:
-        gravity.accel_field_one(xe, ye, ze, par[0], par[1], c, s, ipar[0], ipar[1], ae)
+        gravity.accel_field_tab(xe, ye, ze, par[0], par[1], c, s, ipar[0], ipar[1], gtab, vw, ae)
     a = np.empty(3)
     for k in range(3):
         a[k] = m[0, k] * ae[0] + m[1, k] * ae[1] + m[2, k] * ae[2]
@@ -404,7 +416,7 @@ def _accel(t, y, out, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_h, hp_min, hp_
             sx = m[0, 0] * sm[0] + m[0, 1] * sm[1] + m[0, 2] * sm[2]
             sy = m[1, 0] * sm[0] + m[1, 1] * sm[1] + m[1, 2] * sm[2]
             sz = m[2, 0] * sm[0] + m[2, 1] * sm[1] + m[2, 2] * sm[2]
-            rho = atm.hp_density(xe, ye, ze, sx, sy, sz, par[6], hp_h, hp_min, hp_max)
+            rho = atm.hp_density(xe, ye, ze, sx, sy, sz, par[6], hp_tab)
             if dm == atm.DRAG_MSIS:
                 rho *= par[11] + par[14] * (t - par[15])
         elif dm == atm.DRAG_TMLA:
@@ -424,9 +436,9 @@ def _accel(t, y, out, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_h, hp_min, hp_
 
 
 @njit(cache=True)
-def _deriv(t, y, f, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_h, hp_min, hp_max):
+def _deriv(t, y, f, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw):
     a = np.empty(3)
-    _accel(t, y, a, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_h, hp_min, hp_max)
+    _accel(t, y, a, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw)
     f[0] = y[3]
     f[1] = y[4]
     f[2] = y[5]
@@ -445,7 +457,7 @@ _E5 = np.ascontiguousarray(_dc.E5)
 
 @njit(cache=True)
 def _dop853(t0, y0, t_end, h_init, rtol, atol, max_step, max_steps, A, B, C, E3, E5, D,
-            par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_h, hp_min, hp_max):
+            par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw):
     """DOP853 from t0 to t_end (either direction). Returns (ts, ys, fs, Fs, n, h_next, status):
     accepted nodes with state and derivative, the 7th-order dense-output polynomial of each step
     (Hairer's contd8, scipy's Dop853DenseOutput layout); status 0 reached t_end, 1 max_steps,
@@ -459,7 +471,7 @@ def _dop853(t0, y0, t_end, h_init, rtol, atol, max_step, max_steps, A, B, C, E3,
     Fs = np.empty((cap, 7, 6))
     y = y0.copy()
     f = np.empty(6)
-    _deriv(t0, y, f, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_h, hp_min, hp_max)
+    _deriv(t0, y, f, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw)
     ts_[0] = t0
     ys[0] = y
     fs[0] = f
@@ -490,13 +502,13 @@ def _dop853(t0, y0, t_end, h_init, rtol, atol, max_step, max_steps, A, B, C, E3,
                 for j in range(i):
                     acc += A[i, j] * K[j, k]
                 ytmp[k] = y[k] + hs * acc
-            _deriv(t + C[i] * hs, ytmp, K[i], par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_h, hp_min, hp_max)
+            _deriv(t + C[i] * hs, ytmp, K[i], par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw)
         for k in range(6):
             acc = 0.0
             for j in range(ns):
                 acc += B[j] * K[j, k]
             ynew[k] = y[k] + hs * acc
-        _deriv(t + hs, ynew, fnew, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_h, hp_min, hp_max)
+        _deriv(t + hs, ynew, fnew, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw)
         for k in range(6):
             K[ns, k] = fnew[k]
         rn = max(math.sqrt(y[0] ** 2 + y[1] ** 2 + y[2] ** 2), math.sqrt(ynew[0] ** 2 + ynew[1] ** 2 + ynew[2] ** 2))
@@ -528,7 +540,7 @@ def _dop853(t0, y0, t_end, h_init, rtol, atol, max_step, max_steps, A, B, C, E3,
                     for j in range(i):
                         acc += A[i, j] * K[j, k]
                     ytmp[k] = y[k] + hs * acc
-                _deriv(t + C[i] * hs, ytmp, K[i], par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_h, hp_min, hp_max)
+                _deriv(t + C[i] * hs, ytmp, K[i], par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw)
             if n >= cap:
                 cap2 = cap * 2
                 t2 = np.empty(cap2)
@@ -709,11 +721,13 @@ class _Context:
     eo_era: np.ndarray
     bg: np.ndarray
     force: ForceModel
+    gtab: np.ndarray = None
+    vw: np.ndarray = None
     sw: object = None
 
     def args(self):
         return (self.par, self.ipar, self.c, self.s, self.eo_q, self.eo_w, self.eo_era, self.bg,
-                atm.HP_H_M, atm.HP_RHO_MIN, atm.HP_RHO_MAX)
+                atm.HP_TAB, self.gtab, self.vw)
 
     def earth_matrix(self, t):
         m = np.empty((3, 3))
@@ -771,6 +785,9 @@ def _build_context(force: ForceModel, sc: Spacecraft, t_lo: float, t_hi: float, 
     bg = np.ascontiguousarray(np.concatenate([bgr.sun_m, bgr.moon_m], axis=1))
     ctx = _Context(par, ipar, c, s, np.ascontiguousarray(eo.rc2i.reshape(ne, 9)),
                    np.ascontiguousarray(eo.rpom.reshape(ne, 9)), np.ascontiguousarray(eo_era), bg, force)
+    nmax = int(ipar[0])
+    ctx.gtab = gravity.field_tables(nmax)
+    ctx.vw = np.zeros((2, nmax + 2, nmax + 2))
     if force.drag_model == "nrlmsise00":
         ctx.sw = _resolve_space_weather(force, space_weather)
     return ctx
@@ -803,8 +820,7 @@ def _msis_rho(ctx: _Context, t: float, r_gcrf: np.ndarray) -> tuple[float, float
     sm = np.empty(6)
     _bodies(float(t), ctx.par, ctx.ipar, ctx.bg, sm)
     se = m @ sm[:3]
-    rho_hp = atm.hp_density(re_[0], re_[1], re_[2], se[0], se[1], se[2], ctx.par[6], atm.HP_H_M,
-                            atm.HP_RHO_MIN, atm.HP_RHO_MAX)
+    rho_hp = atm.hp_density(re_[0], re_[1], re_[2], se[0], se[1], se[2], ctx.par[6], atm.HP_TAB)
     mjd = float(ts.mjd_from_labels(ts.tt_s_to_utc(np.array([t])))[0])
     v = ctx.sw.at_mjd_utc(mjd)
     ap = np.asarray(v.ap_3h, dtype=float)
