@@ -133,6 +133,8 @@ def test_stages_nodes_fit_prediction_on_sentinel3a(data_dir, warehouse):
     assert {r["source"] for r in nc} == {"ephemeris"} and len(nc) in (28, 29)
     gte = warehouse.read("ground_track_error").to_pylist()
     assert len(gte) == 14 and all(abs(r["error_m"]) < 1000.0 for r in gte)
+    # the first node of the day has its relative error from the last node of the day before
+    assert all(r["rel_error_m"] is not None and abs(r["rel_error_m"]) < 500.0 for r in gte)
     # a day with only the prediction: copy the prediction into a warehouse without ephemeris
     from pipeline.warehouse import Warehouse
 

@@ -13,8 +13,8 @@ when that is 0 (an exact repeat: R·DLONG = 360·days). The grid's rev-0 node is
   ``orbit.reference_epoch_utc``).
 Revolution numbers: round((t − t_ref)/P_n) with the nominal nodal period P_n = DLONG/(ω_e − Ω̇) of
 the mean repeat orbit (``ops.meanmodel.sma_for_dlong_m`` at ``orbit.inclination_deg``,
-``orbit.eccentricity``). The relative (mode 1) error needs the previous revolution inside the same day,
-so the first node of a day has a null relative error.
+``orbit.eccentricity``). The ephemeris is read from one nodal period before D so the first node of the
+day has its previous revolution for the relative (mode 1) error (null only where a revolution is missing).
 """
 from __future__ import annotations
 
@@ -27,7 +27,7 @@ from pipeline.stages.base import StageContext, StageResult
 from schemas import base as schemas
 
 NAME = "nodes"
-VERSION = 1
+VERSION = 2
 INPUTS = ["ephemeris", "predicted_ephemeris"]
 OUTPUTS = ["node_crossings", "ground_track_error"]
 INPUT_DAYS = {"ephemeris": (-1, 1), "predicted_ephemeris": (-2, 0)}
@@ -122,10 +122,22 @@ def grid_reference(wh, cfg: dict, sat: str, method: str) -> tuple[float, float]:
     raise LookupError(f"no stored ephemeris of {sat} with an ascending node (grid reference)")
 
 
+def _subset(n: NodeCrossings, keep: np.ndarray) -> NodeCrossings:
+    return NodeCrossings(**{k: (getattr(n, k)[keep] if isinstance(getattr(n, k), np.ndarray) else getattr(n, k))
+                            for k in n.__dataclass_fields__})
+
+
 def node_tables(n: NodeCrossings, sat: str, source: str, method: str, t_ref: float, lon_ref: float,
-                dlong: float, period_s: float) -> tuple[pa.Table, pa.Table]:
-    """Rows of node_crossings and ground_track_error for the crossings ``n``."""
-    rev = np.floor((n.t_tt_s - t_ref) / period_s + 0.25).astype(np.int64)
+                dlong: float, period_s: float, keep: np.ndarray | None = None) -> tuple[pa.Table, pa.Table]:
+    """Rows of node_crossings and ground_track_error for the crossings ``n`` (only those in ``keep``;
+    the others, e.g. the last node before the day, serve the relative error of the first node)."""
+    keep = np.ones(len(n), bool) if keep is None else np.asarray(keep, bool)
+    rev_all = np.floor((n.t_tt_s - t_ref) / period_s + 0.25).astype(np.int64)
+    g_all = ground_track_error(n.lon_deg[n.ascending], rev_all[n.ascending], lon_ref, dlong)
+    keep_asc = keep[n.ascending]
+    g = type(g_all)(**{k: getattr(g_all, k)[keep_asc] for k in g_all.__dataclass_fields__})
+    n = _subset(n, keep)
+    rev = rev_all[keep]
     k = len(n)
     nc = pa.table({
         "object_id": [sat] * k, "source": [source] * k, "epoch_utc": _ts_utc(n.t_tt_s), "epoch_tt_s": n.t_tt_s,
@@ -134,7 +146,6 @@ def node_tables(n: NodeCrossings, sat: str, source: str, method: str, t_ref: flo
         "vx_mps": n.v_gcrf_mps[:, 0], "vy_mps": n.v_gcrf_mps[:, 1], "vz_mps": n.v_gcrf_mps[:, 2],
         "interpolation": [method] * k})
     a = n.ascending
-    g = ground_track_error(n.lon_deg[a], rev[a], lon_ref, dlong)
     m = int(a.sum())
     ref_lab = _ts_utc(np.full(m, t_ref))
     ge = pa.table({
@@ -152,7 +163,10 @@ def run(ctx: StageContext) -> StageResult:
     wh, cfg, sat = ctx.warehouse, ctx.config, ctx.satellite
     method = cfg["nodes"]["interpolation"]
     t0, t1 = timescales.utc_day_bounds_tt_s(ctx.date)
-    e = _ephemeris(wh, sat, t0 - PAD_S, t1 + PAD_S)
+    dlong = grid_dlong_deg(cfg)
+    period = nominal_nodal_period_s(cfg, dlong)
+    # one revolution of lead-in: the previous ascending node gives the first node's relative error
+    e = _ephemeris(wh, sat, t0 - period - PAD_S, t1 + PAD_S)
     source, note = "ephemeris", ""
     if e is not None and np.any((e.t_tt_s >= t0) & (e.t_tt_s < t1)):
         t, r, v = e.t_tt_s, e.r_gcrf_m, e.v_gcrf_mps
@@ -167,16 +181,12 @@ def run(ctx: StageContext) -> StageResult:
         return StageResult("no_input", message=f"only {t.size} states of {sat} around {ctx.date}")
     n = find_nodes(t, r, v if method == "hermite" else None, method=method)
     inside = (n.t_tt_s >= t0) & (n.t_tt_s < t1)
-    dlong = grid_dlong_deg(cfg)
-    period = nominal_nodal_period_s(cfg, dlong)
     t_ref, lon_ref = grid_reference(wh, cfg, sat, method)
-    sub = NodeCrossings(**{k: (getattr(n, k)[inside] if isinstance(getattr(n, k), np.ndarray) else getattr(n, k))
-                           for k in n.__dataclass_fields__})
-    nc, ge = node_tables(sub, sat, source, method, t_ref, lon_ref, dlong, period)
+    nc, ge = node_tables(n, sat, source, method, t_ref, lon_ref, dlong, period, inside)
     p1 = wh.write("node_crossings", nc, date=ctx.date, refresh=False)
     p2 = wh.write("ground_track_error", ge, date=ctx.date)
     span_h = (min(t[-1], t1) - max(t[0], t0)) / 3600.0
-    status = "ok" if span_h > 23.0 else "partial"
+    status = "ok" if span_h > 23.0 and nc.num_rows > 0 else "partial"
     err = ge.column("error_m").to_numpy(zero_copy_only=False)
     msg = (f"{nc.num_rows} nodes ({ge.num_rows} ascending) from {source} ({note}); ground-track error "
            f"{err.min():.0f}..{err.max():.0f} m" if ge.num_rows else f"{nc.num_rows} nodes from {source}")
