@@ -160,3 +160,36 @@ def test_epochs_beyond_the_track_are_flagged_not_extrapolated(scenario):
     assert np.all(st[11000:11100] == STATUS_NO_TRACK)
     assert np.all(st[1005:10995] == STATUS_OK)
     assert np.all(np.isnan(rp.roll_arcsec[st != STATUS_OK]))
+
+
+def test_topography_grid_reader_and_interpolation(tmp_path):
+    from pipeline.ingest.base import IngestError
+    from pipeline.topography import parse_esri_ascii, read_topography
+    from ops.topography import apply_topography
+
+    # a bilinear function h = 100 + 20 lat + 3 lon is reproduced exactly by bilinear interpolation
+    lats = np.arange(60.0, 90.1, 1.0)           # cell centres, south to north
+    lons = np.arange(-180.0, 180.0, 2.0)
+    rows = [" ".join(f"{100 + 20 * la + 3 * lo:.3f}" for lo in lons) for la in lats[::-1]]
+    text = (f"ncols {lons.size}\nnrows {lats.size}\nxllcenter -180\nyllcenter 60\ncellsize 1\n"
+            .replace("cellsize 1", "dx 2\ndy 1") + "NODATA_value -9999\n" + "\n".join(rows) + "\n")
+    f = tmp_path / "g.asc"
+    f.write_text(text)
+    g = read_topography(f)
+    assert g.global_lon
+    q_lat = np.array([60.0, 70.25, 89.5, 75.0])
+    q_lon = np.array([-180.0, 10.5, 176.9, 170.0])    # 170.0 -> inside; 176.9 wraps to -180 cell
+    h = g.height_m(q_lat, q_lon)
+    expect = 100 + 20 * q_lat + 3 * q_lon
+    # exact inside the grid (1 mm: the 3-decimal text); across the 178..-180 wrap the linear-in-lon
+    # function jumps, so only the non-wrapping points are compared exactly
+    assert np.allclose(h[[0, 1, 3]], expect[[0, 1, 3]], atol=1e-3)
+    assert np.isnan(g.height_m(np.array([59.0]), np.array([0.0])))[0]      # south of the grid
+    hh, xyz = apply_topography(np.array([50.0, 70.25]), np.array([0.0, 10.5]), np.array([5.0, 0.0]), g)
+    assert hh[0] == 5.0 and abs(hh[1] - (100 + 20 * 70.25 + 3 * 10.5)) < 1e-3 and xyz.shape == (2, 3)
+    bad = text.replace(rows[3], rows[3] + " 1.0")
+    with pytest.raises(IngestError) as ei:
+        parse_esri_ascii(bad, "bad.asc")
+    assert ei.value.line == 11 and "values" in ei.value.reason
+    with pytest.raises(IngestError, match="ncols"):
+        parse_esri_ascii("nrows 3\n", "x.asc")

@@ -118,3 +118,51 @@ def test_refusals(case):
     tt = np.concatenate([t, [t[-1] + 1.0]])
     yy = np.concatenate([y, [0.0]])
     assert verify_roll_load(text, tt, yy, 5.0).n_samples == t.size   # outside validity: ignored
+
+
+@pytest.mark.slow
+def test_stages_write_profile_polynomials_and_a_verified_load(warehouse, tmp_path):
+    """roll_profile + roll_polynomials stages on a warehouse holding a 60 s predicted_ephemeris of the
+    memo's current orbit for 2025-10-01 and the reference track ingested from an rgtops CSV file."""
+    import pyarrow as pa
+
+    from pipeline.config import load_mission
+    from pipeline.ingest.reftrack_csv import write_csv
+    from pipeline.ingest.service import ingest_files
+    from pipeline.stages import roll_polynomials, roll_profile as rp_stage
+    from pipeline.stages.base import StageContext
+    from products.verify import verify_product
+    from schemas import base as schemas
+
+    date = "2025-10-01"
+    t0, t1 = ts.utc_day_bounds_tt_s(date)
+    sc = glas_scenario(t0 - 600.0, 86400.0 + 1200.0, 1.0)
+    k = slice(0, None, 60)
+    utc = ts.tt_s_to_utc(sc.t_tt_s[k])
+    n = utc.size
+    pe = pa.table({"object_id": ["L99"] * n, "epoch_utc": pa.array(utc, pa.timestamp("ns", tz="UTC")),
+                   "epoch_tt_s": sc.t_tt_s[k],
+                   **{c: sc.r_cur_gcrf_m[k][:, i] for i, c in enumerate(("x_m", "y_m", "z_m"))},
+                   **{c: sc.v_cur_gcrf_mps[k][:, i] for i, c in enumerate(("vx_mps", "vy_mps", "vz_mps"))}})
+    warehouse.write("predicted_ephemeris", schemas.get("predicted_ephemeris").conform(pe), date=date)
+    f = tmp_path / "ref.csv"
+    f.write_bytes(write_csv(np.ones(sc.t_tt_s.size, int), sc.track_lat_deg, sc.track_lon_deg, sc.track_h_m,
+                            ts.tt_s_to_utc(sc.t_tt_s)))
+    assert all(o.status == "accepted" for o in ingest_files(warehouse, [f])), "reference track ingest"
+    ctx = StageContext(date, load_mission(), warehouse, "L99")
+    r1 = rp_stage.run(ctx)
+    assert r1.status == "ok", r1.message
+    prof = warehouse.read("roll_profile", [date])
+    assert prof.num_rows == 86400 and set(prof.column("status").to_pylist()) == {"ok"}
+    r2 = roll_polynomials.run(ctx)
+    print(f"\nroll_profile: {r1.message}\nroll_polynomials: {r2.message}")
+    assert r2.status == "ok" and "released" in r2.message
+    polys = warehouse.read("roll_polynomials", [date])
+    assert polys.num_rows == 20 and max(polys.column("max_error_arcsec").to_pylist()) < 5.0
+    load = warehouse.root / "products" / date / f"roll_{date}.load"
+    v = verify_product(load, warehouse, date)
+    assert v.ok and v.kind == "roll_load", v.message
+    # deterministic: a second run writes the same load bytes
+    before = load.read_bytes()
+    roll_polynomials.run(ctx)
+    assert load.read_bytes() == before
