@@ -95,3 +95,30 @@ def test_secular_rates_vs_orekit_numerical_j2():
     assert abs(d_alpha) < 0.02
     assert d_e < 2e-5
     assert abs(el.a_m[0] - m1.a_m[0]) < 1.0
+
+
+def test_sentinel3a_dlong_and_mean_sma_consistent(data_dir):
+    """Real orbit: Sentinel-3A (27-day / 385-rev repeat). The observed mean node shift per revolution
+    equals 360*27/385 deg, and the mean SMA the model pairs with it agrees with the orbit-averaged mean
+    SMA of the DORIS states (ops.elements) — the same pairing as the TMLA test, on real data."""
+    from pipeline.ingest.service import read_ephemeris_file
+
+    from ops.elements import osculating_to_mean
+    from ops.nodes import find_nodes
+
+    e = read_ephemeris_file(data_dir / "ephemeris/sp3/ssas3a20.b18358.e19003.DG_.sp3")
+    n = find_nodes(e.t_tt_s, e.r_gcrf_m, e.v_gcrf_mps)
+    lon = np.radians(n.lon_deg[n.ascending])
+    observed = float(np.degrees(-np.diff(np.unwrap(lon))).mean())
+    idx = np.arange(0, len(e), 97)                 # ~135 states spread over the 9 days
+    m = osculating_to_mean(e.r_gcrf_m[idx], e.v_gcrf_mps[idx])
+    a_avg, inc, ecc = m.a_m.mean(), m.i_rad.mean(), m.e.mean()
+    a_model = sma_for_dlong_m(observed, inc, ecc)
+    print(f"Sentinel-3A: observed DLONG {observed:.7f} deg (repeat grid {360 * 27 / 385:.7f}); mean SMA "
+          f"averaged {a_avg / 1e3:.3f} km, from DLONG {a_model / 1e3:.3f} km, difference {a_model - a_avg:.0f} m")
+    # the ground track is controlled to the 385-rev grid: over 130 revs the mean shift is exact to
+    # ~1 km / 130 revs / 111 km per deg ~ 7e-5 deg
+    assert abs(observed - 360 * 27 / 385) < 1e-4
+    # first-order J2 omits the J2^2 and J4 secular terms (~1e-5 of the mean motion, ~100-200 m of a):
+    # the same 0.5 km tolerance as the TMLA pairing
+    assert abs(a_model - a_avg) < 500.0
