@@ -35,8 +35,11 @@ RATE_GAIN_EQ15 = 0.0035
 
 
 def displacement_gain_eq14(f107_sfu: float, alt_km: float) -> float:
-    """TMLA eq. 14: k_d = 0.08 + F10.7 × (0.0083 − 0.325e-4·H + 3.0e-8·H²), H altitude in km."""
-    h = alt_km
+    """TMLA eq. 14: k_d = 0.08 + F10.7 × (0.0083 − 0.325e-4·H + 3.0e-8·H²), H altitude in km.
+
+    The fit covers the paper's 300-400 km range; H is clamped to it (above ~480 km the quadratic turns
+    the gain to ~0 or negative, which would switch the controller off)."""
+    h = min(max(alt_km, 300.0), 400.0)
     return 0.08 + f107_sfu * (0.0083 - 0.325e-4 * h + 3.0e-8 * h * h)
 
 

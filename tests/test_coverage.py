@@ -142,14 +142,22 @@ def test_stage_writes_tables(warehouse):
     ep = np.datetime64("2025-10-01T00:00:00", "ns") + np.arange(n) * np.timedelta64(40, "s")
     cols = {"epoch_utc": pa.array(ep, pa.timestamp("ns")).cast(pa.timestamp("ns", tz="UTC")),
             "direction": ["ascending" if i % 2 == 0 else "descending" for i in range(n)],
-            "lon_deg": lon, "alt_m": np.full(n, 391e3), "rev": np.arange(n) // 2}
+            "lon_deg": lon, "alt_m": np.full(n, 391e3), "rev": np.arange(n) // 2,
+            "source": ["ephemeris"] * n, "epoch_tt_s": np.arange(n) * 40.0 + 8.1e8}
     for idc in ("object_id", "satellite"):
         if idc in spec.schema.names:
             cols[idc] = ["L99"] * n
     have = {k: v for k, v in cols.items() if k in spec.schema.names}
     warehouse.write("node_crossings", pa.table(have), date="2025-10-03")
+    # predicted crossings of the same satellite are not coverage: a far-off one must not count
+    pred = {k: (v[:1] if not isinstance(v, list) else v[:1]) for k, v in have.items()}
+    if "source" in pred:
+        pred["source"] = ["predicted"]
+        pred["lon_deg"] = np.array([0.0])
+        warehouse.write("node_crossings", pa.table(pred), date="2025-10-03", part="predicted")
     res = stage.run(StageContext("2025-10-04", demo_defaults(), warehouse, "L99"))
     assert res.status == "ok", res.message
     summ = warehouse.read("coverage_summary")
     assert summ.column("n_gaps")[0].as_py() == 1
+    assert summ.column("n_crossings")[0].as_py() == 7156      # the predicted row is not counted
     assert summ.column("uncovered_km")[0].as_py() == pytest.approx(2 * s - 6.0, abs=1e-9)

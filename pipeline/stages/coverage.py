@@ -72,14 +72,23 @@ def coverage_tables(epoch_utc, direction, lon_deg, cfg: dict, date: str, satelli
     return (schemas.get("coverage_crossings").conform(cross), schemas.get("coverage_summary").conform(summ), rep)
 
 
-def read_node_crossings(wh, satellite: str, dates=None) -> pa.Table:
-    """The satellite's rows of ``node_crossings`` (all objects if the table has no id column)."""
+def read_node_crossings(wh, satellite: str, dates=None, source: str = "ephemeris") -> pa.Table:
+    """The satellite's rows of ``node_crossings`` found in the measured ephemeris (``source``; predicted
+    crossings are not coverage), one row per epoch (to the microsecond), time ordered."""
     t = wh.read("node_crossings", dates)
     for idc in ("object_id", "satellite"):
         if idc in t.column_names:
             mask = np.asarray(t.column(idc).to_pylist(), dtype=object) == satellite
             t = t.filter(pa.array(mask))
             break
+    if "source" in t.column_names and source:
+        t = t.filter(pa.array(np.asarray(t.column("source").to_pylist(), dtype=object) == source))
+    if t.num_rows:
+        ep = t.column("epoch_utc").cast(pa.timestamp("ns")).to_numpy(zero_copy_only=False).astype("datetime64[us]")
+        _, first = np.unique(ep, return_index=True)
+        t = t.take(pa.array(np.sort(first)))
+        ep = t.column("epoch_utc").cast(pa.timestamp("ns")).to_numpy(zero_copy_only=False)
+        t = t.take(pa.array(np.argsort(ep, kind="stable")))
     return t
 
 
