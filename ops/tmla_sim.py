@@ -238,6 +238,41 @@ def simulate_pc(p: SimParams, flux: FluxHistory, seed: int = 0) -> SimResult:
                      maneuvers, cov, dv_total, p.mass_kg - mass)
 
 
+class ItrfLongitude:
+    """GCRF → ITRF longitude at many epochs from an hourly Earth-orientation grid (``ops.frames``):
+    Q (rc2i) and W (polar motion) interpolated linearly element by element, the unwrapped Earth rotation
+    angle linearly (it is linear in UT1; UT1−UTC varies by < 1 ms/day); M = W·R3(ERA)·Q as in
+    ``EarthOrientation.gcrf_to_itrf`` (DEVELOPING.md: "Q and W vary slowly, ERA is linear in UT1").
+    Agreement with ``ops.frames.transform_state``: printed by tests/test_tmla_sim.py (< 1 cm)."""
+
+    def __init__(self, t0_tt_s: float, t1_tt_s: float, step_s: float = 3600.0):
+        from ops import frames
+        n = int(math.ceil((t1_tt_s - t0_tt_s) / step_s)) + 3
+        self.t0 = t0_tt_s - step_s
+        self.step = step_s
+        grid = self.t0 + np.arange(n) * step_s
+        eo = frames.earth_orientation(grid)
+        self.q = eo.rc2i.reshape(n, 9)
+        self.w = eo.rpom.reshape(n, 9)
+        self.era = np.unwrap(eo.era_rad)
+        self.n = n
+
+    def matrix(self, t_tt_s: float) -> np.ndarray:
+        x = (t_tt_s - self.t0) / self.step
+        k = min(max(int(x), 0), self.n - 2)
+        f = x - k
+        q = (self.q[k] * (1 - f) + self.q[k + 1] * f).reshape(3, 3)
+        w = (self.w[k] * (1 - f) + self.w[k + 1] * f).reshape(3, 3)
+        era = self.era[k] * (1 - f) + self.era[k + 1] * f
+        c, s_ = math.cos(era), math.sin(era)
+        r3 = np.array([[c, s_, 0.0], [-s_, c, 0.0], [0.0, 0.0, 1.0]])
+        return w @ r3 @ q
+
+    def lon_deg(self, t_tt_s: float, r_gcrf_m) -> float:
+        x, y, _ = self.matrix(t_tt_s) @ np.asarray(r_gcrf_m, float)
+        return math.degrees(math.atan2(y, x))
+
+
 def simulate_numerical(p: SimParams, flux: FluxHistory, seed: int = 0, force_model: dict | None = None,
                        space_weather=None, ltan_h: float = 6.0, argp_deg: float = 90.0,
                        max_step_s: float = 120.0, rtol: float = 1e-10, calibrate_orbits: int = 0) -> SimResult:
@@ -254,7 +289,7 @@ def simulate_numerical(p: SimParams, flux: FluxHistory, seed: int = 0, force_mod
     ``calibrate_orbits`` > 0: first adjust the initial SMA so that the uncontrolled node step over that
     many orbits equals DLONG (the GMAS procedure, needed when starting in mode 2). Burns change the mass
     (rocket equation, ``p.isp_s``)."""
-    from ops import frames, propagator as prop, sun, timescales
+    from ops import propagator as prop, sun, timescales
     from ops.elements import keplerian_to_cartesian
 
     rng = np.random.default_rng(seed)
@@ -288,10 +323,10 @@ def simulate_numerical(p: SimParams, flux: FluxHistory, seed: int = 0, force_mod
         m = tr.burns[-1].mass_after_kg if tr.burns else mass
         return desc, asc, m
 
+    itrf = ItrfLongitude(t0, t0 + (n + 3 * (calibrate_orbits + 2) + 3) * 1.05 * p_guess)
+
     def lon_alt(t, r, v):
-        ri, _ = frames.transform_state(np.array([t]), r.reshape(1, 3), v.reshape(1, 3), "GCRF", "ITRF")
-        x, y, z = ri[0]
-        return math.degrees(math.atan2(y, x)), math.sqrt(x * x + y * y + z * z) - rp.RE_TMLA_M
+        return itrf.lon_deg(t, r), float(np.linalg.norm(r)) - rp.RE_TMLA_M
 
     def first_node(r0, v0):
         tr = prop.propagate(t0, r0, v0, [t0 + 1.2 * p_guess], fm, sc, **kw)

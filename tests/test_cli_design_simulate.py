@@ -87,6 +87,11 @@ def test_coverage_ephemeris_same_fields(capsys, data_dir):
     assert out["first_epoch_utc"].endswith("Z")
     # 259 swaths of 6 km: at most 1554 km covered of 40075
     assert out["coverage_percent"] < 259 * 6.0 / 40075.0 * 100 + 1e-9
+    # latitude bands: at 60 deg the tracks are half as far apart; with no swath overlapping another,
+    # the covered fraction doubles exactly
+    bands = _json(capsys, ["coverage", "--ephemeris", str(sp3), "--lat-bands-deg", "0,60,80", "--format", "json"])["bands"]
+    assert bands[1]["coverage_percent"] == pytest.approx(2 * out["coverage_percent"], rel=1e-9)
+    assert main(["coverage", "--ephemeris", str(sp3), "--lat-bands-deg", "0,x"]) == 1
     assert main(["coverage", "--ephemeris", str(data_dir / "flux/SW-All.csv")]) == 1
     assert "error" in capsys.readouterr().err
 

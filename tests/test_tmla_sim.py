@@ -156,3 +156,23 @@ def test_numerical_fidelity_short(daily_flux):
     # descending node ~180 deg - DLONG/2 east of the ascending node of the same orbit
     off = (desc - asc - (180.0 - 23.0775680 / 2) + 180) % 360 - 180
     assert np.all(np.abs(off) < 0.05)
+
+
+def test_itrf_longitude_grid_vs_frames():
+    # the hourly-grid GCRF->ITRF used for node longitudes in the numerical fidelity against the full
+    # IAU 2006/2000A transformation of ops.frames at 50 epochs over 10 days: linear interpolation of
+    # Q and W over 1 h (nutation periods >= 5 days) leaves < 1e-9 rad; 1 cm at 6770 km is 1.5e-9 rad.
+    from ops import frames
+    from ops.tmla_sim import ItrfLongitude
+    t0 = 1.5e8
+    g = ItrfLongitude(t0, t0 + 10 * 86400.0)
+    rng = np.random.default_rng(5)
+    t = t0 + np.sort(rng.uniform(0, 10 * 86400.0, 50))
+    r = rng.normal(size=(50, 3)); r[:, 2] *= 0.01
+    r *= 6.77e6 / np.linalg.norm(r, axis=1)[:, None]
+    ri, _ = frames.transform_state(t, r, np.zeros_like(r), "GCRF", "ITRF")
+    lon_ref = np.degrees(np.arctan2(ri[:, 1], ri[:, 0]))
+    lon = np.array([g.lon_deg(tk, rk) for tk, rk in zip(t, r)])
+    err_m = np.radians(np.abs((lon - lon_ref + 180) % 360 - 180)) * 6.77e6
+    print(f"\ngrid ITRF longitude vs ops.frames: max {err_m.max() * 1e3:.3f} mm at orbit radius")
+    assert err_m.max() < 0.01

@@ -12,7 +12,8 @@ JSON: ``n_crossings, n_min_crossings, complete_cycle, swath_km, coverage_percent
 gap_mean_km, gap_max_km, overlap_total_km, overlap_mean_km, spacing_mean_km, spacing_min_km,
 spacing_max_km, spacing_std_km, first_epoch_utc, last_epoch_utc, histogram_bin_km, histogram_counts``
 (the same coverage fields as ``rgtops simulate control``); ``--crossings`` adds the sorted crossings
-(csv/table print the crossings instead).
+(csv/table print the crossings instead); ``--lat-bands-deg 0,30,60`` adds ``bands`` (per band
+``lat_min_deg, lat_max_deg, coverage_percent, n_gaps``).
 """
 from __future__ import annotations
 
@@ -32,6 +33,8 @@ def register(sub, common) -> None:
     p.add_argument("--n-crossings", type=int, default=0, metavar="N")
     p.add_argument("--first", action="store_true", help="count the earliest N crossings (default latest)")
     p.add_argument("--crossings", action="store_true", help="also list the sorted crossings")
+    p.add_argument("--lat-bands-deg", metavar="E0,E1,...", help="latitude band edges for band coverage "
+                   "(json field bands; ops.coverage.band_coverage approximation)")
     add_mission_options(p)
     add_format_option(p)
     p.set_defaults(func=run)
@@ -118,6 +121,16 @@ def run(args) -> int:
     fmt = resolve_format(args.format, "json")
     if fmt == "json":
         row = {k: _py(summ.column(k)) for k in summ.column_names if k != "date"}
+        if args.lat_bands_deg:
+            from ops.coverage import band_coverage
+            try:
+                edges = [float(x) for x in args.lat_bands_deg.split(",")]
+            except ValueError:
+                raise UserError(f"--lat-bands-deg: expected comma-separated degrees, got {args.lat_bands_deg!r}") from None
+            if len(edges) < 2 or any(abs(e) > 90 for e in edges) or edges != sorted(edges):
+                raise UserError("--lat-bands-deg: need at least two increasing edges within [-90, 90]")
+            lon_used = np.asarray(cross.column("lon_deg").to_pylist())
+            row["bands"] = band_coverage(lon_used, cfg["coverage"]["swath_km"] * 1e3, edges)
         if args.crossings:
             cols = [c for c in cross.column_names if c != "date"]
             vals = {c: _py(cross.column(c), all_rows=True) for c in cols}
