@@ -9,19 +9,26 @@ the scaled time
                                        evaluated by Clenshaw's recurrence), or
     roll_arcsec(t) = Σ_k c_k τ^k      (basis ``POWER_TAU``, evaluated by Horner's rule).
 
-The coefficients are the least-squares fit to the 1 Hz truth on the segment (numpy ``chebfit`` /
-``polyfit`` on τ — well conditioned: the Chebyshev Vandermonde on [−1, 1] has condition number of
-order √n for degree n, where the raw power basis in seconds over 1.2 h would overflow double
-precision). Each segment reports the RMS and maximum deviation from the truth samples it covers.
+The coefficients minimise the *maximum* deviation from the 1 Hz truth on the segment (``minimax``,
+default: Lawson's iteratively reweighted least squares, converging to the best uniform approximation;
+the GLAS requirement is a maximum deviation) or the squared deviation (``lsq``). Both are solved in the
+Chebyshev basis on τ (well conditioned: the Chebyshev Vandermonde of 4320 samples on [−1, 1] has a
+condition number of 3.3 / 4.5 / 5.6 for degrees 7 / 15 / 25, against 2e2 / 2e5 / 1e9 for powers of τ,
+and the raw power basis in seconds over 1.2 h would be useless);
+``POWER_TAU`` coefficients are converted from it. Each segment reports the RMS and maximum deviation
+from the truth samples it covers.
 
-- Fixed scheme (GLAS default): ``fit_fixed`` — consecutive segments of ``segment_s`` (4320 s = 1.2 h)
-  and one ``order`` (7): 20 × 8 = 160 coefficients for 24 h (memo: "20 sets of 7th order polynomial
-  coefficients, with an associated start time tag", < 5 arcsec maximum deviation).
-- Adaptive: ``fit_adaptive`` — for each candidate order, a greedy cover: from the current start, the
-  longest segment (whole seconds; doubling then bisection) whose maximum deviation stays below the
-  tolerance; the order giving the fewest coefficients in total wins. Greedy is optimal for a fixed
-  order when feasibility is monotone in the segment length (a sub-interval of a feasible segment is
-  feasible), which holds for these smooth profiles.
+- Fixed scheme (GLAS default): ``fit_fixed`` — consecutive ``segment_s`` segments (4320 s = 1.2 h) of
+  one ``order`` (7): 20 × 8 = 160 coefficients for 24 h (memo: "20 sets of 7th order polynomial
+  coefficients, with an associated start time tag", < 5 arcsec maximum deviation). On the memo's
+  scenario: 3.0 arcsec max with minimax, 7.4 arcsec with least squares.
+- Adaptive: ``fit_adaptive`` — for each candidate order (default 5, 7, ..., 15), a greedy cover: from
+  the current start, the longest segment (doubling then bisection on the sample count, feasibility
+  tested on every 10th sample against 0.9 × tolerance, then confirmed on all samples) whose maximum
+  deviation stays below the tolerance; the order giving the fewest coefficients in total wins. Greedy
+  is optimal for one order when feasibility is monotone in the segment length (a sub-interval of a
+  feasible segment is feasible), which holds for these smooth profiles. Consecutive segments share
+  their boundary instant (the boundary sample belongs to the next segment at evaluation).
 """
 from __future__ import annotations
 
@@ -83,8 +90,9 @@ def _vander(tau, order, basis):
 
 
 def _wls_cheb(V, y, w=None):
-    """Weighted least squares by the normal equations on the Chebyshev Vandermonde (cond(V) is O(10)
-    on [-1, 1] for the degrees used, so cond(VᵀWV) ~ 1e2-1e4 loses nothing in double precision; this
+    """Weighted least squares by the normal equations on the Chebyshev Vandermonde (cond(V) ≤ ~6 on
+    [-1, 1] for degrees ≤ 25, so cond(VᵀV) ≤ ~40 loses nothing in double precision; Lawson weights
+    raise it, which the 1e-12 weight floor bounds; this
     avoids LAPACK least squares, which is ~70× slower when BLAS threads are oversubscribed)."""
     Vw = V if w is None else V * w[:, None]
     return np.linalg.solve(Vw.T @ V, Vw.T @ y)
