@@ -18,7 +18,9 @@ on the epoch (the defining property of first-order Eckstein-Hechler/Brouwer mean
 short-period terms in u have zero mean). Compared with Orekit's Eckstein-Hechler mean elements in
 tests/test_elements.py. The inverse (mean → osculating) is a fixed-point iteration on the forward map.
 J2 secular rates: Vallado eqs. 9-41 (Ω̇), 9-42 (ω̇), 9-43 (Ṁ); nodal period P_n = 2π / (Ṁ + ω̇), which
-for e → 0 is Lee et al. (seed 001) eq. 2.
+for e → 0 is Lee et al. (seed 001) eq. 2; Brouwer's (1959) second-order J2 + first-order J4 secular rates
+as an option (``theory="brouwer"``). For quantities tied to the Earth's rotation use
+:func:`osculating_to_mean_true_equator` (elements about the CIP, not the GCRF pole).
 """
 from __future__ import annotations
 
@@ -216,10 +218,51 @@ def j2_secular_rates(a_m, e, i_rad, mu_m3ps2: float = MU_EARTH_M3PS2, j2: float 
     return raan_dot, argp_dot, M_dot
 
 
+J4_EARTH = -1.6196215913670001e-06   # EGM2008: -3·C̄40, C̄40 = 5.39873863789e-07
+
+
+def brouwer_secular_rates(a_m, e, i_rad, mu_m3ps2: float = MU_EARTH_M3PS2, j2: float = J2_EARTH,
+                          j4: float = 0.0, re_m: float = RE_EARTH_M):
+    """Secular rates (Ω̇, ω̇, Ṁ) [rad/s] to second order in J2 and first order in J4 (Brouwer 1959,
+    AJ 64, eqs. for dl''/dt, dg''/dt, dh''/dt; γ2 = J2/2 (Re/a)², γ4 = −3/8 J4 (Re/a)⁴,
+    γ' = γ/η⁴, γ4' = γ4/η⁸, η = sqrt(1 − e²), θ = cos i). Reduces to :func:`j2_secular_rates` at first
+    order; measured against Orekit's numerical J2 propagation in tests/test_meanmodel.py."""
+    a, e, i = (np.asarray(x, float) for x in (a_m, e, i_rad))
+    n = np.sqrt(mu_m3ps2 / a ** 3)
+    eta = np.sqrt(1 - e * e)
+    th = np.cos(i)
+    th2, th4 = th ** 2, th ** 4
+    g2p = j2 / 2 * (re_m / a) ** 2 / eta ** 4
+    g4p = -3.0 / 8.0 * j4 * (re_m / a) ** 4 / eta ** 8
+    e2 = eta * eta
+    l_dot = 1 + 1.5 * g2p * eta * (3 * th2 - 1) \
+        + 3 / 32 * g2p ** 2 * eta * (-15 + 16 * eta + 25 * e2 + (30 - 96 * eta - 90 * e2) * th2
+                                     + (105 + 144 * eta + 25 * e2) * th4) \
+        + 15 / 16 * g4p * eta * e * e * (3 - 30 * th2 + 35 * th4)
+    g_dot = 1.5 * g2p * (5 * th2 - 1) \
+        + 3 / 32 * g2p ** 2 * (-35 + 24 * eta + 25 * e2 + (90 - 192 * eta - 126 * e2) * th2
+                               + (385 + 360 * eta + 45 * e2) * th4) \
+        + 5 / 16 * g4p * (21 - 9 * e2 + (-270 + 126 * e2) * th2 + (385 - 189 * e2) * th4)
+    h_dot = -3 * g2p * th + 3 / 8 * g2p ** 2 * ((-5 + 12 * eta + 9 * e2) * th + (-35 - 36 * eta - 5 * e2) * th ** 3) \
+        + 5 / 4 * g4p * (5 - 3 * e2) * th * (3 - 7 * th2)
+    return h_dot * n, g_dot * n, l_dot * n
+
+
+def secular_rates(a_m, e, i_rad, theory: str = "first", mu_m3ps2: float = MU_EARTH_M3PS2,
+                  j2: float = J2_EARTH, re_m: float = RE_EARTH_M, j4: float = J4_EARTH):
+    """(Ω̇, ω̇, Ṁ): ``theory`` "first" (J2 first order, Lee et al. eqs. 2-3) or "brouwer" (J2², J4)."""
+    if theory == "first":
+        return j2_secular_rates(a_m, e, i_rad, mu_m3ps2, j2, re_m)
+    if theory == "brouwer":
+        return brouwer_secular_rates(a_m, e, i_rad, mu_m3ps2, j2, j4, re_m)
+    raise ValueError(f"theory {theory!r}: expected 'first' or 'brouwer'")
+
+
 def nodal_period_s(a_m, e, i_rad, mu_m3ps2: float = MU_EARTH_M3PS2, j2: float = J2_EARTH,
-                   re_m: float = RE_EARTH_M):
-    """Nodal (draconic) period from mean elements: 2π / (Ṁ + ω̇) (Lee et al. eq. 2 when e = 0)."""
-    _, wd, Md = j2_secular_rates(a_m, e, i_rad, mu_m3ps2, j2, re_m)
+                   re_m: float = RE_EARTH_M, theory: str = "first"):
+    """Nodal (draconic) period from mean elements: 2π / (Ṁ + ω̇) (Lee et al. eq. 2 when e = 0 and
+    theory = "first")."""
+    _, wd, Md = secular_rates(a_m, e, i_rad, theory, mu_m3ps2, j2, re_m)
     return TWO_PI / (Md + wd)
 
 
@@ -302,6 +345,23 @@ def osculating_to_mean(r_m, v_mps, mu_m3ps2: float = MU_EARTH_M3PS2, j2: float =
     which the average removes): compare it with Eckstein-Hechler's mean α_M.
     """
     return Nonsingular.from_array(_average_nonsingular(r_m, v_mps, mu_m3ps2, j2, re_m))
+
+
+def osculating_to_mean_true_equator(t_tt_s, r_gcrf_m, v_gcrf_mps, mu_m3ps2: float = MU_EARTH_M3PS2,
+                                    j2: float = J2_EARTH, re_m: float = RE_EARTH_M) -> Nonsingular:
+    """J2 mean elements about the *true* equator: the GCRF states are first rotated into CIRS
+    (``ops.frames.earth_orientation(t).rc2i``: z = the CIP, the axis the Earth spins and J2 acts about;
+    Ω counted from the CIO). Use these for anything tied to the Earth's rotation (DLONG, ground-track
+    drift, the inclination of a Sun-synchronous orbit): in GCRF the pole is off by the precession since
+    J2000 (0.1° in 2018), which biased Sentinel-3A's DLONG-paired mean SMA by ~160 m
+    (tests/test_meanmodel.py). The small rotation rate of Q is neglected in the velocity (< 1e-9 m/s)."""
+    from ops import frames
+
+    t = np.atleast_1d(np.asarray(t_tt_s, float))
+    Q = frames.earth_orientation(t).rc2i
+    r = np.einsum("nij,nj->ni", Q, np.atleast_2d(r_gcrf_m))
+    v = np.einsum("nij,nj->ni", Q, np.atleast_2d(v_gcrf_mps))
+    return osculating_to_mean(r, v, mu_m3ps2, j2, re_m)
 
 
 def mean_to_osculating(mean: Nonsingular, mu_m3ps2: float = MU_EARTH_M3PS2, j2: float = J2_EARTH,

@@ -19,22 +19,23 @@ from typing import Callable
 
 import numpy as np
 
-from ops.elements import (J2_EARTH, MU_EARTH_M3PS2, OMEGA_EARTH_RADPS, RE_EARTH_M, Nonsingular,
-                          j2_secular_rates, nodal_period_s)
+from ops.elements import (J2_EARTH, J4_EARTH, MU_EARTH_M3PS2, OMEGA_EARTH_RADPS, RE_EARTH_M, Nonsingular,
+                          j2_secular_rates, nodal_period_s, secular_rates)
 
 
 def dlong_deg(a_m, i_rad, e=0.0, mu_m3ps2: float = MU_EARTH_M3PS2, j2: float = J2_EARTH,
-              re_m: float = RE_EARTH_M, omega_earth_radps: float = OMEGA_EARTH_RADPS):
+              re_m: float = RE_EARTH_M, omega_earth_radps: float = OMEGA_EARTH_RADPS, theory: str = "first"):
     """DLONG [deg]: westward longitude shift between successive ascending nodes from *mean* a, i, e
-    (Lee et al. eqs. 1-3; TMLA Table 5's DLONG)."""
-    raan_dot, _, _ = j2_secular_rates(a_m, e, i_rad, mu_m3ps2, j2, re_m)
-    P = nodal_period_s(a_m, e, i_rad, mu_m3ps2, j2, re_m)
+    (Lee et al. eqs. 1-3; TMLA Table 5's DLONG). ``theory="brouwer"`` adds the J2² and J4 secular
+    terms (:func:`ops.elements.brouwer_secular_rates`); i is relative to the true equator."""
+    raan_dot, _, _ = secular_rates(a_m, e, i_rad, theory, mu_m3ps2, j2, re_m)
+    P = nodal_period_s(a_m, e, i_rad, mu_m3ps2, j2, re_m, theory)
     return np.degrees(P * (omega_earth_radps - raan_dot))
 
 
 def sma_for_dlong_m(dlong_target_deg, i_rad, e=0.0, mu_m3ps2: float = MU_EARTH_M3PS2,
                     j2: float = J2_EARTH, re_m: float = RE_EARTH_M,
-                    omega_earth_radps: float = OMEGA_EARTH_RADPS, tol_m: float = 1e-6):
+                    omega_earth_radps: float = OMEGA_EARTH_RADPS, tol_m: float = 1e-6, theory: str = "first"):
     """Mean semi-major axis [m] giving a DLONG [deg] at mean inclination i, eccentricity e: the inverse
     of :func:`dlong_deg` by Newton iteration (DLONG is monotonic in a; dS/da ≈ 3S/(2a))."""
     S = np.asarray(dlong_target_deg, float)
@@ -42,10 +43,10 @@ def sma_for_dlong_m(dlong_target_deg, i_rad, e=0.0, mu_m3ps2: float = MU_EARTH_M
     period_s = np.radians(S) / omega_earth_radps
     a = (mu_m3ps2 * (period_s / (2 * np.pi)) ** 2) ** (1.0 / 3.0)
     for _ in range(50):
-        f = dlong_deg(a, i_rad, e, mu_m3ps2, j2, re_m, omega_earth_radps) - S
+        f = dlong_deg(a, i_rad, e, mu_m3ps2, j2, re_m, omega_earth_radps, theory) - S
         h = 1.0
-        df = (dlong_deg(a + h, i_rad, e, mu_m3ps2, j2, re_m, omega_earth_radps)
-              - dlong_deg(a - h, i_rad, e, mu_m3ps2, j2, re_m, omega_earth_radps)) / (2 * h)
+        df = (dlong_deg(a + h, i_rad, e, mu_m3ps2, j2, re_m, omega_earth_radps, theory)
+              - dlong_deg(a - h, i_rad, e, mu_m3ps2, j2, re_m, omega_earth_radps, theory)) / (2 * h)
         step = f / df
         a = a - step
         if np.all(np.abs(step) < tol_m):
@@ -73,12 +74,13 @@ def propagate_mean(t0_tt_s: float, mean0: Nonsingular, t_out_tt_s, *, cd: float 
                    mass_kg: float = 1000.0,
                    density_kgpm3: float | Callable[[np.ndarray, np.ndarray], np.ndarray] = 0.0,
                    mu_m3ps2: float = MU_EARTH_M3PS2, j2: float = J2_EARTH, re_m: float = RE_EARTH_M,
-                   rtol: float = 1e-10) -> MeanTrajectory:
+                   rtol: float = 1e-10, theory: str = "first", j4: float = J4_EARTH) -> MeanTrajectory:
     """Integrate the mean-element model from t0 to every t_out (TT s, increasing or decreasing).
 
     ``density_kgpm3`` is a constant [kg/m³] or a callable ``rho(h_m, t_tt_s)`` of the mean altitude
     above ``re_m`` and time (e.g. an ``ops.atmosphere`` model evaluated at the mean altitude, the
-    TMLA/Lee simplification). Returns the mean elements at t_out.
+    TMLA/Lee simplification). ``theory``: "first" (J2, Lee eqs. 2-3) or "brouwer" (J2², J4 secular
+    terms; ``j4`` only used there). Returns the mean elements at t_out.
     """
     from scipy.integrate import solve_ivp
 
@@ -89,7 +91,7 @@ def propagate_mean(t0_tt_s: float, mean0: Nonsingular, t_out_tt_s, *, cd: float 
     def f(t, x):
         a, ex, ey, i = x[0], x[1], x[2], x[3]
         e = np.hypot(ex, ey)
-        Od, wd, Md = j2_secular_rates(a, e, i, mu_m3ps2, j2, re_m)
+        Od, wd, Md = secular_rates(a, e, i, theory, mu_m3ps2, j2, re_m, j4)
         da = -float(rho(np.asarray(a - re_m), np.asarray(t))) * bc * np.sqrt(mu_m3ps2 * a)
         return [da, -wd * ey, wd * ex, 0.0, Od, Md + wd]
 

@@ -95,6 +95,15 @@ def test_secular_rates_vs_orekit_numerical_j2():
     assert abs(d_alpha) < 0.02
     assert d_e < 2e-5
     assert abs(el.a_m[0] - m1.a_m[0]) < 1.0
+    # Brouwer's second-order secular rates (J4 = 0 here, as in the truth) close the RAAN gap
+    el2 = propagate_mean(8e8, m0, np.array([8e8 + 86400.0]), theory="brouwer", j4=0.0).elements
+    d_raan2 = np.degrees(np.angle(np.exp(1j * (el2.raan_rad[0] - m1.raan_rad[0]))))
+    d_alpha2 = np.degrees(np.angle(np.exp(1j * (el2.u_rad[0] - m1.u_rad[0]))))
+    print(f"  Brouwer second order: dRAAN {d_raan2:.2e} deg, dalpha {d_alpha2:.2e} deg")
+    # what is left is the O(J2^2) difference between averaged and Brouwer mean a (~1e-6 of n): RAAN
+    # measured ~2e-6 deg/day; 2e-5 deg/day keeps a 10x margin, 50x below the first-order gap
+    assert abs(d_raan2) < 2e-5
+    assert abs(d_alpha2) < abs(d_alpha)
 
 
 def test_sentinel3a_dlong_and_mean_sma_consistent(data_dir):
@@ -103,7 +112,7 @@ def test_sentinel3a_dlong_and_mean_sma_consistent(data_dir):
     SMA of the DORIS states (ops.elements) — the same pairing as the TMLA test, on real data."""
     from pipeline.ingest.service import read_ephemeris_file
 
-    from ops.elements import osculating_to_mean
+    from ops.elements import osculating_to_mean, osculating_to_mean_true_equator
     from ops.nodes import find_nodes
 
     e = read_ephemeris_file(data_dir / "ephemeris/sp3/ssas3a20.b18358.e19003.DG_.sp3")
@@ -111,14 +120,21 @@ def test_sentinel3a_dlong_and_mean_sma_consistent(data_dir):
     lon = np.radians(n.lon_deg[n.ascending])
     observed = float(np.degrees(-np.diff(np.unwrap(lon))).mean())
     idx = np.arange(0, len(e), 97)                 # ~135 states spread over the 9 days
-    m = osculating_to_mean(e.r_gcrf_m[idx], e.v_gcrf_mps[idx])
+    m = osculating_to_mean_true_equator(e.t_tt_s[idx], e.r_gcrf_m[idx], e.v_gcrf_mps[idx])
     a_avg, inc, ecc = m.a_m.mean(), m.i_rad.mean(), m.e.mean()
     a_model = sma_for_dlong_m(observed, inc, ecc)
+    a_brouwer = sma_for_dlong_m(observed, inc, ecc, theory="brouwer")
+    mg = osculating_to_mean(e.r_gcrf_m[idx], e.v_gcrf_mps[idx])        # about the GCRF pole instead
+    a_gcrf = sma_for_dlong_m(observed, mg.i_rad.mean(), mg.e.mean()) - mg.a_m.mean()
     print(f"Sentinel-3A: observed DLONG {observed:.7f} deg (repeat grid {360 * 27 / 385:.7f}); mean SMA "
-          f"averaged {a_avg / 1e3:.3f} km, from DLONG {a_model / 1e3:.3f} km, difference {a_model - a_avg:.0f} m")
+          f"averaged {a_avg / 1e3:.3f} km (true equator), from DLONG {a_model / 1e3:.3f} km (first order, "
+          f"{a_model - a_avg:+.0f} m), {a_brouwer / 1e3:.3f} km (Brouwer, {a_brouwer - a_avg:+.0f} m); "
+          f"with GCRF-pole elements the first-order pairing is off by {a_gcrf:+.0f} m")
     # the ground track is controlled to the 385-rev grid: over 130 revs the mean shift is exact to
     # ~1 km / 130 revs / 111 km per deg ~ 7e-5 deg
     assert abs(observed - 360 * 27 / 385) < 1e-4
-    # first-order J2 omits the J2^2 and J4 secular terms (~1e-5 of the mean motion, ~100-200 m of a):
-    # the same 0.5 km tolerance as the TMLA pairing
-    assert abs(a_model - a_avg) < 500.0
+    # about the true equator the pairing holds to tens of m (first order omits J2^2/J4 secular terms,
+    # ~1e-6 of n, ~10-30 m of a; the averaged mean a carries the tesseral terms' ~4 m scatter);
+    # 100 m is 5x below what the 0.1 deg precession tilt of the GCRF pole costs (~180 m)
+    assert abs(a_model - a_avg) < 100.0 and abs(a_brouwer - a_avg) < 100.0
+    assert abs(a_gcrf) > abs(a_model - a_avg)
