@@ -94,6 +94,19 @@ def main() -> int:
     print(f"   ratio Orekit/rgtops: {t_ok / t_rg:.1f} (propagation only), {(t_ok + t_sample) / t_rg:.1f} (with 1 s output)")
     print(f"   agreement          : max |dr| {d:.4f} m")
 
+    def orekit_day_loose():
+        prop, _ = orekit_propagator(ok, t0, r0, v0, 20, 20, drag_hp_n=6, third_body=("sun", "moon"),
+                                    pos_tol_m=1.0, max_step_s=300.0)
+        gen = prop.getEphemerisGenerator()
+        st = prop.propagate(ok.date(t0 + 86400.0))
+        return st
+
+    orekit_day_loose()
+    t_okl1, st1 = _timeit(orekit_day_loose, repeat=2)
+    d1 = np.linalg.norm(ok.vec(st1.getPVCoordinates(ok.gcrf).getPosition()) - tr.r_m[-1])
+    print(f"Orekit at dP = 1 m, max step 300 s: {t_okl1:.3f} s, |dr| at 24 h vs rgtops {d1:.3f} m; "
+          f"ratio Orekit/rgtops {t_okl1 / t_rg:.1f}")
+
     def orekit_long():
         prop, mu = orekit_propagator(ok, t0, r0, v0, 8, 8, drag_hp_n=6, third_body=("sun", "moon"))
         orb = CartesianOrbit(PVCoordinates(ok.Vector3D(*map(float, r0)), ok.Vector3D(*map(float, v0))),
@@ -113,6 +126,17 @@ def main() -> int:
     n = min(len(evs), len(trl.events))
     dts = [abs(trl.events[k].t_tt_s - evs[k].getState().getDate().durationFrom(ok.date(0.0))) for k in range(n)]
     print(f"   node times: max |dt| {max(dts) * 1e3:.3f} ms over {n} nodes (first day {max(dts[:30]) * 1e6:.2f} us)")
+    # the long-run difference is drag: Orekit's H-P height (r minus the ellipsoid radius along the
+    # geocentric direction) vs our geodetic height changes ρ by up to 4e-5 (tests/test_atmosphere.py);
+    # without drag the same 30-day comparison isolates gravity + Sun/Moon
+    nod = P.ForceModel(degree=8, order=8, third_body=("sun", "moon"))
+    t30 = t0 + 30 * 86400.0
+    t_nd, trn = _timeit(lambda: P.propagate(t0, r0, v0, [t30], nod, sc))
+    prop, _ = orekit_propagator(ok, t0, r0, v0, 8, 8, third_body=("sun", "moon"))
+    t_okn, stn = _timeit(lambda: prop.propagate(ok.date(t30)))
+    dn = np.linalg.norm(ok.vec(stn.getPVCoordinates(ok.gcrf).getPosition()) - trn.r_m[0])
+    print(f"30 days 8x8 + Sun/Moon, no drag: rgtops {t_nd:.2f} s, Orekit {t_okn:.2f} s (ratio {t_okn / t_nd:.1f}), "
+          f"final |dr| {dn:.3f} m")
     return 0
 
 

@@ -258,6 +258,7 @@ class Trajectory:
     mass_kg: float = float("nan")
     n_steps: int = 0
     segments: list = field(default_factory=list, repr=False)
+    notes: list = field(default_factory=list)   # e.g. which space-weather rows (observed/predicted) were used
 
     def interpolate(self, t_tt_s) -> tuple[np.ndarray, np.ndarray]:
         """Dense output at any epoch inside the propagated span: (N,3) r [m], v [m/s] GCRF."""
@@ -1151,7 +1152,10 @@ def propagate(t0_tt_s: float, r0_gcrf_m, v0_gcrf_mps, t_out_tt_s, force: ForceMo
             continue
         uniq.append(e)
     nsteps = int(sum(len(s.ts) - 1 for s in segments))
-    return Trajectory(t_out, r_out, v_out, uniq, burn_records, mass, nsteps, segments)
+    notes = []
+    if ctx.sw is not None and hasattr(ctx.sw, "status_note"):
+        notes.append(ctx.sw.status_note())
+    return Trajectory(t_out, r_out, v_out, uniq, burn_records, mass, nsteps, segments, notes)
 
 
 def accelerations(t_tt_s, r_gcrf_m, v_gcrf_mps, force: ForceModel | None = None,

@@ -222,3 +222,16 @@ def test_msis_per_step_approximation():
     eff = np.linalg.norm(b.r_m[-1] - nodrag.r_m[-1])
     print(f"3 h NRLMSISE-00: per-step vs per-stage density {d*1e3:.2f} mm (drag effect itself {eff:.2f} m)")
     assert d < 0.01 * eff + 1e-3     # the approximation error is < 1 % of the drag displacement
+
+
+def test_msis_with_real_flux_history_records_what_it_used():
+    """NRLMSISE-00 fed by the CSSI history (observed rows at 2025-10-01): the trajectory says so."""
+    from pipeline.spaceweather_io import builtin_series
+
+    r0, v0 = _state()
+    sw = builtin_series()
+    tr = P.propagate(T0, r0, v0, [T0 + 1800.0], P.ForceModel(drag_model="nrlmsise00"), SC, space_weather=sw)
+    print("notes:", tr.notes)
+    assert tr.notes and "observed" in tr.notes[0] and "predicted" not in tr.notes[0]
+    with pytest.raises(ValueError, match="space-weather series"):
+        P.propagate(T0, r0, v0, [T0 + 60.0], P.ForceModel(drag_model="nrlmsise00"), SC)
