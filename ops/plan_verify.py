@@ -19,7 +19,8 @@ Verification (:func:`verify_plan`)
 The burns are applied in ``ops.propagator.propagate`` (impulsive, RTN, at their node / argument-of-
 latitude events) over the planned cycle; the ascending-node offsets of the propagated orbit give the
 simulated band extremes, compared with the band; the eccentricity vector averaged over one nodal
-period before the first burn and after the last gives the simulated Δe, compared with eqs. 26-27.
+period before the first burn and after the last, minus the same difference on the orbit propagated
+without the burns (its natural motion), gives the simulated Δe, compared with eqs. 26-27.
 """
 from __future__ import annotations
 
@@ -109,6 +110,7 @@ class PredictionPlan:
     pred_offset_max_m: float
     burns: list[PlannedBurn] = field(default_factory=list)
     fit_rms_m: float = float("nan")
+    margin_m: float = 0.0         # allowance for periodic node variations (module docstring)
     message: str = ""
 
 
@@ -124,7 +126,7 @@ def plan_from_prediction(t_tt_s, r_m, v_mps, nodes, lon_ref_deg: float, dlong_de
                          band_m: float, restart_m: float, west_turn_m: float | None, horizon_s: float,
                          mass_kg: float, thrust_n: float, isp_s: float, mode: str = "hohmann_pair",
                          ecc: float | None = None, argp_rad: float | None = None,
-                         decay_scale=None) -> PredictionPlan:
+                         decay_scale=None, margin_factor: float = 1.2) -> PredictionPlan:
     """Next maintenance maneuver from a predicted ephemeris (GCRF samples) and its nodes
     ``(asc_t_tt_s, asc_lon_deg, descending_first)`` (:func:`nodes_from_events`, or ``ops.nodes``):
     see the module docstring. ``rev0``: revolution number of the first ascending node on the grid.
@@ -132,7 +134,11 @@ def plan_from_prediction(t_tt_s, r_m, v_mps, nodes, lon_ref_deg: float, dlong_de
     ``decay_scale``: optional vectorized callable of TT epochs giving the decay relative to the
     prediction span (e.g. the ratio of orbit-mean densities under the space-weather forecast); the
     offset beyond the prediction is then integrated with κ·scale(t) instead of the constant-κ parabola,
-    and the cycle after the burn uses κ·scale at the burn epoch."""
+    and the cycle after the burn uses κ times the mean scale over that cycle.
+    Periodic node-longitude variations the parabola does not model (tesseral and luni-solar terms,
+    hundreds of metres for a 20×20 field) are kept inside the band by a margin: ``margin_factor`` times
+    the largest residual of the offset fit; the restart point becomes min(restart, band - margin) and
+    the west turn point max(west, -(band - margin)). The predicted band edges include the margin."""
     t = np.asarray(t_tt_s, float)
     dec = mv.decay_rate_from_ephemeris(t, r_m, v_mps)
     if dec.decay_mps >= 0:
@@ -153,33 +159,54 @@ def plan_from_prediction(t_tt_s, r_m, v_mps, nodes, lon_ref_deg: float, dlong_de
     ecc = e_now if ecc is None else ecc
     argp = math.atan2(ey_m, ex_m) if argp_rad is None else argp_rad
     lin = mv.linearize_drift(dec.sma_mean_m, ecc, inc)
-    kappa = -mv.RE_M * lin.dS_da_rad_per_rev_per_m * dec.decay_mps * P
-    # d_k - κk²/2 = d0 + v k (least squares)
-    A = np.stack([np.ones_like(k), k], axis=1)
-    (d0, v), *_ = np.linalg.lstsq(A, d - 0.5 * kappa * k ** 2, rcond=None)
-    rms = float(np.sqrt(np.mean((d - (d0 + v * k + 0.5 * kappa * k ** 2)) ** 2)))
-    west = -restart_m if west_turn_m is None else west_turn_m
-    width = restart_m - west
-    v_req = -math.sqrt(2 * kappa * width)
-    cycle_revs = 2 * -v_req / kappa
-    # first k > 0 with d(k) = restart (parabola), or a west excursion past the band
+    kappa_an = -mv.RE_M * lin.dS_da_rad_per_rev_per_m * dec.decay_mps * P     # eq. 12 slope × decay
     kmax = horizon_s / P
-    ks = np.linspace(0.0, kmax, int(kmax * 20) + 2)
-    if decay_scale is None:
-        scale = np.ones_like(ks)
-        dk = d0 + v * ks + 0.5 * kappa * ks ** 2
+    long_span = (tn[-1] - tn[0]) >= 4 * 86400.0 and decay_scale is None
+    if long_span:
+        # the prediction covers the horizon itself (propagated with the flux forecast): a cubic in k
+        # through all nodes is the smooth offset, its residual the periodic part
+        kmax = min(kmax, float(k[-1]))
+        coef = np.polyfit(k, d, 3)
+        resid = d - np.polyval(coef, k)
+        ks = np.linspace(0.0, kmax, int(kmax * 20) + 2)
+        dk = np.polyval(coef, ks)
+        rate = np.polyval(np.polyder(coef), ks)
+        accs = np.polyval(np.polyder(coef, 2), ks)
+        d0, v, kappa = float(dk[0]), float(rate[0]), float(accs[0])
     else:
-        scale = np.asarray(decay_scale(tn[0] + ks * P), float)
-        acc = kappa * scale
+        # d_k - κk²/2 = d0 + v k (least squares), κ from the decay (section 4.2 parabola)
+        kappa = kappa_an
+        A = np.stack([np.ones_like(k), k], axis=1)
+        (d0, v), *_ = np.linalg.lstsq(A, d - 0.5 * kappa * k ** 2, rcond=None)
+        resid = d - (d0 + v * k + 0.5 * kappa * k ** 2)
+        ks = np.linspace(0.0, kmax, int(kmax * 20) + 2)
+        scale = np.ones_like(ks) if decay_scale is None else np.asarray(decay_scale(tn[0] + ks * P), float)
+        accs = kappa * scale
         dks = np.diff(ks)
-        rate = v + np.concatenate([[0.0], np.cumsum(0.5 * (acc[1:] + acc[:-1]) * dks)])
+        rate = v + np.concatenate([[0.0], np.cumsum(0.5 * (accs[1:] + accs[:-1]) * dks)])
         dk = d0 + np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * dks)])
+    rms = float(np.sqrt(np.mean(resid ** 2)))
+    margin = margin_factor * float(np.max(np.abs(resid)))
+    restart_m = min(restart_m, band_m - margin)
+    west = -restart_m if west_turn_m is None else max(west_turn_m, -(band_m - margin))
+    width = restart_m - west
+    if restart_m <= 0 or width <= 0:
+        out = PredictionPlan(float(t[0]), dec, dec.sma_mean_m, P, float(d0), float(v), float(kappa), None, None,
+                             "none", 0.0, 0.0, 0.0, 0.0, 0.0, float(d.min()), float(d.max()), fit_rms_m=rms,
+                             margin_m=margin)
+        out.message = (f"the band ±{band_m:.0f} m is too narrow for the periodic ground-track variations "
+                       f"(±{margin:.0f} m in the prediction): no maintenance cycle fits; widen the band")
+        return out
+    kc = kappa if kappa > 0 else kappa_an
+    v_req = -math.sqrt(2 * kc * width)
+    cycle_revs = 2 * -v_req / kc
+    # first k > 0 with d(k) = restart, or a west excursion past the band
     rev_edge, edge = None, "none"
     if dk[0] >= restart_m:
         rev_edge, edge = 0.0, "east"
     else:
         up = np.nonzero((dk[1:] >= restart_m) & (dk[:-1] < restart_m))[0]
-        down = np.nonzero(dk < -band_m)[0]
+        down = np.nonzero(dk < -(band_m - margin))[0]
         if up.size and (not down.size or up[0] < down[0]):
             j = up[0]
             rev_edge = float(ks[j] + (restart_m - dk[j]) / (dk[j + 1] - dk[j]) * (ks[j + 1] - ks[j]))
@@ -188,9 +215,10 @@ def plan_from_prediction(t_tt_s, r_m, v_mps, nodes, lon_ref_deg: float, dlong_de
             rev_edge, edge = float(ks[down[0]]), "west"
     out = PredictionPlan(float(t[0]), dec, dec.sma_mean_m, P, float(d0), float(v), float(kappa), rev_edge,
                          None if rev_edge is None else float(tn[0] + rev_edge * P), edge, v_req, 0.0, 0.0,
-                         cycle_revs, cycle_revs * P, float(np.min(dk)), float(np.max(dk)), fit_rms_m=rms)
+                         cycle_revs, cycle_revs * P, float(np.min(dk)), float(np.max(dk)), fit_rms_m=rms,
+                         margin_m=margin)
     if edge == "none":
-        out.message = (f"no maneuver needed in the {horizon_s / 86400:.1f}-day horizon: offset "
+        out.message = (f"no maneuver needed in the {kmax * P / 86400:.1f}-day horizon: offset "
                        f"{d0:.0f} m, drift {v:.2f} m/rev, acceleration {kappa:.3f} m/rev²")
         return out
     if edge == "west":
@@ -198,16 +226,16 @@ def plan_from_prediction(t_tt_s, r_m, v_mps, nodes, lon_ref_deg: float, dlong_de
                        "no raising maneuver (a lowering or a new bias is needed)")
         return out
     n_node = int(math.ceil(rev_edge - 1e-9))          # ascending node index (0 = first of the prediction)
-    if decay_scale is not None:
-        s_edge = float(np.interp(n_node, ks, scale))
-        v_edge = float(np.interp(n_node, ks, rate))
-        kappa = kappa * s_edge
-        v_req = -math.sqrt(2 * kappa * width)
-        cycle_revs = 2 * -v_req / kappa
-        out.kappa_m_per_rev2, out.required_drift_m_per_rev = kappa, v_req
+    v_edge = float(np.interp(n_node, ks, rate))
+    if long_span or decay_scale is not None:
+        for _ in range(4):      # κ of the cycle: the mean acceleration over the cycle (inside the horizon)
+            kk = np.linspace(n_node, n_node + cycle_revs, 64)
+            kc = float(np.mean(np.interp(kk, ks, accs)))
+            kc = kc if kc > 0 else kappa_an
+            v_req = -math.sqrt(2 * kc * width)
+            cycle_revs = 2 * -v_req / kc
+        out.kappa_m_per_rev2, out.required_drift_m_per_rev = kc, v_req
         out.cycle_revs, out.cycle_s = cycle_revs, cycle_revs * P
-    else:
-        v_edge = v + kappa * n_node
     a_edge = dec.sma_mean_m + dec.decay_mps * (tn[0] + n_node * P - dec.t_ref_tt_s)
     lin_e = mv.linearize_drift(a_edge, ecc, inc)
     da = float(lin_e.delta_sma_m(-(v_req - v_edge) / mv.RE_M))
@@ -229,10 +257,11 @@ def plan_from_prediction(t_tt_s, r_m, v_mps, nodes, lon_ref_deg: float, dlong_de
     out.dv_mps = float(sum(b.dv_t_mps for b in bs))
     # predicted extremes: before the edge, the parabola; after, the cycle between restart and west turn
     pre = dk[ks <= rev_edge]
-    out.pred_offset_min_m = float(min(pre.min(), west))
-    out.pred_offset_max_m = float(max(pre.max(), restart_m, np.interp(n_node, ks, dk)))
+    out.pred_offset_min_m = float(min(pre.min(), west)) - margin
+    out.pred_offset_max_m = float(max(pre.max(), restart_m, np.interp(n_node, ks, dk))) + margin
     out.message = (f"maintenance at rev {n_node} of the prediction (offset {restart_m:.0f} m reached): "
-                   f"Δa {da:.1f} m, ΔV {out.dv_mps:.4f} m/s, cycle {out.cycle_s / 86400:.2f} days")
+                   f"Δa {da:.1f} m, ΔV {out.dv_mps:.4f} m/s, cycle {out.cycle_s / 86400:.2f} days"
+                   + (f", margin ±{margin:.0f} m for periodic variations" if margin > 1.0 else ""))
     return out
 
 
@@ -257,7 +286,7 @@ class PlanVerification:
 
 def verify_plan(t0_tt_s: float, r0_m, v0_mps, plan: PredictionPlan, span_s: float, force: ForceModel,
                 spacecraft: Spacecraft, lon_ref_deg: float, dlong_deg: float, rev0: int, band_m: float,
-                ecc_tol: float = 1e-5, step_s: float = 60.0, space_weather=None) -> PlanVerification:
+                ecc_tol: float = 2e-6, step_s: float = 60.0, space_weather=None) -> PlanVerification:
     """Propagate from (t0, r0, v0) GCRF over ``span_s`` with the plan's burns at their events and check:
     every ascending-node offset inside ±band_m, and the orbit-averaged e-vector change across the burns
     within ``ecc_tol`` of eqs. 26-27."""
@@ -278,7 +307,15 @@ def verify_plan(t0_tt_s: float, r0_m, v0_mps, plan: PredictionPlan, span_s: floa
             before = (tr.t_tt_s < epochs[0])
         exb, eyb = mean_ecc_vector(tr.t_tt_s[before], tr.r_m[before], tr.v_mps[before])
         exa, eya = mean_ecc_vector(tr.t_tt_s[after], tr.r_m[after], tr.v_mps[after])
-        sdx, sdy = exa - exb, eya - eyb
+        # the same windows on the orbit without the burns: the natural motion of e (lunisolar, tesseral
+        # and odd-zonal terms that one period of averaging leaves) is removed from the difference
+        n_ref = int(np.searchsorted(tr.t_tt_s, epochs[-1] + P, side="right")) + 1
+        ref = propagate(t0_tt_s, r0_m, v0_mps, tr.t_tt_s[:n_ref], force=force, spacecraft=spacecraft,
+                        space_weather=space_weather)
+        bref, aref = before[:n_ref], after[:n_ref]
+        rxb, ryb = mean_ecc_vector(ref.t_tt_s[bref], ref.r_m[bref], ref.v_mps[bref])
+        rxa, rya = mean_ecc_vector(ref.t_tt_s[aref], ref.r_m[aref], ref.v_mps[aref])
+        sdx, sdy = (exa - exb) - (rxa - rxb), (eya - eyb) - (rya - ryb)
     else:
         sdx = sdy = 0.0
     e0x = e0y = 0.0

@@ -118,18 +118,31 @@ def build_plan(t_tt_s, r_gcrf_m, v_gcrf_mps, cfg: dict, date: str, satellite: st
     p = plan_inputs(cfg)
     man = cfg["maneuver"]
     t_ref, lon_ref, dlong, p_rep = grid
-    step = max(1, int(round(30.0 / max(np.median(np.diff(t)), 1e-3))))
-    nc = find_nodes(t[::step], r[::step], v[::step])
-    asc = nc.ascending
-    if asc.sum() < 4:
-        raise ValueError("the predicted ephemeris holds fewer than 4 ascending nodes")
-    nodes = (nc.t_tt_s[asc], nc.lon_deg[asc], not bool(nc.ascending[0]))
-    rev0 = int(np.floor((nodes[0][0] - t_ref) / p_rep + 0.25))      # the nodes stage's rev numbering
     force = force or ForceModel.from_mission(cfg)
+    horizon_s = float(man["horizon_days"]) * 86400.0
     scale_fn, scale_note = None, ""
-    if space_weather is not None and (force is not None and force.drag_model == "nrlmsise00"):
-        scale_fn, scale_note = flux_decay_scale(space_weather, t, r, v, float(man["horizon_days"]))
-    pp = pv.plan_from_prediction(t, r, v, nodes, lon_ref, dlong, rev0, p.band_m, p.restart_m, p.west_turn_m,
+    if horizon_s > (t[-1] - t[0]) + 3600.0:
+        # the offset over the coming weeks: the predicted state propagated over the horizon with the same
+        # force model and the space-weather forecast (60 s samples, node events)
+        from ops.propagator import propagate
+
+        sc0 = Spacecraft(p.mass_kg, p.area_m2, p.cd, drag_scale=drag_scale)
+        ext = propagate(t[0], r[0], v[0], t[0] + np.arange(0.0, horizon_s + 30.0, 60.0), force=force,
+                        spacecraft=sc0, events=("ascending_node", "descending_node"), space_weather=space_weather)
+        tp, rp_, vp = ext.t_tt_s, ext.r_m, ext.v_mps
+        nodes = pv.nodes_from_events(ext.events)
+        scale_note = f"offsets over the {horizon_s / 86400:.0f}-day horizon propagated from the prediction's first state"
+    else:
+        tp, rp_, vp = t, r, v
+        step = max(1, int(round(30.0 / max(np.median(np.diff(t)), 1e-3))))
+        nc = find_nodes(t[::step], r[::step], v[::step])
+        nodes = (nc.t_tt_s[nc.ascending], nc.lon_deg[nc.ascending], not bool(nc.ascending[0]))
+        if space_weather is not None and force.drag_model == "nrlmsise00":
+            scale_fn, scale_note = flux_decay_scale(space_weather, t, r, v, float(man["horizon_days"]))
+    if nodes[0].size < 4:
+        raise ValueError("the predicted ephemeris holds fewer than 4 ascending nodes")
+    rev0 = int(np.floor((nodes[0][0] - t_ref) / p_rep + 0.25))      # the nodes stage's rev numbering
+    pp = pv.plan_from_prediction(tp, rp_, vp, nodes, lon_ref, dlong, rev0, p.band_m, p.restart_m, p.west_turn_m,
                                  float(man["horizon_days"]) * 86400.0, p.mass_kg, p.thrust_n, p.isp_s,
                                  mode=p.burn_mode, decay_scale=scale_fn)
     if scale_note:
