@@ -142,3 +142,48 @@ def test_eigen6s_time_variable_vs_orekit(data_dir):
     assert abs(f.c[2, 0] - at_j2000.c[2, 0]) > 1e-10   # 12.5 years of trend (-1.26e-11/yr) on C̄20
     assert w_aligned < 1e-20      # same formula, same inputs: rounding only
     assert w_ours < 5e-12         # half a day of the annual terms (≤ 1e-10 amplitude): ~1e-12
+
+
+@pytest.mark.oracle
+@pytest.mark.xdist_group("orekit")
+def test_readers_and_degree_120_vs_orekit(data_dir):
+    """JGM3 (order-major records, stray header line) and EGM96 (NGA format) read by Orekit's own readers
+    give the same coefficients; the 120×120 EGM2008 acceleration matches Holmes-Featherstone (stability)."""
+    from oracle import orekit
+
+    ok = orekit()
+    from java.io import File
+    from org.orekit.data import DataContext, DirectoryCrawler
+    from org.orekit.forces.gravity import HolmesFeatherstoneAttractionModel
+    from org.orekit.forces.gravity.potential import EGMFormatReader, GravityFieldFactory, ICGEMFormatReader
+
+    DataContext.getDefault().getDataProvidersManager().addProvider(DirectoryCrawler(File(str(data_dir / "gravity"))))
+    try:
+        for fname, reader, nmax in (("JGM3.gfc", ICGEMFormatReader("JGM3.gfc", False), 70),
+                                    ("EGM96-truncated-21x21", EGMFormatReader("EGM96-truncated-21x21", False), 21)):
+            GravityFieldFactory.clearPotentialCoefficientsReaders()
+            GravityFieldFactory.addPotentialCoefficientsReader(reader)
+            h = GravityFieldFactory.getNormalizedProvider(nmax, nmax).onDate(ok.date(0.0))
+            f = gravity.load_gravity(str(data_dir / "gravity" / fname))
+            worst = max(max(abs(h.getNormalizedCnm(n, m) - f.c[n, m]), abs(h.getNormalizedSnm(n, m) - f.s[n, m]))
+                        for n in range(2, nmax + 1) for m in range(n + 1))
+            print(f"{fname}: max |ΔC̄,ΔS̄| vs Orekit's reader {worst:.1e}")
+            assert worst == 0.0   # the same decimal strings parsed to the same doubles
+        GravityFieldFactory.clearPotentialCoefficientsReaders()
+        GravityFieldFactory.addPotentialCoefficientsReader(ICGEMFormatReader("EGM2008_120.gfc", False))
+        prov = GravityFieldFactory.getNormalizedProvider(120, 120)
+        hf = HolmesFeatherstoneAttractionModel(ok.itrf_simple, prov)
+        f = gravity.load_gravity(str(data_dir / "gravity" / "EGM2008_120.gfc"))
+        tab = gravity.field_tables(120)
+        vw = np.zeros((2, 122, 122))
+        out = np.empty(3)
+        worst = 0.0
+        for p in POINTS_ITRF_M:
+            gravity.accel_field_tab(*p, f.mu_m3ps2, f.re_m, f.c, f.s, 120, 120, tab, vw, out)
+            g = np.array(hf.gradient(ok.date(8.1e8), ok.Vector3D(*map(float, p)), prov.getMu()))
+            central = -f.mu_m3ps2 * p / np.linalg.norm(p) ** 3
+            worst = max(worst, np.linalg.norm((out - central) - g) / np.linalg.norm(out))
+        print(f"120x120 EGM2008 vs Orekit Holmes-Featherstone: max |Δa|/|a| = {worst:.2e}")
+        assert worst < 1e-12
+    finally:
+        GravityFieldFactory.clearPotentialCoefficientsReaders()
