@@ -54,6 +54,8 @@ def parse_esri_ascii(text: str, name: str = "<grid>") -> TopographyGrid:
             raise IngestError(name, i + 1, "bad NODATA_value line", "NODATA_value <number>")
         nodata = float(parts[1])
         i += 1
+    if not all(np.isfinite(v) for v in hdr.values()) or max(hdr["ncols"], hdr["nrows"]) > 1e8:
+        raise IngestError(name, 1, "header values must be finite (ncols, nrows at most 1e8)")
     ncols, nrows = int(hdr["ncols"]), int(hdr["nrows"])
     if ncols != hdr["ncols"] or nrows != hdr["nrows"] or ncols < 2 or nrows < 2:
         raise IngestError(name, 1, "ncols and nrows must be integers >= 2")
