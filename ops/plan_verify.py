@@ -7,9 +7,13 @@ Planning from a prediction (:func:`plan_from_prediction`)
 The mean elements of Lee et al. 1997 are replaced by what the prediction shows:
 - the secular SMA decay ȧ from the osculating SMA (``ops.maneuvers.decay_rate_from_ephemeris``);
 - the ascending-node offsets d_k from the reference grid ``lon_k = lon_ref - k·DLONG`` (TMLA mode 2
-  error, ``ops.nodes.ground_track_error``; east positive, metres along the equator), fitted as
-  ``d_k = d0 + v k + κ k²/2`` with the drift acceleration κ = -R_e (dS/da) ȧ P_n fixed by the decay
-  and the eq. 12 slope dS/da (Lee section 4.2: the parabola);
+  error, ``ops.nodes.ground_track_error``; east positive, metres along the equator). A short
+  prediction (< 4 days) is fitted as ``d_k = d0 + v k + κ k²/2`` with the drift acceleration
+  κ = -R_e (dS/da) ȧ P_n fixed by the decay and the eq. 12 slope dS/da (Lee section 4.2: the
+  parabola; optionally κ scaled by a flux-forecast density ratio). A prediction that covers the
+  horizon (the stage propagates the predicted state over it with the flux forecast) is fitted with a
+  cubic in k through all nodes. The largest residual (periodic node variations) × 1.2 is a margin
+  kept inside the band;
 - the band-edge epoch: the first revolution where the parabola reaches the east restart point; there
   the drift is set to the cycle's initial drift -sqrt(2 κ W) by Δa from eq. 13, ΔV by eq. 25; burns
   as a TMLA Hohmann pair (ascending node + next descending node) or at an apsis (Lee eqs. 26-30).

@@ -170,3 +170,20 @@ def test_decay_from_ephemeris_two_body_plus_linear():
     fit = mv.decay_rate_from_ephemeris(t, r, v)
     print(f"decay fit {fit.decay_m_per_day:.4f} m/day, rms {fit.rms_m:.3f} m")
     assert fit.decay_m_per_day == pytest.approx(-20.0, abs=0.1)
+
+
+def test_acquisition_phasing_on_a_repeat_grid():
+    """With a repeat-grid spacing the target track may be any grid track: the chosen wrap gives a set of
+    non-negative burns that ends within 1 m of 4.8 km + m·spacing and on the ideal SMA."""
+    inc = math.radians(98.127)
+    dec = float(mv.decay_rate_mps(7059.5e3, 8.25, 500.0, 2.2, 1e-13))
+    sp = 97.7e3
+    plan = mv.plan_acquisition(7055.76e3, 0.0025, math.radians(94.0), inc, -35e3, 7063.27e3, 0.0010486,
+                               math.radians(90.0), 4.8e3, 5, 28, dec, 500.0, 16.7, 180.0, track_spacing_m=sp)
+    print(f"wraps {plan.wraps}: " + ", ".join(f"{b.delta_sma_m:.0f}" for b in plan.burns) + " m")
+    assert plan.feasible and all(b.delta_sma_m > 0 for b in plan.burns)
+    assert plan.final_offset_m == pytest.approx(4.8e3 + plan.wraps * sp, abs=1.0)
+    assert plan.final_sma_m == pytest.approx(7063.27e3, abs=1.0)
+    # the smallest-norm wrap spreads the raise: no burn above twice the mean
+    das = [b.delta_sma_m for b in plan.burns]
+    assert max(das) < 2 * np.mean(das)

@@ -87,7 +87,7 @@ def run_maintenance(args) -> int:
         plan = maintenance_from_config(cfg, _decay(args))
     except PlanInputError as exc:
         raise UserError(str(exc)) from None
-    extra = ("arg_lat_deg", "t_offset_s", "ex_after", "ey_after", "note")
+    extra = ("dv_t_mps", "arg_lat_deg", "t_offset_s", "ex_after", "ey_after", "note")
     obj = {"decay_m_per_day": plan.decay_m_per_day, "initial_drift_km_per_rev": plan.initial_drift_km_per_rev,
            "cycle_days": plan.cycle_days, "delta_sma_m": plan.delta_sma_m, "dv_mps": plan.dv_mps,
            "bias_m": plan.bias_m, "ideal_sma_m": plan.ideal_sma_m, "initial_sma_m": plan.initial_sma_m,
@@ -110,7 +110,7 @@ def run_acquisition(args) -> int:
         plan = acquisition_from_config(cfg, _decay(args))
     except PlanInputError as exc:
         raise UserError(str(exc)) from None
-    extra = ("arg_lat_deg", "arg_lat_alt_deg", "t_offset_s", "ex_after", "ey_after", "offset_after_m", "note")
+    extra = ("dv_t_mps", "arg_lat_deg", "arg_lat_alt_deg", "t_offset_s", "ex_after", "ey_after", "offset_after_m", "note")
     rows = []
     for b in plan.burns:
         r = _burn_obj(b, extra)
