@@ -59,3 +59,8 @@ def check_html(text: str) -> list[str]:
 def verify_product(path: Path, warehouse, date: str) -> tuple[bool, str]:
     problems = check_html(path.read_text(encoding="utf-8"))
     return (not problems, "self-contained HTML" if not problems else "; ".join(problems))
+
+
+def render_campaign(context: dict) -> str:
+    """The campaign summary page (``pipeline.campaign.page_context``)."""
+    return _ENV.get_template("campaign.html.j2").render(version=_version(), **context)
