@@ -25,6 +25,8 @@ def files(tmp_path_factory):
     k = slice(0, None, 30)       # a 30 s OEM of the current orbit (Hermite back to 1 s)
     write_oem(d / "cur.oem", "CUR", "L99", "GCRF", sc.t_tt_s[k], sc.r_cur_gcrf_m[k], sc.v_cur_gcrf_mps[k],
               creation_date="2025-09-30T00:00:00")
+    write_oem(d / "ref.oem", "REF", "L99", "GCRF", sc.t_tt_s[k], sc.r_ref_gcrf_m[k], sc.v_ref_gcrf_mps[k],
+              creation_date="2025-09-30T00:00:00")
     (d / "ref.csv").write_bytes(write_csv(np.ones(sc.t_tt_s.size, int), sc.track_lat_deg, sc.track_lon_deg,
                                           sc.track_h_m, ts.tt_s_to_utc(sc.t_tt_s)))
     return d, sc
@@ -123,6 +125,17 @@ def test_onboard_table(capsys):
     tab = {r["method"]: r for r in json.loads(out)}
     assert set(tab) == {"time", "pointer", "geodetic_latitude", "argument_of_latitude", "linear_crossover"}
     assert tab["argument_of_latitude"]["max_error_arcsec"] < 3.0
+
+
+def test_onboard_from_two_orbit_files(files, capsys):
+    d, _ = files
+    rc, out, err = _run(capsys, ["roll", "onboard", "--ephemeris", str(d / "cur.oem"), "--reference-ephemeris",
+                                 str(d / "ref.oem"), "--spacing-s", "60", "--hours", "3", "--format", "json"])
+    assert rc == 0, err
+    tab = {r["method"]: r for r in json.loads(out)}
+    assert tab["argument_of_latitude"]["max_error_arcsec"] < 3.0 and tab["pointer"]["n_epochs"] > 10000
+    rc, out, err = _run(capsys, ["roll", "onboard", "--ephemeris", str(d / "cur.oem")])
+    assert rc == 1 and "go together" in err
 
 
 def test_profile_errors(files, tmp_path, capsys):

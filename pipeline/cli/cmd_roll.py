@@ -13,9 +13,10 @@
   ``--load`` the roll uplink load is written and verified from its parsed text against the profile
   (``products.uplink.roll``); the verification goes to stderr and a load over the tolerance exits 1.
 - ``rgtops roll onboard [--spacing-s 10,60] [--hours 24]`` — the memo's on-board study on the memo's
-  scenario (``ops.scenarios``: 1 km west at the equator, inclination 0.03° lower): one row per
-  (spacing, method) with ``spacing_s, method, max_error_arcsec, rms_error_arcsec,
-  max_error_crossover_arcsec, n_epochs``.
+  scenario (``ops.scenarios``: 1 km west at the equator, inclination 0.03° lower), or with
+  ``--ephemeris CUR --reference-ephemeris REF`` on two orbit files (the reference's sub-satellite points
+  at 1 s are the dense track, its argument of latitude indexes them): one row per (spacing, method)
+  with ``spacing_s, method, max_error_arcsec, rms_error_arcsec, max_error_crossover_arcsec, n_epochs``.
 """
 from __future__ import annotations
 
@@ -65,6 +66,11 @@ def register(sub, common) -> None:
     pf.set_defaults(func=run_fit)
 
     po = rs.add_parser("onboard", parents=[common], help="on-board sparse-track study (memo scenario)")
+    po.add_argument("--ephemeris", metavar="FILE", help="current orbit (any ephemeris file); with "
+                    "--reference-ephemeris instead of the built-in memo scenario")
+    po.add_argument("--reference-ephemeris", metavar="FILE", help="reference orbit whose sub-satellite "
+                    "points (h = 0) at 1 s are the dense track and whose argument of latitude indexes them")
+    po.add_argument("--satellite", default=None, help="object of a multi-object ephemeris file")
     po.add_argument("--spacing-s", default="10,60", help="comma-separated sparse spacings in s (10,60)")
     po.add_argument("--hours", type=float, default=24.0, help="span of the study (24)")
     po.add_argument("--offset-west-m", type=float, default=1000.0, help="equatorial offset (1000)")
@@ -259,19 +265,57 @@ def run_onboard(args) -> int:
         raise UserError(f"--spacing-s {args.spacing_s!r}: comma-separated seconds") from None
     if not spacings or any(s < 1 for s in spacings) or not 0.5 <= args.hours <= 48:
         raise UserError("--spacing-s values must be >= 1 s and --hours in [0.5, 48]")
-    cfg = load_mission()
-    t0, _ = ts.utc_day_bounds_tt_s(cfg["mission"]["start_date"])
-    o = cfg["orbit"]
-    sc = glas_scenario(t0, args.hours * 3600.0, 1.0, altitude_m=o["altitude_km"] * 1e3,
-                       inclination_deg=o["inclination_deg"], eccentricity=o["eccentricity"],
-                       argp_deg=o["argp_deg"], offset_west_m=args.offset_west_m, dinc_deg=args.dinc_deg)
-    _, _, table = onboard_study(sc.t_tt_s, sc.r_cur_gcrf_m, sc.v_cur_gcrf_mps, sc.t_tt_s, sc.track_itrf_m,
-                                sc.track_arglat_rad, sc.cur_arglat_rad, spacings, sc.gcrf_to_itrf)
+    if bool(args.ephemeris) != bool(args.reference_ephemeris):
+        raise UserError("--ephemeris and --reference-ephemeris go together")
+    if args.ephemeris:
+        t, r, v, track, u_ref, u_cur, m, what = _onboard_from_files(args)
+    else:
+        cfg = load_mission()
+        t0, _ = ts.utc_day_bounds_tt_s(cfg["mission"]["start_date"])
+        o = cfg["orbit"]
+        sc = glas_scenario(t0, args.hours * 3600.0, 1.0, altitude_m=o["altitude_km"] * 1e3,
+                           inclination_deg=o["inclination_deg"], eccentricity=o["eccentricity"],
+                           argp_deg=o["argp_deg"], offset_west_m=args.offset_west_m, dinc_deg=args.dinc_deg)
+        t, r, v, track, u_ref, u_cur, m = (sc.t_tt_s, sc.r_cur_gcrf_m, sc.v_cur_gcrf_mps, sc.track_itrf_m,
+                                           sc.track_arglat_rad, sc.cur_arglat_rad, sc.gcrf_to_itrf)
+        what = (f"memo scenario ({sc.force}), {args.hours} h from {cfg['mission']['start_date']}, offset "
+                f"{args.offset_west_m} m west, di {args.dinc_deg} deg")
+    _, _, table = onboard_study(t, r, v, t, track, u_ref, u_cur, spacings, m)
     cols = ["spacing_s", "method", "max_error_arcsec", "rms_error_arcsec", "max_error_crossover_arcsec",
             "n_epochs"]
     emit_rows(cols, [[r.spacing_s, r.method, _nan_none(r.max_error_arcsec), _nan_none(r.rms_error_arcsec),
                       _nan_none(r.max_error_crossover_arcsec), r.n_epochs] for r in table],
               resolve_format(args.format))
-    print(f"rgtops roll onboard: memo scenario ({sc.force}), {args.hours} h from {cfg['mission']['start_date']}, "
-          f"offset {args.offset_west_m} m west, di {args.dinc_deg} deg", file=sys.stderr)
+    print(f"rgtops roll onboard: {what}", file=sys.stderr)
     return 0
+
+
+def _onboard_from_files(args):
+    """Current and reference orbits from files, on their common span at 1 s (at most --hours)."""
+    from ops import elements, frames
+    from ops.geodesy import ecef_to_geodetic, geodetic_to_ecef
+    from pipeline.ingest.base import IngestError
+    from pipeline.ingest.service import read_ephemeris_file
+    from pipeline.stages.roll_profile import states_on
+
+    try:
+        cur = read_ephemeris_file(args.ephemeris, args.satellite)
+        ref = read_ephemeris_file(args.reference_ephemeris, args.satellite)
+    except IngestError as exc:
+        raise UserError(str(exc).replace("\n", " ")) from None
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    lo = np.ceil(max(cur.t_tt_s[0], ref.t_tt_s[0]))
+    hi = min(cur.t_tt_s[-1], ref.t_tt_s[-1], lo + args.hours * 3600.0)
+    if hi - lo < 600:
+        raise UserError("the two ephemerides overlap by less than 10 minutes")
+    t = np.arange(lo, hi, 1.0)
+    r, v = states_on(cur.t_tt_s, cur.r_gcrf_m, cur.v_gcrf_mps, t)
+    rr, vr = states_on(ref.t_tt_s, ref.r_gcrf_m, ref.v_gcrf_mps, t)
+    m = frames.gcrf_to_itrf_matrix(t)
+    lat, lon, _ = ecef_to_geodetic(np.einsum("nij,nj->ni", m, rr))
+    track = geodetic_to_ecef(lat, lon, np.zeros_like(lat))
+    u_ref = np.unwrap(elements.cartesian_to_nonsingular(rr, vr).u_rad)
+    u_cur = np.unwrap(elements.cartesian_to_nonsingular(r, v).u_rad)
+    return t, r, v, track, u_ref, u_cur, m, (f"{args.ephemeris} toward the ground track of "
+                                             f"{args.reference_ephemeris}, {t.size} s")
