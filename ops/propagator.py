@@ -30,10 +30,12 @@ Burns: impulsive Δv in RTN (R = r/|r|, N = r×v/|r×v|, T = N×R) at an epoch o
 an event (counted from the start of the propagation, 1 = first); with ``Spacecraft.isp_s`` the mass
 drops by the rocket equation m1 = m0 exp(-|Δv|/(Isp g0)).
 
-NRLMSISE-00: pymsis cannot be called inside compiled code, so the numba path evaluates MSIS once per
-accepted step, at the step's start, and carries its spatial variation within the step with the
-Harris-Priester shape: ρ(x) = ρ_MSIS(x0)/ρ_HP(x0) · ρ_HP(x). The scipy path calls MSIS at every stage;
-tests/test_propagator_orekit.py measures the difference of the two over one day.
+NRLMSISE-00: pymsis cannot be called inside compiled code, so the numba path writes the density as
+ρ(t, x) = q(t) · ρ_HP(x) — the Harris-Priester shape carries the fast spatial variation and
+q = ρ_MSIS/ρ_HP is tabulated every 60 s along a first pass (itself run with q fixed at its initial
+value), with one vectorized pymsis call, and interpolated linearly in the second, final pass. The
+scipy path calls MSIS at every stage (exact); tests/test_propagator_orekit.py measures the difference
+(~1e-3 of the drag displacement over 3 h).
 """
 from __future__ import annotations
 
@@ -375,7 +377,41 @@ def _tb(rx, ry, rz, sx, sy, sz, gm, a):
 
 
 @njit(cache=True)
-def _accel(t, y, out, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw):
+def _qval(t, par, qtab):
+    """ρ_MSIS/ρ_HP: the constant par[11], or linear interpolation in the table qtab (t0 par[14],
+    signed step par[15])."""
+    n = len(qtab)
+    if n < 2:
+        return par[11]
+    u = (t - par[14]) / par[15]
+    i = int(math.floor(u))
+    if i < 0:
+        i = 0
+    if i > n - 2:
+        i = n - 2
+    f = u - i
+    return (1.0 - f) * qtab[i] + f * qtab[i + 1]
+
+
+@njit(cache=True)
+def _itrf_hp_many(tq, r, par, ipar, eo_q, eo_w, eo_era, bg, hp_tab, r_itrf, rho_hp):
+    """Earth-fixed positions and Harris-Priester densities at many epochs (for the MSIS ratio table)."""
+    m = np.empty((3, 3))
+    pole = np.empty(3)
+    sm = np.empty(6)
+    for k in range(len(tq)):
+        _earth_matrix(tq[k], par, ipar, eo_q, eo_w, eo_era, m, pole)
+        _bodies(tq[k], par, ipar, bg, sm)
+        for a in range(3):
+            r_itrf[k, a] = m[a, 0] * r[k, 0] + m[a, 1] * r[k, 1] + m[a, 2] * r[k, 2]
+        sx = m[0, 0] * sm[0] + m[0, 1] * sm[1] + m[0, 2] * sm[2]
+        sy = m[1, 0] * sm[0] + m[1, 1] * sm[1] + m[1, 2] * sm[2]
+        sz = m[2, 0] * sm[0] + m[2, 1] * sm[1] + m[2, 2] * sm[2]
+        rho_hp[k] = atm.hp_density(r_itrf[k, 0], r_itrf[k, 1], r_itrf[k, 2], sx, sy, sz, par[6], hp_tab)
+
+
+@njit(cache=True)
+def _accel(t, y, out, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw, qtab):
     """Total acceleration [m/s²] GCRF at TT t for state y (6,) [m, m/s]; writes out (3,)."""
     rx, ry, rz = y[0], y[1], y[2]
     if ipar[7] == 1 and ipar[2] == 0 and ipar[3] == 0 and ipar[4] == 0:
@@ -419,7 +455,7 @@ def _accel(t, y, out, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw)
             sz = m[2, 0] * sm[0] + m[2, 1] * sm[1] + m[2, 2] * sm[2]
             rho = atm.hp_density(xe, ye, ze, sx, sy, sz, par[6], hp_tab)
             if dm == atm.DRAG_MSIS:
-                rho *= par[11] + par[14] * (t - par[15])
+                rho *= _qval(t, par, qtab)
         elif dm == atm.DRAG_TMLA:
             rho = atm.tmla_density(xe, ye, ze, par[4], par[5])
         elif dm == atm.DRAG_CONST:
@@ -437,9 +473,9 @@ def _accel(t, y, out, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw)
 
 
 @njit(cache=True)
-def _deriv(t, y, f, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw):
+def _deriv(t, y, f, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw, qtab):
     a = np.empty(3)
-    _accel(t, y, a, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw)
+    _accel(t, y, a, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw, qtab)
     f[0] = y[3]
     f[1] = y[4]
     f[2] = y[5]
@@ -458,7 +494,7 @@ _E5 = np.ascontiguousarray(_dc.E5)
 
 @njit(cache=True)
 def _dop853(t0, y0, t_end, h_init, rtol, atol, max_step, max_steps, A, B, C, E3, E5, D,
-            par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw):
+            par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw, qtab):
     """DOP853 from t0 to t_end (either direction). Returns (ts, ys, fs, Fs, n, h_next, status):
     accepted nodes with state and derivative, the 7th-order dense-output polynomial of each step
     (Hairer's contd8, scipy's Dop853DenseOutput layout); status 0 reached t_end, 1 max_steps,
@@ -472,7 +508,7 @@ def _dop853(t0, y0, t_end, h_init, rtol, atol, max_step, max_steps, A, B, C, E3,
     Fs = np.empty((cap, 7, 6))
     y = y0.copy()
     f = np.empty(6)
-    _deriv(t0, y, f, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw)
+    _deriv(t0, y, f, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw, qtab)
     ts_[0] = t0
     ys[0] = y
     fs[0] = f
@@ -503,13 +539,13 @@ def _dop853(t0, y0, t_end, h_init, rtol, atol, max_step, max_steps, A, B, C, E3,
                 for j in range(i):
                     acc += A[i, j] * K[j, k]
                 ytmp[k] = y[k] + hs * acc
-            _deriv(t + C[i] * hs, ytmp, K[i], par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw)
+            _deriv(t + C[i] * hs, ytmp, K[i], par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw, qtab)
         for k in range(6):
             acc = 0.0
             for j in range(ns):
                 acc += B[j] * K[j, k]
             ynew[k] = y[k] + hs * acc
-        _deriv(t + hs, ynew, fnew, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw)
+        _deriv(t + hs, ynew, fnew, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw, qtab)
         for k in range(6):
             K[ns, k] = fnew[k]
         rn = max(math.sqrt(y[0] ** 2 + y[1] ** 2 + y[2] ** 2), math.sqrt(ynew[0] ** 2 + ynew[1] ** 2 + ynew[2] ** 2))
@@ -541,7 +577,7 @@ def _dop853(t0, y0, t_end, h_init, rtol, atol, max_step, max_steps, A, B, C, E3,
                     for j in range(i):
                         acc += A[i, j] * K[j, k]
                     ytmp[k] = y[k] + hs * acc
-                _deriv(t + C[i] * hs, ytmp, K[i], par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw)
+                _deriv(t + C[i] * hs, ytmp, K[i], par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw, qtab)
             if n >= cap:
                 cap2 = cap * 2
                 t2 = np.empty(cap2)
@@ -724,11 +760,12 @@ class _Context:
     force: ForceModel
     gtab: np.ndarray = None
     vw: np.ndarray = None
+    qtab: np.ndarray = field(default_factory=lambda: np.ones(1))
     sw: object = None
 
     def args(self):
         return (self.par, self.ipar, self.c, self.s, self.eo_q, self.eo_w, self.eo_era, self.bg,
-                atm.HP_TAB, self.gtab, self.vw)
+                atm.HP_TAB, self.gtab, self.vw, self.qtab)
 
     def earth_matrix(self, t):
         m = np.empty((3, 3))
@@ -950,25 +987,38 @@ def _rtn_to_gcrf(r, v, dv_rtn):
     return dv_rtn[0] * rh + dv_rtn[1] * th + dv_rtn[2] * nh
 
 
-def _set_msis_ratio(ctx: _Context, t, y, h):
-    """ρ_MSIS/ρ_HP at the step start and at the predicted step end (Taylor to 2nd order, metres-level
-    position error, irrelevant for density), linear in time over the step: par[11] + par[14] (t - par[15])."""
-    r0 = y[:3]
-    rho0, hp0 = _msis_rho(ctx, t, r0)
-    f = np.empty(6)
-    _deriv(float(t), np.asarray(y, float), f, *ctx.args())
-    r1 = r0 + y[3:] * h + 0.5 * f[3:] * h * h
-    rho1, hp1 = _msis_rho(ctx, t + h, r1)
-    q0 = rho0 / hp0 if hp0 > 0 else 0.0
-    q1 = rho1 / hp1 if hp1 > 0 else q0
-    ctx.par[11] = q0
-    ctx.par[14] = (q1 - q0) / h if h != 0 else 0.0
-    ctx.par[15] = t
+_MSIS_GRID_S = 60.0
+
+
+def _msis_ratio_many(ctx: _Context, tq: np.ndarray, r_gcrf: np.ndarray) -> np.ndarray:
+    """ρ_MSIS/ρ_HP at many GCRF points: one vectorized pymsis call, space weather per 3-hour interval."""
+    n = len(tq)
+    r_itrf = np.empty((n, 3))
+    rho_hp = np.empty(n)
+    _itrf_hp_many(tq, np.ascontiguousarray(r_gcrf), ctx.par, ctx.ipar, ctx.eo_q, ctx.eo_w, ctx.eo_era, ctx.bg,
+                  atm.HP_TAB, r_itrf, rho_hp)
+    mjd = ts.mjd_from_labels(ts.tt_s_to_utc(tq))
+    key = np.floor(mjd * 8.0)
+    f107 = np.empty(n)
+    f107a = np.empty(n)
+    ap = np.empty((n, 7))
+    uk, first, inv = np.unique(key, return_index=True, return_inverse=True)
+    for j, i0 in enumerate(first):
+        v = ctx.sw.at_mjd_utc(float(mjd[i0]))
+        sel = inv == j
+        f107[sel], f107a[sel] = v.f107_prev_day_sfu, v.f107a_sfu
+        ap[sel] = np.asarray(v.ap_3h, dtype=float)
+    rho = atm.nrlmsise00_density(tq, r_itrf, f107, f107a, ap)
+    return np.where(rho_hp > 0, rho / np.where(rho_hp > 0, rho_hp, 1.0), 0.0)
 
 
 def _integrate(ctx: _Context, t0, y0, t1, rtol, atol, max_step_s, integrator, h_init):
     """One continuous arc t0 → t1. Returns a _Segment and the next step size."""
     args = ctx.args()
+    if integrator == "numba_hp":
+        integrator = "numba"
+    elif integrator == "numba" and ctx.ipar[2] == atm.DRAG_MSIS:
+        integrator = "numba_msis"
     if integrator == "scipy":
         from scipy.integrate import solve_ivp
 
@@ -979,7 +1029,6 @@ def _integrate(ctx: _Context, t0, y0, t1, rtol, atol, max_step_s, integrator, h_
             if msis:
                 rho, rho_hp = _msis_rho(ctx, t, y[:3])
                 ctx.par[11] = rho / rho_hp if rho_hp > 0 else 0.0
-                ctx.par[14] = 0.0
             _deriv(t, y, f6, *args)
             return f6.copy()
 
@@ -989,25 +1038,23 @@ def _integrate(ctx: _Context, t0, y0, t1, rtol, atol, max_step_s, integrator, h_
             raise RuntimeError(f"scipy DOP853 failed: {sol.message}")
         fs = np.array([fun(t, y) for t, y in zip(sol.t, sol.y.T)])
         return _Segment(sol.t, sol.y.T.copy(), fs, None, sol.sol), h_init
-    if ctx.ipar[2] == atm.DRAG_MSIS:
-        parts = []
-        t, y, h = float(t0), np.asarray(y0, float), h_init
-        sgn = 1.0 if t1 >= t0 else -1.0
-        while (t1 - t) * sgn > 1e-9:
-            hh = min(h, max_step_s, abs(t1 - t)) * sgn
-            _set_msis_ratio(ctx, t, y, hh)
-            tt, yy, ff, FF, n, h, status = _dop853(t, y, float(t1), h, rtol, atol, max_step_s, 1,
-                                                   _A, _B, _C, _E3, _E5, _D, *args)
-            if status == 2:
-                raise RuntimeError(f"step size underflow at t = {t} TT s")
-            parts.append((tt, yy, ff, FF))
-            t, y = float(tt[-1]), yy[-1].copy()
-        ctx.par[14] = 0.0
-        ts_ = np.concatenate([parts[0][0]] + [p[0][1:] for p in parts[1:]])
-        ys = np.concatenate([parts[0][1]] + [p[1][1:] for p in parts[1:]])
-        fs = np.concatenate([parts[0][2]] + [p[2][1:] for p in parts[1:]])
-        Fs = np.concatenate([p[3] for p in parts])
-        return _Segment(ts_, ys, fs, Fs), h
+    if integrator == "numba_msis":
+        # pass 1: H-P shape scaled by the MSIS ratio at the start; pass 2: the ratio tabulated every
+        # 60 s along pass 1 (one vectorized pymsis call), linearly interpolated (module docstring)
+        rho0, hp0 = _msis_rho(ctx, float(t0), np.asarray(y0, float)[:3])
+        ctx.par[11] = rho0 / hp0 if hp0 > 0 else 0.0
+        ctx.qtab = np.ones(1)
+        pred, _h = _integrate(ctx, t0, y0, t1, rtol, atol, max_step_s, "numba_hp", h_init)
+        step = _MSIS_GRID_S if t1 >= t0 else -_MSIS_GRID_S
+        nq = int(math.floor(abs(t1 - t0) / _MSIS_GRID_S)) + 2
+        tg = t0 + step * np.arange(nq)
+        tg_in = np.clip(tg, min(t0, t1), max(t0, t1))
+        q = _msis_ratio_many(ctx, tg, pred.states(tg_in)[:, :3])
+        ctx.qtab = np.ascontiguousarray(q)
+        ctx.par[14], ctx.par[15] = float(t0), float(step)
+        seg, h = _integrate(ctx, t0, y0, t1, rtol, atol, max_step_s, "numba_hp", h_init)
+        ctx.qtab = np.ones(1)
+        return seg, h
     tt, yy, ff, FF, n, h, status = _dop853(float(t0), np.asarray(y0, float), float(t1), h_init, rtol, atol,
                                            max_step_s, 50_000_000, _A, _B, _C, _E3, _E5, _D, *args)
     if status != 0:

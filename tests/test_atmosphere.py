@@ -89,6 +89,7 @@ def test_tmla_fits_bracket_the_table_they_approximate():
         atm.tmla_exponential_density(h, 150)
 
 
+@pytest.mark.slow
 def test_nrlmsise00_wrapper_vs_pymsis_direct():
     import pymsis
     from astropy import units as u

@@ -31,6 +31,7 @@ def _lon_deg(t, r_gcrf):
 
 
 @pytest.mark.oracle
+@pytest.mark.slow
 @pytest.mark.xdist_group("orekit")
 def test_one_day_j2_vs_orekit():
     from oracle import orekit
@@ -50,6 +51,7 @@ def test_one_day_j2_vs_orekit():
 
 
 @pytest.mark.oracle
+@pytest.mark.slow
 @pytest.mark.xdist_group("orekit")
 def test_one_day_full_model_and_nodes_vs_orekit():
     from oracle import orekit
@@ -211,7 +213,7 @@ def test_event_kinds_geometry():
 
 
 def test_msis_per_step_approximation():
-    """NRLMSISE-00 once per step (with the H-P in-step shape) vs MSIS at every stage (scipy path)."""
+    """NRLMSISE-00 as q(t)·ρ_HP(x) with q tabulated every 60 s (numba path) vs MSIS at every stage (scipy)."""
     r0, v0 = _state()
     fm = P.ForceModel(drag_model="nrlmsise00", space_weather={"f107_sfu": 150.0, "f107a_sfu": 150.0, "ap": 15.0})
     tq = T0 + np.array([0.0, 3 * 3600.0])
@@ -221,7 +223,7 @@ def test_msis_per_step_approximation():
     d = np.linalg.norm(a.r_m[-1] - b.r_m[-1])
     eff = np.linalg.norm(b.r_m[-1] - nodrag.r_m[-1])
     print(f"3 h NRLMSISE-00: per-step vs per-stage density {d*1e3:.2f} mm (drag effect itself {eff:.2f} m)")
-    assert d < 0.01 * eff + 1e-3     # the approximation error is < 1 % of the drag displacement
+    assert d < 2e-3 * eff + 1e-3     # measured 3.7 mm of 13.2 m (0.03 %); limit 0.2 % of the drag displacement
 
 
 def test_msis_with_real_flux_history_records_what_it_used():
