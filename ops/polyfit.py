@@ -95,7 +95,12 @@ def _wls_cheb(V, y, w=None):
     raise it, which the 1e-12 weight floor bounds; this
     avoids LAPACK least squares, which is ~70× slower when BLAS threads are oversubscribed)."""
     Vw = V if w is None else V * w[:, None]
-    return np.linalg.solve(Vw.T @ V, Vw.T @ y)
+    try:
+        return np.linalg.solve(Vw.T @ V, Vw.T @ y)
+    except np.linalg.LinAlgError:
+        if w is not None:
+            raise
+        return np.linalg.lstsq(V, y, rcond=None)[0]    # fewer distinct samples than coefficients
 
 
 def _fit(tau, y, order, basis, method="minimax", iterations: int = 60):
@@ -181,6 +186,7 @@ def fit_fixed(t_tt_s, roll_arcsec, start_tt_s: float, end_tt_s: float, segment_s
 def _max_err(t, y, i0, i1, order, basis, method, iterations, stride=1):
     """Max |fit − truth| of samples i0..i1-1 fitted as one segment [t[i0], t[i1-1]] (every ``stride``-th
     sample, both ends always included)."""
+    stride = max(1, min(stride, (i1 - i0) // (3 * (order + 1))))     # keep >= 3 samples per coefficient
     idx = np.unique(np.concatenate([np.arange(i0, i1, stride), [i1 - 1]]))
     tt = t[idx]
     tau = 2.0 * (tt - t[i0]) / (t[i1 - 1] - t[i0]) - 1.0
