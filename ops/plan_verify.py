@@ -290,20 +290,46 @@ class PlanVerification:
 
 def verify_plan(t0_tt_s: float, r0_m, v0_mps, plan: PredictionPlan, span_s: float, force: ForceModel,
                 spacecraft: Spacecraft, lon_ref_deg: float, dlong_deg: float, rev0: int, band_m: float,
-                ecc_tol: float = 2e-6, step_s: float = 60.0, space_weather=None) -> PlanVerification:
+                ecc_tol: float = 2e-6, step_s: float = 60.0, space_weather=None,
+                reference=None) -> PlanVerification:
     """Propagate from (t0, r0, v0) GCRF over ``span_s`` with the plan's burns at their events and check:
     every ascending-node offset inside ±band_m, and the orbit-averaged e-vector change across the burns
-    within ``ecc_tol`` of eqs. 26-27."""
-    burns = [ImpulsiveBurn.at_event(pb.event, pb.n, (pb.burn.dv_r_mps, pb.burn.dv_t_mps, pb.burn.dv_n_mps))
-             for pb in plan.burns]
-    t_out = t0_tt_s + np.arange(0.0, span_s + step_s / 2, step_s)
-    tr = propagate(t0_tt_s, r0_m, v0_mps, t_out, force=force, spacecraft=spacecraft, burns=burns,
+    within ``ecc_tol`` of eqs. 26-27.
+
+    ``reference``: a no-burn ``Trajectory`` of the same orbit and force model from t0 (with node
+    events and dense output) covering the first burn, e.g. the stage's horizon propagation. Then the
+    burn arc starts 1.5 revolutions before the first burn from the reference's state, the reference
+    supplies the nodes before that and the no-burn e-vector windows (no second propagation)."""
+    P = plan.nodal_period_s
+    t_end = t0_tt_s + span_s
+    t_start = t0_tt_s
+    if reference is not None and plan.burns:
+        t_start = max(t0_tt_s, plan.burns[0].t_tt_s - 1.5 * P)
+    if t_start > t0_tt_s:
+        rs, vs = reference.interpolate(np.array([t_start]))
+        r_s, v_s = rs[0], vs[0]
+        pre_events = [e for e in reference.events if e.t_tt_s < t_start]
+    else:
+        r_s, v_s = np.asarray(r0_m, float), np.asarray(v0_mps, float)
+        pre_events = []
+    burns = []
+    u_s = math.degrees(float(arg_lat_rad(r_s, v_s)[0]))
+    for pb in plan.burns:
+        n = pb.n
+        if t_start > t0_tt_s:     # recount the event occurrences from the new start
+            if isinstance(pb.event, tuple):
+                first = t_start + ((pb.event[1] - u_s) % 360.0) / 360.0 * P
+                n = 1 + max(0, int(round((pb.t_tt_s - first) / P)))
+            else:
+                n = pb.n - sum(1 for e in pre_events if e.kind == pb.event)
+        burns.append(ImpulsiveBurn.at_event(pb.event, n, (pb.burn.dv_r_mps, pb.burn.dv_t_mps, pb.burn.dv_n_mps)))
+    t_out = t_start + np.arange(0.0, t_end - t_start + step_s / 2, step_s)
+    tr = propagate(t_start, r_s, v_s, t_out, force=force, spacecraft=spacecraft, burns=burns,
                    space_weather=space_weather,
                    events=("ascending_node", "descending_node") + tuple(
                        pb.event for pb in plan.burns if isinstance(pb.event, tuple)))
-    tn, rev, d = node_offsets_m(tr.events, lon_ref_deg, dlong_deg, rev0)
+    tn, rev, d = node_offsets_m(pre_events + list(tr.events), lon_ref_deg, dlong_deg, rev0)
     epochs = [b.t_tt_s for b in tr.burns]
-    P = plan.nodal_period_s
     if epochs:
         before = (tr.t_tt_s >= epochs[0] - P) & (tr.t_tt_s < epochs[0])
         after = (tr.t_tt_s > epochs[-1]) & (tr.t_tt_s <= epochs[-1] + P)
@@ -314,11 +340,16 @@ def verify_plan(t0_tt_s: float, r0_m, v0_mps, plan: PredictionPlan, span_s: floa
         # the same windows on the orbit without the burns: the natural motion of e (lunisolar, tesseral
         # and odd-zonal terms that one period of averaging leaves) is removed from the difference
         n_ref = int(np.searchsorted(tr.t_tt_s, epochs[-1] + P, side="right")) + 1
-        ref = propagate(t0_tt_s, r0_m, v0_mps, tr.t_tt_s[:n_ref], force=force, spacecraft=spacecraft,
-                        space_weather=space_weather)
+        if reference is not None and reference.t_tt_s[-1] >= tr.t_tt_s[n_ref - 1]:
+            rr, rv = reference.interpolate(tr.t_tt_s[:n_ref])
+        else:
+            ref = propagate(t_start, r_s, v_s, tr.t_tt_s[:n_ref], force=force, spacecraft=spacecraft,
+                            space_weather=space_weather)
+            rr, rv = ref.r_m, ref.v_mps
+        tt = tr.t_tt_s[:n_ref]
         bref, aref = before[:n_ref], after[:n_ref]
-        rxb, ryb = mean_ecc_vector(ref.t_tt_s[bref], ref.r_m[bref], ref.v_mps[bref])
-        rxa, rya = mean_ecc_vector(ref.t_tt_s[aref], ref.r_m[aref], ref.v_mps[aref])
+        rxb, ryb = mean_ecc_vector(tt[bref], rr[bref], rv[bref])
+        rxa, rya = mean_ecc_vector(tt[aref], rr[aref], rv[aref])
         sdx, sdy = (exa - exb) - (rxa - rxb), (eya - eyb) - (rya - ryb)
     else:
         sdx = sdy = 0.0

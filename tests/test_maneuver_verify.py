@@ -66,7 +66,8 @@ def test_maintenance_plan_verified_by_propagation(scenario, mode):
     assert abs(ver.node_offset_m[-1] - RESTART_M) < 0.25 * 1600.0
 
 
-def test_stage_build_plan_products(scenario, tmp_path):
+@pytest.mark.parametrize("mode", ["hohmann_pair", "apsis"])
+def test_stage_build_plan_products(scenario, tmp_path, mode):
     """The maneuver_plan stage core on the same prediction: table rows, the load and the OPM parse back
     and match the rows (their products.verify hooks), and the verification result is recorded."""
     from pipeline.config import load_mission
@@ -81,20 +82,21 @@ def test_stage_build_plan_products(scenario, tmp_path):
                               "orbit.repeat_days=27", "force_model.gravity_model=\"j2\"",
                               "force_model.drag_model=\"constant\"", "force_model.third_body=[]",
                               "atmosphere.density_kgpm3=1e-12", "spacecraft.mass_kg=970.0",
-                              "maneuver.horizon_days=10.0"])
+                              "maneuver.horizon_days=10.0", f"maneuver.burn_mode=\"{mode}\""])
     # the grid as the nodes stage would hold it: rev 0 at the first node, 600 m west of it
     grid = (t_node0, s["lon_ref"], s["dlong"], float(np.mean(np.diff(pv.nodes_from_events(pred.events)[0]))))
     b = build_plan(pred.t_tt_s, pred.r_m, pred.v_mps, cfg, "2018-12-25", "L74", grid)
     print(f"\nstage: {b.message}")
-    assert b.table.num_rows == 2 and b.table.column("kind").to_pylist() == ["maintenance"] * 2
-    assert b.table.column("verification_status").to_pylist() == ["passed"] * 2
+    nb = 2 if mode == "hohmann_pair" else 1
+    assert b.table.num_rows == nb and b.table.column("kind").to_pylist() == ["maintenance"] * nb
+    assert b.table.column("verification_status").to_pylist() == ["passed"] * nb
     assert b.verification.passed
     rows = b.table.to_pylist()
     for r in rows:
         r["ignition_utc"] = np.datetime64(r["ignition_utc"].replace(tzinfo=None), "ns")
     assert verify_maneuver_load(b.load_text, rows, 4.45) == []
     opm = parse_opm(b.opm_text)
-    assert len(opm.maneuvers) == 2
+    assert len(opm.maneuvers) == nb
     assert opm.maneuvers[0].dv_mps[1] == pytest.approx(rows[0]["dv_t_mps"], abs=1e-15)
     assert opm.maneuvers[0].delta_mass_kg == pytest.approx(-rows[0]["fuel_kg"], rel=1e-15)
     # the recorded impulse epochs are the propagator's node events: 1 µs after ignition + burn/2

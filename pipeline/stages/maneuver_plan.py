@@ -130,10 +130,12 @@ def build_plan(t_tt_s, r_gcrf_m, v_gcrf_mps, cfg: dict, date: str, satellite: st
         ext = propagate(t[0], r[0], v[0], t[0] + np.arange(0.0, horizon_s + 30.0, 60.0), force=force,
                         spacecraft=sc0, events=("ascending_node", "descending_node"), space_weather=space_weather)
         tp, rp_, vp = ext.t_tt_s, ext.r_m, ext.v_mps
+        reference = ext
         nodes = pv.nodes_from_events(ext.events)
         scale_note = f"offsets over the {horizon_s / 86400:.0f}-day horizon propagated from the prediction's first state"
     else:
         tp, rp_, vp = t, r, v
+        reference = None
         step = max(1, int(round(30.0 / max(np.median(np.diff(t)), 1e-3))))
         nc = find_nodes(t[::step], r[::step], v[::step])
         nodes = (nc.t_tt_s[nc.ascending], nc.lon_deg[nc.ascending], not bool(nc.ascending[0]))
@@ -153,7 +155,7 @@ def build_plan(t_tt_s, r_gcrf_m, v_gcrf_mps, cfg: dict, date: str, satellite: st
         span = float(man["verify_days"]) * 86400.0 or (pp.t_edge_tt_s - t[0] + pp.cycle_s)
         sc = Spacecraft(p.mass_kg, p.area_m2, p.cd, drag_scale=drag_scale, isp_s=p.isp_s)
         ver = pv.verify_plan(t[0], r[0], v[0], pp, span, force, sc, lon_ref, dlong, rev0, p.band_m,
-                             space_weather=space_weather)
+                             space_weather=space_weather, reference=reference)
     plan_id = f"{satellite}-{date}"
     status = "not_run" if ver is None else ver.status
     common = dict(date=date, satellite=satellite, plan_id=plan_id, decay_m_per_day=pp.decay.decay_m_per_day,
