@@ -193,3 +193,27 @@ def test_topography_grid_reader_and_interpolation(tmp_path):
     assert ei.value.line == 11 and "values" in ei.value.reason
     with pytest.raises(IngestError, match="ncols"):
         parse_esri_ascii("nrows 3\n", "x.asc")
+
+
+def test_roll_is_about_the_attitude_orbit_frame_x_axis(scenario):
+    """The roll plane of ops.roll is the orbit frame the attitude part builds (ops.attitude: X_o, Y_o, Z_o
+    from GCRF r, v and the geodetic nadir): the same axes to rounding, and the boresight
+    cos β · Z_o − sin β · Y_o of that frame with our β points at our target g* (DESIGN.md sign rule)."""
+    from ops.attitude import orbit_frame_dcm
+    from ops.roll import roll_geometry
+
+    sc = scenario
+    k = np.arange(0, sc.t_tt_s.size, 300)
+    m = sc.gcrf_to_itrf[k]
+    geo = roll_geometry(sc.t_tt_s[k], sc.r_cur_gcrf_m[k], sc.v_cur_gcrf_mps[k], m)
+    dcm = orbit_frame_dcm(sc.t_tt_s[k], sc.r_cur_gcrf_m[k], sc.v_cur_gcrf_mps[k], m)   # rows in GCRF
+    to_itrf = lambda a: np.einsum("nij,nj->ni", m, a)                                   # noqa: E731
+    for row, ours in ((0, geo.x_o), (1, geo.y_o), (2, geo.n)):
+        assert np.max(np.abs(to_itrf(dcm[:, row]) - ours)) < 1e-12
+    rp = roll_profile(sc.t_tt_s[k], sc.r_cur_gcrf_m[k], sc.v_cur_gcrf_mps[k], sc.track_itrf_m, gcrf_to_itrf=m)
+    b = np.deg2rad(rp.roll_arcsec / 3600.0)
+    bore = to_itrf(np.cos(b)[:, None] * dcm[:, 2] - np.sin(b)[:, None] * dcm[:, 1])
+    c = rp.target_itrf_m - geo.rho_m
+    miss = np.linalg.norm(np.cross(bore, c / np.linalg.norm(c, axis=1)[:, None]), axis=1)
+    # angle between the boresight and the target direction: 1e-9 rad = 0.2 marcsec (rounding)
+    assert np.max(miss) < 1e-9
