@@ -46,7 +46,7 @@ Defined here: ``ROLL_POLYNOMIAL_SET`` (pointing). ``QUATERNION_TABLE`` (attitude
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 

@@ -29,7 +29,7 @@ import numpy as np
 
 from ops import timescales as ts
 from pipeline.cli import UserError
-from pipeline.cli.output import add_format_option, emit_json, emit_rows, resolve_format
+from pipeline.cli.output import add_format_option, emit_rows, resolve_format
 from pipeline.config import ConfigError, add_mission_options, load_mission
 
 PROFILE_COLUMNS = ["epoch_utc", "roll_arcsec", "target_lat_deg", "target_lon_deg"]
