@@ -2,7 +2,8 @@
 
 Reads the ingested ``ephemeris`` of the satellite over [D, D+1) (with 10 min on either side so the
 interpolation windows at the day's edges are centred); when none is stored for D it uses the newest
-``predicted_ephemeris`` partition (D, D−1 or D−2) that covers the day, and says so in ``source``
+``predicted_ephemeris`` partition issued D−1 or D−2 that covers the day (the batch makes D's own
+prediction after this stage), and says so in ``source``
 (``ephemeris`` | ``predicted``). Nodes: ``ops.nodes.find_nodes`` with ``nodes.interpolation``.
 
 Ground-track grid (TMLA control mode 2): DLONG = ``control.dlong_deg``, or 360·repeat_days/repeat_revs
@@ -27,10 +28,10 @@ from pipeline.stages.base import StageContext, StageResult
 from schemas import base as schemas
 
 NAME = "nodes"
-VERSION = 2
+VERSION = 3
 INPUTS = ["ephemeris", "predicted_ephemeris"]
 OUTPUTS = ["node_crossings", "ground_track_error"]
-INPUT_DAYS = {"ephemeris": (-1, 1), "predicted_ephemeris": (-2, 0)}
+INPUT_DAYS = {"ephemeris": (-1, 1), "predicted_ephemeris": (-2, -1)}
 PAD_S = 600.0
 
 
@@ -75,12 +76,13 @@ def _ephemeris(wh, sat, t0, t1):
 
 
 def _predicted(wh, sat, date, t0, t1):
-    """(t, r, v) from the newest prediction partition ≤ D covering [t0, t1]; thinned to ≥ 10 s."""
+    """(t, r, v) from the newest prediction partition issued D−1 or D−2 covering [t0, t1] (day D's own
+    prediction is made after this stage in the batch); thinned to ≥ 10 s."""
     import datetime as dt
 
     d = dt.date.fromisoformat(date)
     have = set(wh.dates("predicted_ephemeris"))
-    for k in range(0, 3):
+    for k in (1, 2):
         p = (d - dt.timedelta(days=k)).isoformat()
         if p not in have:
             continue
