@@ -942,6 +942,9 @@ def _event_spec(ev):
 
 def _events_in(seg: _Segment, ctx: _Context, spec, tol_s=1e-7) -> np.ndarray:
     label, kind, arg, sense = spec
+    if len(seg.ts) > 1 and seg.ts[-1] < seg.ts[0]:
+        sense = -sense          # a backward arc meets a rising crossing as falling in node order
+        spec = (label, kind, arg, sense)
     if seg.sol is not None or callable(kind):
         roots = _events_python(seg, ctx, spec, tol_s)
     else:

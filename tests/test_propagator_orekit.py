@@ -117,11 +117,15 @@ def test_numba_integrator_matches_scipy_dop853():
 
 def test_backward_propagation_returns_to_start():
     r0, v0 = _state()
-    fwd = P.propagate(T0, r0, v0, [T0 + 7200.0], FULL, SC)
-    back = P.propagate(T0 + 7200.0, fwd.r_m[0], fwd.v_mps[0], [T0], FULL, SC)
+    evs = ["ascending_node", "descending_node"]
+    fwd = P.propagate(T0, r0, v0, [T0 + 7200.0], FULL, SC, events=evs)
+    back = P.propagate(T0 + 7200.0, fwd.r_m[0], fwd.v_mps[0], [T0], FULL, SC, events=evs)
     err = np.linalg.norm(back.r_m[0] - r0)
     print(f"2 h forward then back: {err*1e3:.3f} mm")
     assert err < 1e-3   # two integrations at rtol 1e-11: ~1e-4 m each
+    # the same nodes, with the same directions, found on the backward arc
+    assert [e.kind for e in back.events] == [e.kind for e in fwd.events] and len(fwd.events) >= 2
+    assert max(abs(a.t_tt_s - b.t_tt_s) for a, b in zip(fwd.events, back.events)) < 1e-5
 
 
 def test_tangential_burn_matches_vis_viva():
