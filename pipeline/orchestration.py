@@ -21,14 +21,39 @@ def _mission(mission: str | None, sets: list[str] | None = None) -> dict:
 
 def satellites(mission: str | None = None) -> list[str]:
     cfg = _mission(mission)
-    return list(cfg["mission"].get("satellites") or []) or [cfg["mission"]["satellite"]]
+    return runner.mission_satellites(cfg)
+
+
+def _warehouse(warehouse: str | None, satellite: str) -> Warehouse:
+    """``RGTOPS_WAREHOUSE`` may hold ``{satellite}`` (one warehouse per spacecraft of a constellation)."""
+    return Warehouse(runner.satellite_warehouse(warehouse or os.environ.get("RGTOPS_WAREHOUSE", "./warehouse"),
+                                                satellite))
+
+
+def backfill_task(satellite: str, start: str, end: str, warehouse: str | None = None,
+                  mission: str | None = None, force: bool = False) -> dict:
+    """The backfill DAG's task: every date of [start, end] in order for one satellite
+    (:func:`pipeline.runner.run_batch`, waiting for the run lock). Raises when a stage failed so that
+    Airflow retries; the retry skips the stages already done (fingerprints), so it is safe."""
+    cfg = _mission(mission)
+    cfg["mission"]["satellite"] = satellite
+    wh = _warehouse(warehouse, satellite)
+    outcomes = runner.run_batch(wh.root, runner.dates_between(start, end), cfg, force=force, lock_wait_s=3600.0)
+    counts: dict[str, int] = {}
+    for o in outcomes:
+        counts[o.status] = counts.get(o.status, 0) + 1
+    failed = [f"{o.date} {o.stage}: {o.message}" for o in outcomes if o.status == "failed"]
+    if failed:
+        raise RuntimeError(f"backfill of {satellite} {start}..{end}: {len(failed)} stage(s) failed; first: {failed[0]}")
+    return {"satellite": satellite, "start": start, "end": end, "dates": len(runner.dates_between(start, end)),
+            "statuses": counts}
 
 
 def stage_task(stage: str, date: str, satellite: str, warehouse: str | None = None,
                mission: str | None = None, run_id: str | None = None) -> dict:
     cfg = _mission(mission)
     cfg["mission"]["satellite"] = satellite
-    wh = Warehouse(warehouse or os.environ.get("RGTOPS_WAREHOUSE", "./warehouse"))
+    wh = _warehouse(warehouse, satellite)
     mod = {m.NAME: m for m in runner.available_stages()}[stage]
     with runner.run_lock(wh, wait_s=3600.0):
         out = runner.run_stage(wh, mod, date, cfg, satellite, run_id or uuid.uuid4().hex[:12])

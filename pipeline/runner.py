@@ -229,14 +229,15 @@ def dates_between(first: str, last: str | None) -> list[str]:
 
 
 def run_batch(warehouse: str | Path, dates: list[str], cfg: dict, *, force: bool = False,
-              stages: list[str] | None = None, progress=None) -> list[StageOutcome]:
-    """Run the stage graph for each date in order, under the warehouse run lock."""
+              stages: list[str] | None = None, progress=None, lock_wait_s: float = 0.0) -> list[StageOutcome]:
+    """Run the stage graph for each date in order, under the warehouse run lock (``lock_wait_s`` > 0
+    waits that long for it, as Airflow retries do)."""
     wh = Warehouse(warehouse)
     satellite = cfg["mission"]["satellite"]
     run_id = uuid.uuid4().hex[:12]
     mods = [m for m in available_stages() if stages is None or m.NAME in stages]
     outcomes: list[StageOutcome] = []
-    with run_lock(wh):
+    with run_lock(wh, wait_s=lock_wait_s):
         for date in dates:
             failed: set[str] = set()
             for stage in mods:
@@ -248,6 +249,46 @@ def run_batch(warehouse: str | Path, dates: list[str], cfg: dict, *, force: bool
                     progress(out)
             wh.refresh_catalog()
     return outcomes
+
+
+def mission_satellites(cfg: dict) -> list[str]:
+    """The spacecraft of a mission: ``[mission] satellites`` (a constellation), else ``satellite``."""
+    return list(cfg["mission"].get("satellites") or []) or [cfg["mission"]["satellite"]]
+
+
+def satellite_warehouse(warehouse: str | Path, satellite: str) -> Path:
+    """A satellite's warehouse: ``{satellite}`` in the path is replaced by its id. Stage outputs are
+    partitioned by date only, so the satellites of a constellation each need their own warehouse."""
+    return Path(str(warehouse).replace("{satellite}", satellite))
+
+
+def _backfill_one(job) -> tuple[str, list[StageOutcome]]:
+    warehouse, dates, cfg, satellite, force, stages, progress, lock_wait_s = job
+    cfg = json.loads(json.dumps(cfg))
+    cfg["mission"]["satellite"] = satellite
+    return satellite, run_batch(satellite_warehouse(warehouse, satellite), dates, cfg, force=force, stages=stages,
+                                progress=progress, lock_wait_s=lock_wait_s)
+
+
+def run_backfill(warehouse: str | Path, dates: list[str], cfg: dict, *, satellites: list[str] | None = None,
+                 jobs: int = 1, force: bool = False, stages: list[str] | None = None, progress=None,
+                 lock_wait_s: float = 0.0) -> dict[str, list[StageOutcome]]:
+    """A date range for every satellite: dates in order within each satellite (stages carry state from
+    the previous day: attitude regimes, coverage to date), satellites in parallel over ``jobs``
+    processes. More than one satellite needs ``{satellite}`` in ``warehouse``
+    (:func:`satellite_warehouse`). Returns {satellite: outcomes} in the satellites' order."""
+    sats = satellites or mission_satellites(cfg)
+    if len(sats) > 1 and "{satellite}" not in str(warehouse):
+        raise ValueError(f"{len(sats)} satellites need one warehouse each: put {{satellite}} in the warehouse "
+                         f"path (got {warehouse})")
+    jobs_ = [(str(warehouse), list(dates), cfg, s, force, stages, progress, lock_wait_s) for s in sats]
+    if jobs <= 1 or len(sats) == 1:
+        return dict(_backfill_one(j) for j in jobs_)
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(max_workers=min(jobs, len(sats)), mp_context=multiprocessing.get_context("spawn")) as ex:
+        return dict(ex.map(_backfill_one, jobs_))
 
 
 def exit_status(outcomes: list[StageOutcome]) -> int:

@@ -14,6 +14,9 @@ def register(sub, common) -> None:
     p.add_argument("--force", action="store_true", help="re-run stages even when inputs are unchanged")
     p.add_argument("--stage", action="append", dest="stages", help="run only this stage (repeatable)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.add_argument("--jobs", type=int, default=1, metavar="N",
+                   help="satellites of a constellation run in parallel on N processes (dates stay in order "
+                        "within each satellite; --warehouse must contain {satellite})")
     cfgmod.add_mission_options(p)
     add_format_option(p)
     p.set_defaults(func=run)
@@ -25,10 +28,18 @@ def run(args) -> int:
         dates = runner.dates_between(args.date, args.through)
     except ValueError as exc:
         raise UserError(str(exc)) from None
+    sats = runner.mission_satellites(cfg)
     try:
-        outcomes = runner.run_batch(args.warehouse, dates, cfg, force=args.force, stages=args.stages,
-                                    progress=None if args.quiet else runner.print_progress)
+        if len(sats) > 1 or "{satellite}" in str(args.warehouse):
+            by_sat = runner.run_backfill(args.warehouse, dates, cfg, jobs=args.jobs, force=args.force,
+                                         stages=args.stages, progress=None if args.quiet else runner.print_progress)
+            outcomes = [o for s in sats for o in by_sat[s]]
+        else:
+            outcomes = runner.run_batch(args.warehouse, dates, cfg, force=args.force, stages=args.stages,
+                                        progress=None if args.quiet else runner.print_progress)
     except runner.RunLockedError as exc:
+        raise UserError(str(exc)) from None
+    except ValueError as exc:
         raise UserError(str(exc)) from None
     if args.format:
         emit_rows(["date", "stage", "status", "reason", "message", "duration_s"],
