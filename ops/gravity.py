@@ -41,6 +41,7 @@ __all__ = ["GravityField", "GravityFileError", "parse_gfc", "parse_egm", "load_g
 DEFAULT_MODEL = "EGM2008_20.gfc"
 PACKAGED_MODELS = ("EGM2008_20.gfc",)
 _JULIAN_YEAR_S = 365.25 * 86400.0
+MAX_DEGREE = 2190   # EGM2008's full degree; a larger n in a file is refused (it would size the arrays)
 
 
 class GravityFileError(ValueError):
@@ -91,9 +92,12 @@ _FLOAT = re.compile(r"[dD]")
 
 def _num(tok: str, file: str, line: int, what: str) -> float:
     try:
-        return float(_FLOAT.sub("e", tok))
+        x = float(_FLOAT.sub("e", tok))
     except ValueError:
         raise GravityFileError(file, line, f"cannot read {what} {tok!r}", "a number such as 1.0e-06 or 1.0d0") from None
+    if not math.isfinite(x):
+        raise GravityFileError(file, line, f"{what} {tok!r} is not finite", "a finite number")
+    return x
 
 
 def _epoch_years(yyyymmdd: str, file: str, line: int) -> float:
@@ -128,10 +132,15 @@ def parse_gfc(text: str, name: str = "<gfc>", epoch_tt_s: float | None = None,
             raise GravityFileError(name, None, f"header key {key} missing", "ICGEM header keys earth_gravity_constant, radius")
     mu = _num(head["earth_gravity_constant"], name, 0, "earth_gravity_constant")
     re_m = _num(head["radius"], name, 0, "radius")
+    if not (mu > 0.0 and re_m > 0.0):
+        raise GravityFileError(name, None, f"earth_gravity_constant {mu} and radius {re_m} must be positive")
     norm = head.get("norm", "fully_normalized").lower()
     if norm != "fully_normalized":
         raise GravityFileError(name, None, f"norm {norm!r} not supported", "norm fully_normalized")
-    nmax_head = int(head["max_degree"]) if "max_degree" in head else None
+    try:
+        nmax_head = int(head["max_degree"]) if "max_degree" in head else None
+    except ValueError:
+        raise GravityFileError(name, None, f"max_degree {head['max_degree']!r} not an integer") from None
     t_years = (epoch_tt_s or 0.0) / _JULIAN_YEAR_S
     recs: list[tuple[int, int, float, float]] = []
     t0_of: dict[tuple[int, int], float] = {}
@@ -153,6 +162,8 @@ def parse_gfc(text: str, name: str = "<gfc>", epoch_tt_s: float | None = None,
             raise GravityFileError(name, lineno, "degree/order not integers", "integers n m") from None
         if not 0 <= m <= n:
             raise GravityFileError(name, lineno, f"order {m} outside 0..{n}", "0 <= m <= n")
+        if n > MAX_DEGREE:
+            raise GravityFileError(name, lineno, f"degree {n} above {MAX_DEGREE}", f"n <= {MAX_DEGREE}")
         if max_degree is not None and n > max_degree:
             continue
         c, s = _num(parts[3], name, lineno, "C"), _num(parts[4], name, lineno, "S")
@@ -175,6 +186,8 @@ def parse_gfc(text: str, name: str = "<gfc>", epoch_tt_s: float | None = None,
             if (n, m) not in t0_of:
                 raise GravityFileError(name, lineno, f"{key} before its gfct", "a gfct record for this n m first")
             period = _num(parts[7], name, lineno, "period")
+            if period == 0.0:
+                raise GravityFileError(name, lineno, f"{key} with period 0", "a non-zero period in years")
             arg = 2.0 * math.pi * (t_years - t0_of[(n, m)]) / period
             f = math.cos(arg) if key == "acos" else math.sin(arg)
             recs.append((n, m, c * f, s * f))
@@ -210,6 +223,8 @@ def parse_egm(text: str, name: str = "<egm>", mu_m3ps2: float = 3.986004415e14,
             raise GravityFileError(name, k, "degree/order not integers", "n m C S sigmaC sigmaS") from None
         if not 0 <= m <= n:
             raise GravityFileError(name, k, f"order {m} outside 0..{n}", "0 <= m <= n")
+        if n > MAX_DEGREE:
+            raise GravityFileError(name, k, f"degree {n} above {MAX_DEGREE}", f"n <= {MAX_DEGREE}")
         recs.append((n, m, _num(parts[2], name, k, "C"), _num(parts[3], name, k, "S")))
         nmax = max(nmax, n)
     if not recs:

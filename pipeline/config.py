@@ -40,7 +40,10 @@ def _check(section: str, key: str, value, default) -> object:
     elif isinstance(default, float):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigError(f"{where}: expected a number, got {value!r}")
-        value = float(value)
+        try:
+            value = float(value)
+        except OverflowError:
+            raise ConfigError(f"{where}: number too large, got {value!r}") from None
         if value != value or value in (float("inf"), float("-inf")):
             raise ConfigError(f"{where}: must be finite, got {value!r}")
     elif isinstance(default, int):

@@ -71,6 +71,37 @@ def civil_to_labels(year, month, day, hour, minute, sec) -> np.ndarray:
     return ns.astype("datetime64[ns]")
 
 
+EPOCH_RANGE_UTC = (np.datetime64("1960-01-01", "ns"), np.datetime64("2100-01-01", "ns"))
+MAX_RADIUS_M = 1.0e10   # far beyond any Earth-centred orbit (the Moon is at 3.8e8 m)
+
+
+def check_states(labels, r, v, source_file: str, source_line=None, t_tt_s=None, acc=None) -> None:
+    """Refuse (``IngestError`` with the record's line) epochs that are NaT or outside
+    :data:`EPOCH_RANGE_UTC` (the span of the leap-second/EOP tables; no satellite ephemeris predates it),
+    positions that are not finite or farther than :data:`MAX_RADIUS_M`, and infinite velocities (NaN is a
+    missing velocity, allowed)."""
+    from pipeline.ingest.base import IngestError
+
+    bad = ~np.isfinite(r).all(axis=1) | (np.linalg.norm(np.where(np.isfinite(r), r, 0.0), axis=1) > MAX_RADIUS_M)
+    what = "position not finite or farther than 1e10 m"
+    bad_v = np.isinf(v).any(axis=1) | (np.abs(np.where(np.isfinite(v), v, 0.0)) > 1e6).any(axis=1)
+    if acc is not None:  # NaN = not given; infinite accelerations are refused with the velocities
+        bad_v |= np.isinf(np.asarray(acc, dtype=float).reshape(-1, 3)).any(axis=1)
+    if labels is not None:
+        lab = np.asarray(labels).astype("datetime64[ns]")
+        bad_t = np.isnat(lab) | (lab < EPOCH_RANGE_UTC[0]) | (lab >= EPOCH_RANGE_UTC[1])
+    else:
+        bad_t = ~np.isfinite(np.asarray(t_tt_s, dtype=float)) | (np.asarray(t_tt_s, dtype=float) < -1.2625e9) \
+            | (np.asarray(t_tt_s, dtype=float) > 3.1558e9)  # 1960-2100 in TT seconds since J2000.0
+    for mask, reason in ((bad_t, "epoch missing or outside 1960-2100"), (bad, what),
+                         (bad_v, "velocity (or acceleration) infinite, or velocity above 1e6 m/s")):
+        if mask.any():
+            k = int(np.flatnonzero(mask)[0])
+            line = int(np.asarray(source_line)[k]) if source_line is not None and np.size(source_line) > k else 0
+            raise IngestError(source_file, line, f"state record {k + 1}: {reason}",
+                              "finite epoch, position and velocity of an Earth-centred orbit")
+
+
 def ephemeris_table(object_id, labels, time_scale: str, r_m, v_mps, frame: str, *, fmt: str,
                     source_file: str, source_sha256: str, orig_frame: str | None = None,
                     orig_time_scale: str | None = None, orig_center: str = "EARTH", segment_index=0,
@@ -81,12 +112,20 @@ def ephemeris_table(object_id, labels, time_scale: str, r_m, v_mps, frame: str, 
     ``labels`` datetime64 read in ``time_scale`` (UTC, TAI, TT, GPS), or pass ``t_tt_s`` directly;
     ``r_m`` (N,3) m, ``v_mps`` (N,3) m/s (NaN allowed: stored as null in GCRF and ITRF); ``frame`` one of
     :data:`ops.frames.FRAMES` or an alias. GCRF and ITRF columns are both filled; when ``frame`` is
-    ITRF the ITRF columns are the given numbers. Rows are not sorted here (the service sorts)."""
+    ITRF the ITRF columns are the given numbers. Rows are not sorted here (the service sorts).
+
+    Every parser's states pass :func:`check_states` here: a non-finite or implausible position or epoch
+    raises :class:`~pipeline.ingest.base.IngestError` naming ``source_file`` and the record's line."""
     r = np.asarray(r_m, dtype=float).reshape(-1, 3)
     v = np.asarray(v_mps, dtype=float).reshape(-1, 3)
     n = r.shape[0]
-    t = (np.asarray(t_tt_s, dtype=float) if t_tt_s is not None
-         else timescales.labels_to_tt_s(np.asarray(labels).astype("datetime64[ns]"), time_scale))
+    if t_tt_s is None:
+        lab = np.asarray(labels).astype("datetime64[ns]")
+        check_states(lab, r, v, source_file, source_line, acc=acc_mps2)
+        t = timescales.labels_to_tt_s(lab, time_scale)
+    else:
+        t = np.asarray(t_tt_s, dtype=float)
+        check_states(None, r, v, source_file, source_line, t_tt_s=t, acc=acc_mps2)
     utc = timescales.tt_s_to_utc(t)
     src = frames.canonical_frame(frame)
     v_ok = np.where(np.isfinite(v), v, 0.0)

@@ -82,22 +82,25 @@ def to_float(strs, lines, fname: str, field: str, integer: bool = False) -> np.n
         a = pc.utf8_trim_whitespace(a)
         a = pc.if_else(pc.equal(a, ""), pa.scalar(None, pa.string()), a)
         x = pc.cast(a, pa.float64()).to_numpy(zero_copy_only=False)   # nulls → NaN
-        bad = np.isinf(x)
-        if integer:
-            bad |= np.isfinite(x) & (x != np.round(x))
     except (pa.ArrowInvalid, ValueError):
-        strs = strs.to_pylist() if isinstance(strs, pa.Array) else strs
-        bad = np.zeros(len(strs), bool)
+        # a field Arrow cannot read (Python's float() is laxer: "1_000"): find the first one, line-exact
+        strs = strs.to_pylist() if isinstance(strs, pa.Array) else list(strs)
+        x = np.full(len(strs), np.nan)
         for i, t in enumerate(strs):
-            if t and not t.isspace():
-                try:
-                    float(t)
-                except ValueError:
-                    bad[i] = True
-                    break
+            if t is None or not t.strip():
+                continue
+            try:
+                x[i] = float(pa.scalar(t.strip()).cast(pa.float64()).as_py())
+            except (pa.ArrowInvalid, ValueError):
+                x[i] = np.inf  # marked bad below
+                break
+    bad = np.isinf(x)
+    if integer:  # a non-integer or one beyond int32 (the schema's integer columns)
+        bad |= np.isfinite(x) & ((x != np.round(x)) | (np.abs(x) > 2**31 - 1))
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise IngestError(fname, int(lines[i]), f"field {field}: {strs[i].strip()!r} is not a number",
+        txt = strs[i].as_py() if isinstance(strs, pa.Array) else strs[i]
+        raise IngestError(fname, int(lines[i]), f"field {field}: {str(txt).strip()!r} is not a number",
                           "an integer" if integer else "a decimal number")
     return x
 

@@ -99,6 +99,9 @@ def parse(data: bytes, source: SourceFile, options: IngestOptions) -> ParseResul
             except ValueError:
                 raise IngestError(src.name, n, f"position record unreadable: {ln.strip()[:80]!r}",
                                   "10 dir MJD SoD leap x y z") from None
+            if not (15020 <= vals[0] <= 88069 and 0.0 <= vals[1] < 86401.0 and abs(vals[2]) <= 1):
+                raise IngestError(src.name, n, f"MJD {vals[0]} / seconds of day {vals[1]} / leap flag {vals[2]} "
+                                  "out of range", "MJD 15020..88069 (1900-2100), 0 <= SoD < 86401, leap -1..1")
             if d != 0:
                 dirs_skipped += 1
                 continue

@@ -147,15 +147,21 @@ def _dmy_hms(dates, times, linenos, src) -> np.ndarray:
     try:
         dmy = np.array([x.strip().split("/") for x in dates], dtype=np.int64)
         hms = np.array([x.strip().split(":") for x in times], dtype=float)
-    except ValueError:
+    except (ValueError, OverflowError):
         for k, (x, y) in enumerate(zip(dates, times)):
-            if len(x.split("/")) != 3 or len(y.split(":")) != 3:
+            try:
+                ok = len(x.split("/")) == 3 and len(y.split(":")) == 3 \
+                    and all(abs(int(p)) < 2**62 for p in x.strip().split("/")) \
+                    and all(float(p) == float(p) for p in y.strip().split(":"))
+            except ValueError:
+                ok = False
+            if not ok:
                 raise IngestError(src.name, linenos[k], f"date/time unreadable: {x!r} {y!r}",
                                   "d/m/yyyy,hh:mm:ss") from None
         raise IngestError(src.name, 0, "date/time unreadable", "d/m/yyyy,hh:mm:ss") from None
     if dmy.ndim != 2 or dmy.shape[1] != 3 or hms.ndim != 2 or hms.shape[1] != 3:
         raise IngestError(src.name, 0, "date/time layout", "d/m/yyyy,hh:mm:ss")
-    bad = (dmy[:, 1] < 1) | (dmy[:, 1] > 12) | (dmy[:, 0] < 1) | (dmy[:, 0] > 31) | (hms[:, 0] > 23) \
+    bad = ~np.isfinite(hms).all(axis=1) | (hms < 0).any(axis=1) | (dmy[:, 1] < 1) | (dmy[:, 1] > 12) | (dmy[:, 0] < 1) | (dmy[:, 0] > 31) | (hms[:, 0] > 23) \
         | (hms[:, 1] > 59) | (hms[:, 2] >= 61)
     if bad.any():
         k = int(np.flatnonzero(bad)[0])

@@ -60,8 +60,11 @@ def parse(data: bytes, source: SourceFile, options: IngestOptions | None = None)
             fobs, fadj = float(f[25]), float(f[26])
             dflag = int(f[27])
             bsr = int(f[5])
-        except ValueError as e:
+        except (ValueError, OverflowError) as e:
             raise IngestError(fname, ln, f"field not a number ({e})", COLUMNS) from None
+        ints = [days, bsr, apd, sn, *ap]
+        if not all(map(np.isfinite, kp + [fobs, fadj])) or any(abs(v) > 2**31 - 1 for v in ints):
+            raise IngestError(fname, ln, "field not finite or out of range (NaN, inf, beyond int32)", COLUMNS)
         if (d - _EPOCH_1932).days != days:
             raise IngestError(fname, ln, f"days={days} does not match the date {d} "
                               f"(expected {(d - _EPOCH_1932).days})", "days since 1932-01-01")

@@ -316,6 +316,9 @@ def parse(data: bytes, source: SourceFile, options: IngestOptions) -> ParseResul
                 ce = timescales.parse_iso(c["epoch"])
             except ValueError as exc:
                 raise IngestError(src.name, c["line"], f"covariance EPOCH: {exc}") from None
+            if not np.isfinite(np.asarray(c["values"], dtype=float) * 1e6).all():  # finite also in m²
+                raise IngestError(src.name, c["line"], "covariance matrix holds a non-finite value",
+                                  "21 finite lower-triangular values")
             ct = float(timescales.labels_to_tt_s(np.array([ce]), scale)[0])
             row = {"object_id": m["OBJECT_ID"], "epoch_tt_s": ct,
                    "epoch_utc": timescales.tt_s_to_utc(np.array([ct]))[0],

@@ -323,8 +323,8 @@ def parse(data: bytes, source: SourceFile, options: IngestOptions) -> ParseResul
     tab = ephemeris_table(want, lab, scale, xyz_km * 1000.0, vel * v_scale, "ITRF", fmt=FORMAT,
                           source_file=src.name, source_sha256=src.sha256, orig_frame=h["coord"],
                           orig_time_scale=tsys, source_line=pln)
-    utc = tab.column("epoch_utc")
+    utc = tab.column("epoch_utc").to_numpy().astype("datetime64[ns]")  # .as_py() fails on sub-µs epochs
     return ParseResult({"ephemeris": tab}, warnings, object_id=want,
-                       time_start_utc=utc[0].as_py(), time_end_utc=utc[-1].as_py(),
+                       time_start_utc=utc[0], time_end_utc=utc[-1],
                        meta={"velocity_unit": {0.1: "dm/s", 1.0: "m/s"}[v_scale] if v_idx.size else None,
                              "satellites": ids, "agency": h["agency"]})
