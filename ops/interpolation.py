@@ -12,6 +12,11 @@ tabulation need not be evenly spaced.
 - Lagrange: the degree n-1 polynomial through n positions (order 8-10 means 9-11 points for 60 s
   LEO data; Burden & Faires sec. 3.1); its derivative is the interpolated velocity.
 
+Fast path (``hermite``, ``lagrange``): Newton divided differences computed once per distinct window and
+evaluated with a Horner-type recurrence for value and derivative; plain reference path
+(``hermite_reference``, ``lagrange_reference``): the Lagrange-basis formulas above per query. They agree to
+round-off (tests/test_nodes.py); bench/bench_nodes.py times them.
+
 Neither extrapolates: a query outside [t_first, t_last] raises ``ValueError``.
 """
 from __future__ import annotations
