@@ -159,3 +159,33 @@ def test_stages_nodes_fit_prediction_on_sentinel3a(data_dir, warehouse):
     # 8x8 gravity, 24-48 h after the fit: measured ~20 ms (150 m along-track) and ~100 m in node
     # longitude; 0.1 s and 500 m leave room for the truncated field while catching a wrong day or rev
     assert dt < 0.1 and dlon_m < 500.0
+
+
+@pytest.mark.slow
+def test_grace_a_gps_orbit_fit_12h_predict_12h(data_dir):
+    """GRACE-A (460 km) precise orbit from on-board GPS (CODE, Bernese; 2010-07-27, 10 s): fit the first
+    12 h (one point a minute) with EGM2008 40x40 + NRLMSISE-00 (the built-in observed CSSI flux) +
+    Sun/Moon, predict the next 12 h, print the errors."""
+    from dataclasses import replace
+
+    from pipeline.ingest.service import read_ephemeris_file
+    from pipeline.spaceweather_io import builtin_series
+
+    e = read_ephemeris_file(data_dir / "ephemeris/leo_gps_pod/grca_truth.csv", "GRCA")
+    fit_sel = e.t_tt_s < e.t_tt_s[0] + 43200.0
+    k = np.nonzero(fit_sel)[0][-1]
+    force = prop.ForceModel(gravity_model="field", gravity_file=str(data_dir / "gravity/EGM2008_120.gfc"),
+                            degree=40, order=40, drag_model="nrlmsise00", third_body=("sun", "moon"))
+    sc = prop.Spacecraft(487.0, 1.0, 2.3)          # GRACE: ~487 kg, ~1 m^2 frontal area
+    sw = builtin_series()
+    f = fit_orbit(e.t_tt_s[fit_sel][::6], e.r_gcrf_m[fit_sel][::6], e.t_tt_s[k], e.r_gcrf_m[k],
+                  e.v_gcrf_mps[k], force, sc, space_weather=sw, partials_force=prop.ForceModel(gravity_model="j2"))
+    tp = prop.propagate(f.epoch_tt_s, f.r_gcrf_m, f.v_gcrf_mps, e.t_tt_s[~fit_sel], force,
+                        replace(sc, drag_scale=f.drag_scale), space_weather=sw)
+    d = to_rtn(e.r_gcrf_m[~fit_sel] - tp.r_m, tp.r_m, tp.v_mps)
+    print(f"GRACE-A 12 h fit: RMS {f.rms_m:.2f} m (R/T/N {f.rms_rtn_m.round(2)}), drag scale {f.drag_scale:.2f}; "
+          f"after 12 h: along {d[-1, 1]:.1f} m, radial {d[-1, 0]:.1f} m, cross {d[-1, 2]:.1f} m; {sw.status_note()}")
+    # no SRP, tides or gravity beyond 40x40, a guessed area: metres of fit RMS (measured 2.0 m) and tens
+    # of metres after 12 h (measured 37 m) — 10 m and 150 m bounds catch any frame/time/drag blunder
+    assert f.rms_m < 10.0
+    assert np.abs(d[:, 1]).max() < 150.0 and np.abs(d[:, 0]).max() < 20.0
