@@ -20,7 +20,7 @@ from typing import Callable
 import numpy as np
 
 from ops.elements import (J2_EARTH, J4_EARTH, MU_EARTH_M3PS2, OMEGA_EARTH_RADPS, RE_EARTH_M, Nonsingular,
-                          j2_secular_rates, nodal_period_s, secular_rates)
+                          nodal_period_s, secular_rates)
 
 
 def dlong_deg(a_m, i_rad, e=0.0, mu_m3ps2: float = MU_EARTH_M3PS2, j2: float = J2_EARTH,
