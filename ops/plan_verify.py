@@ -12,7 +12,7 @@ The mean elements of Lee et al. 1997 are replaced by what the prediction shows:
   κ = -R_e (dS/da) ȧ P_n fixed by the decay and the eq. 12 slope dS/da (Lee section 4.2: the
   parabola; optionally κ scaled by a flux-forecast density ratio). A prediction that covers the
   horizon (the stage propagates the predicted state over it with the flux forecast) is fitted with a
-  cubic in k through all nodes. The largest residual (periodic node variations) × 1.2 is a margin
+  cubic in k through all nodes. The largest residual (periodic node variations) × 1.5 is a margin
   kept inside the band;
 - the band-edge epoch: the first revolution where the parabola reaches the east restart point; there
   the drift is set to the cycle's initial drift -sqrt(2 κ W) by Δa from eq. 13, ΔV by eq. 25; burns
@@ -130,7 +130,7 @@ def plan_from_prediction(t_tt_s, r_m, v_mps, nodes, lon_ref_deg: float, dlong_de
                          band_m: float, restart_m: float, west_turn_m: float | None, horizon_s: float,
                          mass_kg: float, thrust_n: float, isp_s: float, mode: str = "hohmann_pair",
                          ecc: float | None = None, argp_rad: float | None = None,
-                         decay_scale=None, margin_factor: float = 1.2) -> PredictionPlan:
+                         decay_scale=None, margin_factor: float = 1.5) -> PredictionPlan:
     """Next maintenance maneuver from a predicted ephemeris (GCRF samples) and its nodes
     ``(asc_t_tt_s, asc_lon_deg, descending_first)`` (:func:`nodes_from_events`, or ``ops.nodes``):
     see the module docstring. ``rev0``: revolution number of the first ascending node on the grid.
