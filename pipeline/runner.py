@@ -127,25 +127,26 @@ def _outputs_intact(wh: Warehouse, stage, date: str) -> bool:
 
 
 def _why(prev: dict | None, fp: str, inputs, config_sha: str, force: bool, intact: bool) -> str | None:
-    """None when the stage can be skipped, else the reason it must run."""
+    """None when the stage can be skipped, else the reason it must run (what changed comes first)."""
     if force:
         return "forced (--force)"
     if prev is None:
         return "first run for this date"
-    if prev["status"] not in ("ok",):
-        return f"previous run ended {prev['status']}"
-    if not intact:
-        return "an output partition failed its checksum"
-    if prev["inputs_sha256"] == fp:
-        return None
+    reasons = []
     if prev["config_sha256"] != config_sha:
-        return "mission config changed"
+        reasons.append("mission config changed")
     old = {(t, f): s for t, f, s in json.loads(prev["inputs_json"] or "[]")}
     new = {(t, f): s for t, f, s in inputs}
     changed = sorted({f"{t}/{f}" for (t, f) in set(old) | set(new) if old.get((t, f)) != new.get((t, f))})
     if changed:
-        return "inputs changed: " + ", ".join(changed[:6]) + (" …" if len(changed) > 6 else "")
-    return "stage version changed"
+        reasons.append("inputs changed: " + ", ".join(changed[:6]) + (" …" if len(changed) > 6 else ""))
+    if prev["status"] != "ok":
+        reasons.append(f"previous run ended {prev['status']}")
+    if not intact:
+        reasons.append("an output partition failed its checksum")
+    if not reasons and prev["inputs_sha256"] != fp:
+        reasons.append("stage version changed")
+    return "; ".join(reasons) or None
 
 
 def _record(wh: Warehouse, run_id: str, stage, date: str, satellite: str, result: StageResult, reason: str,
