@@ -101,12 +101,12 @@ def _ints(a, c0, c1, line_numbers, src, what):
 
 def _norm_id(raw: bytes) -> str:
     s = raw.decode("latin-1")
-    if s.strip().isdigit():               # SP3-a numeric PRN → GPS
-        return f"G{int(s):02d}"
+    if s.strip().isascii() and s.strip().isdigit():   # SP3-a numeric PRN → GPS (ASCII digits only:
+        return f"G{int(s.strip()):02d}"                 # str.isdigit also accepts '³', int() does not)
     letter, num = s[0], s[1:].strip()
     if letter == " ":
         letter = "G"
-    return f"{letter}{int(num):02d}" if num.isdigit() else s.strip()
+    return f"{letter}{int(num):02d}" if num.isascii() and num.isdigit() else s.strip()
 
 
 def _header(lines: list[bytes], src: SourceFile, n_total: int | None = None) -> dict:
@@ -173,7 +173,8 @@ def parse(data: bytes, source: SourceFile, options: IngestOptions) -> ParseResul
         if h["version"] != "a":
             warnings.append(f"SP3-{h['version']} header has no time system in '%c'; GPS assumed")
     if tsys not in _SCALE:
-        raise IngestError(src.name, 13, f"unsupported SP3 time system {tsys!r}",
+        pc = next((i + 1 for i, ln in enumerate(lines) if ln.startswith(b"%c")), 13)  # 13 in a well-formed file
+        raise IngestError(src.name, pc, f"unsupported SP3 time system {tsys!r}",
                           "one of " + ", ".join(_SCALE))
     scale, shift_s = _SCALE[tsys]
 

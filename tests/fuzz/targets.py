@@ -72,7 +72,10 @@ def _read(rel: str) -> bytes:
 
 # ------------------------------------------------------------------------------------------ checks
 def _line_ok(line, data: bytes) -> bool:
-    return isinstance(line, int) and 0 <= line <= data.count(b"\n") + 2
+    """A line number inside the file (counting LF, or every line break ``str.splitlines`` knows: CR,
+    VT, FF, FS/GS/RS, NEL ... as a reader that splits text lines does)."""
+    n = max(data.count(b"\n"), len(data.decode("latin-1").splitlines()))
+    return isinstance(line, int) and 0 <= line <= n + 2
 
 
 def ingest_check(module: str, **options):
