@@ -48,6 +48,9 @@ def main() -> int:
     sc = P.Spacecraft(970.0, 4.0, 2.2)
     full20 = P.ForceModel(degree=20, order=20, drag_model="harris_priester", hp_n=6, third_body=("sun", "moon"))
     full8 = P.ForceModel(degree=8, order=8, drag_model="harris_priester", hp_n=6, third_body=("sun", "moon"))
+    # like-with-like for the long comparison: Orekit's H-P height definition (see tests/test_atmosphere.py)
+    full8_ok = P.ForceModel(degree=8, order=8, drag_model="harris_priester", hp_n=6, third_body=("sun", "moon"),
+                            hp_height="geocentric_ellipsoid")
     t1s = t0 + np.arange(0.0, 86400.0 + 0.5, 1.0)
     # warm-up (numba cache load, grids)
     P.propagate(t0, r0, v0, t1s[:10], full20, sc)
@@ -126,6 +129,10 @@ def main() -> int:
     n = min(len(evs), len(trl.events))
     dts = [abs(trl.events[k].t_tt_s - evs[k].getState().getDate().durationFrom(ok.date(0.0))) for k in range(n)]
     print(f"   node times: max |dt| {max(dts) * 1e3:.3f} ms over {n} nodes (first day {max(dts[:30]) * 1e6:.2f} us)")
+    trk = P.propagate(t0, r0, v0, [t0 + span], full8_ok, sc, events=["ascending_node", "descending_node"])
+    dts = [abs(trk.events[k].t_tt_s - evs[k].getState().getDate().durationFrom(ok.date(0.0))) for k in range(n)]
+    print(f"   with Orekit's H-P height definition: final |dr| {np.linalg.norm(trk.r_m[0] - rl):.2f} m, "
+          f"node times max |dt| {max(dts) * 1e3:.3f} ms")
     # the long-run difference is drag: Orekit's H-P height (r minus the ellipsoid radius along the
     # geocentric direction) vs our geodetic height changes ρ by up to 4e-5 (tests/test_atmosphere.py);
     # without drag the same 30-day comparison isolates gravity + Sun/Moon

@@ -80,10 +80,18 @@ def geodetic_height_m(x, y, z):
 
 
 @njit(cache=True)
-def hp_density(x, y, z, sx, sy, sz, n_exp, tab):
+def hp_density(x, y, z, sx, sy, sz, n_exp, tab, height_mode=0):
     """Harris-Priester density [kg/m³] at Earth-fixed (x,y,z) [m] with the Sun at (sx,sy,sz) in the same
-    frame (M&G eqs. 3.102-3.104); ``tab`` = :data:`HP_TAB`."""
-    h, _lat = geodetic_height_m(x, y, z)
+    frame (M&G eqs. 3.102-3.104); ``tab`` = :data:`HP_TAB`. ``height_mode`` 0: geodetic height (M&G);
+    1: r minus the ellipsoid radius along the geocentric direction (Orekit's HarrisPriester), for
+    like-with-like comparisons only."""
+    if height_mode == 1:
+        e2 = WGS84_F * (2.0 - WGS84_F)
+        rr = math.sqrt(x * x + y * y + z * z)
+        sl = z / rr
+        h = rr - WGS84_A_M * math.sqrt((1.0 - e2) / (1.0 - (1.0 - sl * sl) * e2))
+    else:
+        h, _lat = geodetic_height_m(x, y, z)
     nt = tab.shape[0]
     if h >= tab[nt - 1, 0]:
         return 0.0
@@ -108,11 +116,13 @@ def hp_density(x, y, z, sx, sy, sz, n_exp, tab):
     return dmin + (dmax - dmin) * cosn
 
 
-def harris_priester_density(r_itrf_m, sun_itrf_m, n: float = 6.0) -> np.ndarray:
-    """Vectorized Harris-Priester density [kg/m³]; (N,3) Earth-fixed satellite and Sun positions [m]."""
+def harris_priester_density(r_itrf_m, sun_itrf_m, n: float = 6.0, height: str = "geodetic") -> np.ndarray:
+    """Vectorized Harris-Priester density [kg/m³]; (N,3) Earth-fixed satellite and Sun positions [m].
+    ``height``: "geodetic" (default) or "geocentric_ellipsoid" (Orekit's definition)."""
+    mode = {"geodetic": 0, "geocentric_ellipsoid": 1}[height]
     r = np.atleast_2d(r_itrf_m)
     s = np.broadcast_to(np.atleast_2d(sun_itrf_m), r.shape)
-    return np.array([hp_density(*r[k], *s[k], float(n), HP_TAB) for k in range(len(r))])
+    return np.array([hp_density(*r[k], *s[k], float(n), HP_TAB, mode) for k in range(len(r))])
 
 
 @njit(cache=True)

@@ -98,8 +98,11 @@ class ForceModel:
     density_kgpm3: float = 1.0e-13
     space_weather: object = "warehouse"      # "warehouse" | {"f107_sfu", "f107a_sfu", "ap"}
     third_body: tuple = ()
+    hp_height: str = "geodetic"              # not a MODEL.json key: "geocentric_ellipsoid" = Orekit's H-P height
 
     def __post_init__(self):
+        if self.hp_height not in ("geodetic", "geocentric_ellipsoid"):
+            raise ValueError("hp_height must be geodetic or geocentric_ellipsoid")
         if self.gravity_model not in GRAVITY_MODELS:
             raise ValueError(f"gravity.model {self.gravity_model!r}; valid: {', '.join(GRAVITY_MODELS)}")
         if self.drag_model not in DRAG_MODELS:
@@ -278,7 +281,7 @@ class Trajectory:
 # ----------------------------------------------------------------------------------------------
 # par:  0 mu, 1 re, 2 bc (Cd A/m * scale), 3 rho_const, 4 tmla_a, 5 tmla_b, 6 hp_n, 7 eo_t0, 8 eo_step,
 #       9 bg_t0, 10 bg_step, 11 msis_scale, 12 gm_sun, 13 gm_moon, 14 msis_scale slope, 15 its t_ref
-# ipar: 0 nmax, 1 mmax, 2 drag model, 3 sun, 4 moon, 5 n_eo, 6 n_bg, 7 two_body
+# ipar: 0 nmax, 1 mmax, 2 drag model, 3 sun, 4 moon, 5 n_eo, 6 n_bg, 7 two_body, 8 H-P height mode
 
 @njit(cache=True)
 def _lag4(u, n):
@@ -407,7 +410,7 @@ def _itrf_hp_many(tq, r, par, ipar, eo_q, eo_w, eo_era, bg, hp_tab, r_itrf, rho_
         sx = m[0, 0] * sm[0] + m[0, 1] * sm[1] + m[0, 2] * sm[2]
         sy = m[1, 0] * sm[0] + m[1, 1] * sm[1] + m[1, 2] * sm[2]
         sz = m[2, 0] * sm[0] + m[2, 1] * sm[1] + m[2, 2] * sm[2]
-        rho_hp[k] = atm.hp_density(r_itrf[k, 0], r_itrf[k, 1], r_itrf[k, 2], sx, sy, sz, par[6], hp_tab)
+        rho_hp[k] = atm.hp_density(r_itrf[k, 0], r_itrf[k, 1], r_itrf[k, 2], sx, sy, sz, par[6], hp_tab, ipar[8])
 
 
 @njit(cache=True)
@@ -453,7 +456,7 @@ def _accel(t, y, out, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw,
             sx = m[0, 0] * sm[0] + m[0, 1] * sm[1] + m[0, 2] * sm[2]
             sy = m[1, 0] * sm[0] + m[1, 1] * sm[1] + m[1, 2] * sm[2]
             sz = m[2, 0] * sm[0] + m[2, 1] * sm[1] + m[2, 2] * sm[2]
-            rho = atm.hp_density(xe, ye, ze, sx, sy, sz, par[6], hp_tab)
+            rho = atm.hp_density(xe, ye, ze, sx, sy, sz, par[6], hp_tab, ipar[8])
             if dm == atm.DRAG_MSIS:
                 rho *= _qval(t, par, qtab)
         elif dm == atm.DRAG_TMLA:
@@ -776,7 +779,7 @@ class _Context:
 
 def _build_context(force: ForceModel, sc: Spacecraft, t_lo: float, t_hi: float, space_weather=None) -> _Context:
     par = np.zeros(16)
-    ipar = np.zeros(8, dtype=np.int64)
+    ipar = np.zeros(9, dtype=np.int64)
     if force.gravity_model == "field":
         fld = force.field(0.5 * (t_lo + t_hi))
         c, s = np.ascontiguousarray(fld.c), np.ascontiguousarray(fld.s)
@@ -805,6 +808,7 @@ def _build_context(force: ForceModel, sc: Spacecraft, t_lo: float, t_hi: float, 
     par[12], par[13] = thirdbody.GM_SUN_M3PS2, thirdbody.GM_MOON_M3PS2
     ipar[2] = {"none": 0, "harris_priester": atm.DRAG_HP, "tmla_exponential": atm.DRAG_TMLA,
                "constant": atm.DRAG_CONST, "nrlmsise00": atm.DRAG_MSIS}[force.drag_model]
+    ipar[8] = 1 if force.hp_height == "geocentric_ellipsoid" else 0
     ipar[3] = 1 if "sun" in force.third_body else 0
     ipar[4] = 1 if "moon" in force.third_body else 0
     # Earth orientation grid
@@ -858,7 +862,7 @@ def _msis_rho(ctx: _Context, t: float, r_gcrf: np.ndarray) -> tuple[float, float
     sm = np.empty(6)
     _bodies(float(t), ctx.par, ctx.ipar, ctx.bg, sm)
     se = m @ sm[:3]
-    rho_hp = atm.hp_density(re_[0], re_[1], re_[2], se[0], se[1], se[2], ctx.par[6], atm.HP_TAB)
+    rho_hp = atm.hp_density(re_[0], re_[1], re_[2], se[0], se[1], se[2], ctx.par[6], atm.HP_TAB, ctx.ipar[8])
     mjd = float(ts.mjd_from_labels(ts.tt_s_to_utc(np.array([t])))[0])
     v = ctx.sw.at_mjd_utc(mjd)
     ap = np.asarray(v.ap_3h, dtype=float)

@@ -41,20 +41,20 @@ def test_harris_priester_vs_orekit():
     for n in (2.0, 6.0):
         hp = HarrisPriester(sun, earth, n)
         ref = np.array([hp.getDensity(date, ok.Vector3D(*map(float, p)), ok.itrf_simple) for p in pts])
-        same_sun = atm.harris_priester_density(pts, sun_itrf_ok, n)
+        same_sun = atm.harris_priester_density(pts, sun_itrf_ok, n, height="geocentric_ellipsoid")
+        geodetic = atm.harris_priester_density(pts, sun_itrf_ok, n)
         erfa_sun = atm.harris_priester_density(pts, sun_itrf_erfa, n)
         rel = np.abs(same_sun / ref - 1).max()
+        rel_geod = np.abs(geodetic / ref - 1).max()
         rel_erfa = np.abs(erfa_sun / ref - 1).max()
-        print(f"Harris-Priester n={n:g}: max relative difference {rel:.1e} (Orekit's DE440 Sun), "
-              f"{rel_erfa:.1e} (ERFA epv00 Sun)")
+        print(f"Harris-Priester n={n:g}: max relative difference {rel:.1e} (Orekit's height definition and "
+              f"DE440 Sun), {rel_geod:.1e} (geodetic height, ours by default), {rel_erfa:.1e} (geodetic, ERFA Sun)")
+        assert rel < 1e-12       # same table, formula, height and Sun: rounding only
         # Orekit's HarrisPriester takes the height as r minus the ellipsoid radius along the geocentric
-        # direction; we use the geodetic height (M&G). They differ by up to ~4 m at 45° latitude, which is
-        # < 1e-4 of a 40-150 km scale height; where they coincide (poles) the densities agree to 1e-15.
-        assert rel < 1e-4
+        # direction; M&G (and we, by default) use the geodetic height. They differ by up to ~4 m at 45°
+        # latitude, < 1e-4 of the 40-150 km scale heights.
+        assert rel_geod < 1e-4
         assert rel_erfa < 1e-4
-        pole = np.array([[0.0, 0.0, 6356752.3142 + 500e3]])
-        ref_pole = hp.getDensity(date, ok.Vector3D(*map(float, pole[0])), ok.itrf_simple)
-        assert atm.harris_priester_density(pole, sun_itrf_ok, n)[0] == pytest.approx(ref_pole, rel=1e-13)
     ang = np.degrees(np.arccos(np.dot(sun_itrf_ok, sun_itrf_erfa) / np.linalg.norm(sun_itrf_ok)
                                / np.linalg.norm(sun_itrf_erfa))) * 3600
     print(f"Sun direction ERFA epv00 vs Orekit DE440: {ang:.3f} arcsec")
@@ -132,7 +132,8 @@ def test_drag_acceleration_vs_orekit():
     v = np.cross([0, 0, 1.0], r)
     v = v / np.linalg.norm(v, axis=1)[:, None] * 7560.0 + np.array([0, 0, 300.0])
     sc = Spacecraft(970.0, 4.0, 2.2)
-    a_hp = accelerations(T_TT, r, v, ForceModel(gravity_model="two_body", drag_model="harris_priester"), sc)
+    a_hp = accelerations(T_TT, r, v, ForceModel(gravity_model="two_body", drag_model="harris_priester",
+                                                hp_height="geocentric_ellipsoid"), sc)
     a_0 = accelerations(T_TT, r, v, ForceModel(gravity_model="two_body"), sc)
     worst = 0.0
     for k in range(len(r)):
@@ -143,6 +144,6 @@ def test_drag_acceleration_vs_orekit():
         ours = a_hp[k] - a_0[k]
         worst = max(worst, np.linalg.norm(ours - ref) / np.linalg.norm(ref))
     print(f"drag acceleration vs Orekit DragForce (H-P n=6): max relative {worst:.1e}")
-    # the H-P height definitions (test above, < 1e-4) dominate; Sun ERFA vs DE440 and ω⊕ along the CIP
-    # vs Orekit's exact frame rate are ~1e-7
-    assert worst < 1e-4
+    # same H-P height definition; left: Sun ERFA vs DE440 (0.004") and ω⊕ along the CIP vs Orekit's
+    # exact frame rate
+    assert worst < 1e-6
