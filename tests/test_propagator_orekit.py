@@ -73,8 +73,11 @@ def test_one_day_full_model_and_nodes_vs_orekit():
     ro, vo = run(ok, prop, tq)
     tr = P.propagate(T0, r0, v0, tq, FULL, SC, events=["ascending_node", "descending_node"])
     d = np.linalg.norm(tr.r_m - ro, axis=1)
+    like = P.ForceModel(degree=20, order=20, drag_model="harris_priester", hp_n=6, third_body=("sun", "moon"),
+                        hp_height="geocentric_ellipsoid")
+    d_like = np.linalg.norm(P.propagate(T0, r0, v0, tq, like, SC).r_m - ro, axis=1)
     print(f"1 day, EGM2008 20x20 + Harris-Priester n=6 + Sun/Moon: max |Δr| = {d.max():.3f} m "
-          f"(at 24 h {d[-1]:.3f} m)")
+          f"(at 24 h {d[-1]:.3f} m); with Orekit's H-P height definition {d_like.max()*1e3:.2f} mm")
     # Sun/Moon: ERFA epv00/moon98 (ours) vs DE440 (Orekit) at the epochs of the run
     worst_moon = worst_sun = 0.0
     for t in tq[::12]:
@@ -88,6 +91,7 @@ def test_one_day_full_model_and_nodes_vs_orekit():
     # issue: < 5 m. Measured ~1 cm; the H-P height definition (test_atmosphere) and ERFA Sun/Moon
     # (~1 mm here) are the known model differences
     assert d.max() < 0.5
+    assert d_like.max() < 0.01   # like with like: ERFA Sun/Moon and integration only
     # nodes: Orekit NodeDetector on the ITRF equator
     ok_ev = [(e.getState().getDate().durationFrom(ok.date(0.0)), bool(e.isIncreasing()),
               ok.vec(e.getState().getPVCoordinates(ok.itrf_simple).getPosition()))
