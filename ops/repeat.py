@@ -11,9 +11,9 @@ Units: SI (m, s, rad) in arguments unless the name says otherwise; longitudes in
   mean motion of the mean Sun, 360°/tropical year.
 - Eq. 4 (TMLA): ``N_min = π·Rₑ/(W − DS)`` orbits (two equator crossings per orbit: 2·π·Rₑ/S crossings).
 
-Overlap note: ``ops.elements``/``ops.meanmodel`` (another part of the tree) also carry J2 secular rates
-and a nodal period; the formulas here are kept local because TMLA eqs. 1-7 fix the model the design
-and the PC simulation (``ops.tmla_sim``) must share.
+The J2 secular rates, nodal period and DLONG are those of ``ops.elements``/``ops.meanmodel``, called
+with this module's constants (EGM2008 GM, J2 and reference radius; the IERS conventional ωₑ rounded as
+TMLA uses it), which the design and the PC simulation (``ops.tmla_sim``) share.
 """
 from __future__ import annotations
 
@@ -22,6 +22,8 @@ from dataclasses import dataclass, asdict
 
 import numpy as np
 from scipy.optimize import brentq
+
+from ops import elements, meanmodel
 
 MU_M3PS2 = 3.986004418e14          # EGM2008 / WGS84 GM
 RE_GRAV_M = 6378136.3              # EGM2008 reference radius (J2 scaling)
@@ -37,42 +39,34 @@ def mean_motion_radps(a_m):
 
 
 def node_rate_radps(a_m, e, i_rad):
-    """First-order J2 secular node rate Ω̇ = −3/2·n·J2·(R/p)²·cos i (TMLA eq. 7; Vallado eq. 9-41), rad/s."""
-    a = np.asarray(a_m, dtype=float)
-    p = a * (1.0 - np.asarray(e) ** 2)
-    return -1.5 * mean_motion_radps(a) * J2 * (RE_GRAV_M / p) ** 2 * np.cos(i_rad)
+    """First-order J2 secular node rate Ω̇ = −3/2·n·J2·(R/p)²·cos i (TMLA eq. 7; Vallado eq. 9-41), rad/s,
+    from :func:`ops.elements.j2_secular_rates` with this module's constants."""
+    return elements.j2_secular_rates(a_m, e, i_rad, MU_M3PS2, J2, RE_GRAV_M)[0]
 
 
 def nodal_period_s(a_m, e, i_rad):
-    """J2 nodal (draconic) period 2π/(Ṁ + ω̇), s, from the first-order secular rates (Vallado eq. 9-41):
-    Ṁ = n[1 + 3/4·J2(R/p)²√(1−e²)(3cos²i − 1)], ω̇ = 3/4·n·J2(R/p)²(5cos²i − 1), a the mean SMA."""
-    a = np.asarray(a_m, dtype=float)
-    e = np.asarray(e, dtype=float)
-    n = mean_motion_radps(a)
-    p = a * (1.0 - e ** 2)
-    f = J2 * (RE_GRAV_M / p) ** 2
-    c2 = np.cos(i_rad) ** 2
-    mdot = n * (1.0 + 0.75 * f * np.sqrt(1.0 - e ** 2) * (3.0 * c2 - 1.0))
-    wdot = 0.75 * n * f * (5.0 * c2 - 1.0)
-    return 2.0 * math.pi / (mdot + wdot)
+    """J2 nodal (draconic) period 2π/(Ṁ + ω̇), s, from the first-order secular rates (Vallado eq. 9-41;
+    :func:`ops.elements.nodal_period_s`), a the mean SMA."""
+    return elements.nodal_period_s(a_m, e, i_rad, MU_M3PS2, J2, RE_GRAV_M)
 
 
 def sun_sync_inclination_rad(a_m, e=0.0):
-    """Inclination making Ω̇ (TMLA eq. 7) equal the mean-Sun rate, rad (mean elements)."""
-    a = np.asarray(a_m, dtype=float)
-    p = a * (1.0 - np.asarray(e) ** 2)
-    c = -SUN_SYNC_RATE_RADPS / (1.5 * mean_motion_radps(a) * J2 * (RE_GRAV_M / p) ** 2)
-    if np.any(np.abs(c) > 1):
+    """Inclination making Ω̇ (TMLA eq. 7) equal the mean-Sun rate, rad (mean elements;
+    :func:`ops.elements.sun_synchronous_inclination_rad` with this module's constants)."""
+    with np.errstate(invalid="ignore"):
+        i = elements.sun_synchronous_inclination_rad(a_m, e, MU_M3PS2, J2, RE_GRAV_M)
+    if np.any(np.isnan(i)):
         raise ValueError("no Sun-synchronous inclination at this semi-major axis")
-    return np.arccos(c)
+    return i
 
 
 def dlong_deg(a_m, e=0.0, i_rad=None):
     """TMLA eq. 2: DL = (ωₑ − Ω̇)·P_nodal, deg — westward longitude step between successive ascending
-    nodes. ``i_rad=None`` takes the Sun-synchronous inclination for ``a_m``."""
+    nodes (:func:`ops.meanmodel.dlong_deg` with this module's constants). ``i_rad=None`` takes the
+    Sun-synchronous inclination for ``a_m``."""
     if i_rad is None:
         i_rad = sun_sync_inclination_rad(a_m, e)
-    return np.degrees((OMEGA_EARTH_RADPS - node_rate_radps(a_m, e, i_rad)) * nodal_period_s(a_m, e, i_rad))
+    return meanmodel.dlong_deg(a_m, i_rad, e, MU_M3PS2, J2, RE_GRAV_M, OMEGA_EARTH_RADPS)
 
 
 def dlong_sensitivity_deg_per_m(a_m, e=0.0, i_rad=None):
