@@ -39,11 +39,16 @@ Spec (TOML)::
     value = 23.0766006
     coverage_percent = 52.173
     label = "TMLA Table 5 run 11"
+    point = "TMLA Table 5 run 11"       # optional: compare with that [[point]]'s members (else the
+                                        # grid/random members at that value)
 
 Every key is a mission-config key (``section.key``) that ``simulate control`` reads (``[control]``,
 ``[coverage]``, ``[spacecraft]``, ``[orbit]``, ``[mission]``, ``[force_model]``, ``[atmosphere]``);
 every value is checked against the config's types when the spec is loaded (:class:`SpecError` names
-the spec file and the key). Member order: grid points × random draws (draw index fastest), then the
+the spec file and the key). Altitude is set through ``control.initial_sma_m`` (0 = the nominal SMA of
+``control.dlong_deg``); ``control.band_m`` is not read by ``simulate control`` (the TMLA law has no
+band), so varying it gives identical members — :attr:`Spec.warnings` says so for keys outside
+:data:`SIM_KEYS`. Member order: grid points × random draws (draw index fastest), then the
 points; seeds innermost. ``member_id`` = ``m`` + zero-padded index.
 
 Determinism and resume: the row (``schemas/campaign.py``) holds no wall time — that goes to
@@ -80,6 +85,16 @@ DISTS = ("uniform", "normal", "loguniform", "choice")
 RESULT_KEYS = ("coverage_percent", "uncovered_km", "n_gaps", "gap_max_km", "dv_total_mps", "fuel_kg",
                "n_maneuvers", "maneuver_orbit_fraction", "max_abs_error_m", "error_std_m", "n_crossings",
                "duration_days")
+# the config keys ``simulate control`` reads (pipeline/cli/cmd_simulate.py: sim_params, run_config,
+# force_model_dict); a campaign varying another key warns that its members will not differ by it
+SIM_KEYS = {f"control.{k}" for k in (
+    "dlong_deg", "n_orbits", "initial_inclination_deg", "initial_sma_m", "initial_sma_osculating", "mode", "gain",
+    "rate_gain", "computed_gains", "mode1_gain", "noise_sigma_m", "flux_delay_days", "flux_scale", "isp_s",
+    "max_delta_a_m", "rate_time_unit_s", "flux_source", "flux_constant_sfu", "seed", "fidelity", "start_epoch_utc")} | {
+    "coverage.swath_km", "coverage.overlap_km", "coverage.n_crossings", "spacecraft.mass_kg", "spacecraft.area_m2",
+    "spacecraft.cd", "spacecraft.isp_s", "orbit.repeat_days", "orbit.repeat_revs", "orbit.inclination_deg",
+    "orbit.eccentricity", "mission.start_date", "atmosphere.hp_n", "atmosphere.f107a_sfu", "atmosphere.ap"}
+SIM_SECTIONS = ("force_model",)
 PARAM_COLS = ("dlong_deg", "sma_m", "sma_is_osculating", "inclination_deg", "eccentricity", "gain", "rate_gain",
               "computed_gains", "start_mode", "noise_sigma_m", "flux_scale", "flux_delay_days", "mass_kg",
               "area_m2", "cd", "isp_s", "swath_m", "max_delta_a_m", "n_orbits")
@@ -102,7 +117,7 @@ class MemberTask:
     index: int
     label: str
     mission: str              # absolute path of the base mission TOML, "" = built-in demo
-    mission_sha256: str
+    mission_sha256: str       # pipeline.config.config_hash of the base mission after the fixed sets
     sets: tuple               # fixed "section.key=value" items
     overrides: tuple          # ((section.key, value), ...) in key order
     seed: int
@@ -123,14 +138,16 @@ class Spec:
     path: Path
     campaign_id: str
     mission: str
-    mission_sha256: str
+    mission_sha256: str       # pipeline.config.config_hash of the base mission after the fixed sets
     fidelity: str
     seeds: list
     sets: list
     varied: list              # keys varied by grid/random/points, in first-seen order
+    axes: list                # keys varied by the grid or the random draws (the sensitivity plots)
     members: list             # [MemberTask] (warehouse filled in by run_campaign)
     references: list          # [{key, value, coverage_percent, label}]
     base_values: dict         # key -> value in the base config (for the plots)
+    warnings: list = dataclasses.field(default_factory=list)
 
 
 def canonical_json(obj) -> str:
@@ -227,7 +244,6 @@ def load_spec(path: str | Path) -> Spec:
     mission = c.get("mission", "")
     if not isinstance(mission, str):
         raise SpecError(path, "campaign.mission: expected a path string")
-    mission_sha = ""
     if mission:
         mp = Path(mission)
         if not mp.is_absolute():
@@ -235,7 +251,6 @@ def load_spec(path: str | Path) -> Spec:
         if not mp.exists():
             raise SpecError(path, f"campaign.mission: {mp} not found")
         mission = str(mp)
-        mission_sha = hashlib.sha256(mp.read_bytes()).hexdigest()
     sets = c.get("set", [])
     if not isinstance(sets, list) or not all(isinstance(s, str) for s in sets):
         raise SpecError(path, "campaign.set: expected a list of \"section.key=value\" strings")
@@ -243,6 +258,7 @@ def load_spec(path: str | Path) -> Spec:
         base = cfgmod.load_mission(mission or None, sets)
     except cfgmod.ConfigError as exc:
         raise SpecError(path, f"base mission: {exc}") from None
+    mission_sha = cfgmod.config_hash(base)     # the parsed config: comments and layout do not count
     fidelity = c.get("fidelity", base["control"]["fidelity"])
     if fidelity not in ("pc", "numerical"):
         raise SpecError(path, f"campaign.fidelity: expected pc | numerical, got {fidelity!r}")
@@ -314,6 +330,9 @@ def load_spec(path: str | Path) -> Spec:
         if not isinstance(ref, dict) or "key" not in ref or "value" not in ref:
             raise SpecError(path, f"reference {k + 1}: needs key, value and a result (e.g. coverage_percent)")
         _check_key(path, ref["key"], base)
+        labels = [pt.get("label", "") for pt in doc.get("point") or [] if isinstance(pt, dict)]
+        if ref.get("point") and ref["point"] not in labels:
+            raise SpecError(path, f"reference {k + 1}: point {ref['point']!r} is not the label of a [[point]]")
         refs.append(dict(ref))
     # type-check every member's overrides once, against the base config (same rules as --set)
     members = []
@@ -331,7 +350,11 @@ def load_spec(path: str | Path) -> Spec:
                                       items, int(seed), fidelity, ""))
             idx += 1
     base_values = {k: base[k.split(".", 1)[0]][k.split(".", 1)[1]] for k in varied}
-    return Spec(path, cid, mission, mission_sha, fidelity, seeds, list(sets), varied, members, refs, base_values)
+    axes = [k for k, _ in grid_axes] + [k for k in (draws[0] if draws else {}) if k not in dict(grid_axes)]
+    warnings = [f"{k} is not read by simulate control: members will not differ by it" for k in varied
+                if k not in SIM_KEYS and k.split(".", 1)[0] not in SIM_SECTIONS]
+    return Spec(path, cid, mission, mission_sha, fidelity, seeds, list(sets), varied, axes, members, refs,
+                base_values, warnings)
 
 
 # ---- one member (runs on a worker) ------------------------------------------------------------
@@ -539,11 +562,13 @@ def member_value(row: dict, key: str, base_values: dict):
     return over.get(key, base_values.get(key))
 
 
-def sensitivity(rows: list[dict], key: str, base_values: dict, metric: str = "coverage_percent") -> list[dict]:
-    """Per distinct value of ``key``: mean/min/max of ``metric`` over the ok members (e.g. over seeds)."""
+def sensitivity(rows: list[dict], key: str, base_values: dict, metric: str = "coverage_percent",
+                include_points: bool = False) -> list[dict]:
+    """Per distinct value of ``key``: mean/min/max of ``metric`` over the ok members (e.g. over seeds) of
+    the grid and random draws (the labelled ``[[point]]`` members only with ``include_points``)."""
     groups: dict = {}
     for r in rows:
-        if r["status"] != "ok" or r[metric] is None:
+        if r["status"] != "ok" or r[metric] is None or (r["label"] and not include_points):
             continue
         v = member_value(r, key, base_values)
         if isinstance(v, (int, float)) and not isinstance(v, bool):
@@ -575,8 +600,8 @@ def page_context(spec: Spec, rows: list[dict]) -> dict:
         plots.append(svg.line_plot([{"x": x, "y": y, "label": f"{len(ok)} members"}],
                                    title=f"distribution of {label}", xlabel=label, ylabel="members"))
     sens = []
-    for key in spec.varied:
-        pts = sensitivity(rows, key, spec.base_values)
+    for key in spec.axes or spec.varied:
+        pts = sensitivity(rows, key, spec.base_values, include_points=not spec.axes)
         if len(pts) < 2:
             continue
         xs = [p["value"] for p in pts]
@@ -586,9 +611,11 @@ def page_context(spec: Spec, rows: list[dict]) -> dict:
             offset = float(ref0)     # tiny relative range (e.g. DLONG): plot the offset from the base value
         xlab = f"{key} − {offset:.10g}" if offset else key
         series = [{"x": [v - offset for v in xs], "y": [p["mean"] for p in pts], "label": "campaign (mean over seeds)"}]
-        each = [(member_value(r, key, spec.base_values), r["coverage_percent"]) for r in ok]
-        each = [(float(a) - offset, b) for a, b in each if isinstance(a, (int, float)) and b is not None]
-        series.append({"x": [a for a, _ in each], "y": [b for _, b in each], "label": "members", "markers": True})
+        for lab, pick in (("members", lambda r: not r["label"]), ("labelled points", lambda r: bool(r["label"]))):
+            each = [(member_value(r, key, spec.base_values), r["coverage_percent"]) for r in ok if pick(r)]
+            each = [(float(a) - offset, b) for a, b in each if isinstance(a, (int, float)) and b is not None]
+            if each:
+                series.append({"x": [a for a, _ in each], "y": [b for _, b in each], "label": lab, "markers": True})
         refs = [r for r in spec.references if r["key"] == key and "coverage_percent" in r]
         if refs:
             series.append({"x": [float(r["value"]) - offset for r in refs], "y": [float(r["coverage_percent"]) for r in refs],
@@ -596,7 +623,7 @@ def page_context(spec: Spec, rows: list[dict]) -> dict:
         sens.append({"key": key, "svg": svg.line_plot(series, title=f"coverage vs {key}", xlabel=xlab,
                                                       ylabel="equator coverage (%)"),
                      "points": pts, "offset": offset,
-                     "references": [{**r, "ours": _nearest(pts, float(r["value"]))} for r in refs]})
+                     "references": [{**r, "ours": reference_match(rows, r, spec.base_values)} for r in refs]})
     table_cols = ["member_id", "label"] + spec.varied + ["seed", "coverage_percent", "dv_total_mps", "fuel_kg",
                                                           "n_maneuvers", "max_abs_error_m", "status", "message"]
     table_rows = []
@@ -612,11 +639,26 @@ def page_context(spec: Spec, rows: list[dict]) -> dict:
             "rows": table_rows, "n_rows": len(rows)}
 
 
-def _nearest(pts: list[dict], value: float):
-    if not pts:
+def reference_match(rows: list[dict], ref: dict, base_values: dict, metric: str = "coverage_percent") -> dict | None:
+    """The campaign's members a published value compares with: those of the ``[[point]]`` whose label is
+    ``ref["point"]`` when given, else the grid/random members at ``ref["value"]`` of ``ref["key"]``;
+    mean/min/max/n of ``metric`` over them (None when the campaign did not run that case)."""
+    v0 = float(ref["value"])
+    vals = []
+    for r in rows:
+        if r["status"] != "ok" or r[metric] is None:
+            continue
+        if ref.get("point"):
+            if r["label"] != ref["point"]:
+                continue
+        else:
+            v = member_value(r, ref["key"], base_values)
+            if r["label"] or not isinstance(v, (int, float)) or abs(float(v) - v0) > 1e-9 * max(1.0, abs(v0)):
+                continue
+        vals.append(r[metric])
+    if not vals:
         return None
-    p = min(pts, key=lambda q: abs(q["value"] - value))
-    return p if abs(p["value"] - value) <= 1e-9 * max(1.0, abs(value)) else None
+    return {"mean": float(np.mean(vals)), "min": float(np.min(vals)), "max": float(np.max(vals)), "n": len(vals)}
 
 
 def write_page(wh: Warehouse, spec: Spec) -> Path:

@@ -11,7 +11,8 @@ Parameter columns hold the *effective* value of each simulation parameter for th
 base mission, the spec's fixed ``set`` items and the member's own overrides), whether or not the
 campaign varied it; ``params_json`` is the canonical JSON (sorted keys, ``repr`` floats) of the
 member's overrides (``section.key`` → value) and ``params_sha256`` its hash with the seed, fidelity and
-the base mission's bytes — the resume key.
+the base mission's parsed config (``pipeline.config.config_hash``: every key incl. defaults, not the file's
+comments) — the resume key.
 """
 from schemas.base import BOOL, F64, I64, STR, TS_UTC, col, table
 
@@ -21,7 +22,7 @@ CAMPAIGN_RESULTS = table("campaign_results", 1, [
     col("member_index", I64, doc="position in the spec's member order"),
     col("label", STR, doc="spec label of an explicit point (e.g. 'TMLA Table 5 run 11'), else ''"),
     col("params_json", STR, doc="canonical JSON of the member's overrides, section.key -> value"),
-    col("params_sha256", STR, doc="sha256 of the overrides, seed, fidelity and base mission bytes (resume key)"),
+    col("params_sha256", STR, doc="sha256 of the overrides, seed, fidelity and base mission config (resume key)"),
     col("seed", I64, doc="noise seed of the member"),
     col("fidelity", STR, doc="pc (TMLA section 4 model) | numerical (ops.propagator)"),
     # effective parameters (ops.tmla_sim.SimParams after the config), units in the names

@@ -160,6 +160,8 @@ set = ["control.n_orbits=100"]
     ('[campaign]\nid = "x"\nfidelity = "exact"\n', "pc | numerical"),
     ('[campaign]\nid = "x"\nset = ["control.gain=abc"]\n', "control.gain"),
     ('[campagne]\nid = "x"\n', "unknown section"),
+    ('[campaign]\nid = "x"\n[[reference]]\nkey = "control.dlong_deg"\nvalue = 23.0\npoint = "nope"\n',
+     "not the label of a [[point]]"),
     ('[campaign\n', "not valid TOML"),
 ])
 def test_spec_errors_name_file_and_key(tmp_path, capsys, body, needle):
@@ -219,3 +221,41 @@ def test_tmla_dlong_sensitivity_table5(tmp_path):
     assert cov[23.077568] > cov[round(23.0775680 - 0.0006, 7)] and cov[23.077568] > cov[round(23.0775680 + 0.0006, 7)]
     html = Path(out.page).read_text()
     assert "coverage vs control.dlong_deg" in html and "TMLA Table 5 run 12" in html
+
+
+def test_keys_simulate_control_ignores_are_flagged(tmp_path):
+    # control.band_m is not an input of the TMLA law: the spec loads, with a warning naming the key
+    spec = campaign.load_spec(_spec(tmp_path, '[campaign]\nid = "w"\n[grid]\n"control.band_m" = [500.0, 1000.0]\n'
+                                               '"control.gain" = [0.02, 0.03]\n'))
+    assert spec.warnings == ["control.band_m is not read by simulate control: members will not differ by it"]
+    assert spec.axes == ["control.band_m", "control.gain"] and len(spec.members) == 4
+
+
+def test_resume_key_is_the_parsed_config_not_the_file_bytes(tmp_path):
+    # a comment added to the base mission does not invalidate finished members; a changed value does
+    m = tmp_path / "m.toml"
+    m.write_text(RUN8.read_text())
+    body = f'[campaign]\nid = "k"\nmission = "{m}"\nset = ["control.n_orbits=50"]\n'
+    a = campaign.load_spec(_spec(tmp_path, body)).members[0]
+    m.write_text("# a comment\n" + RUN8.read_text())
+    assert campaign.load_spec(_spec(tmp_path, body)).members[0].params_sha256() == a.params_sha256()
+    m.write_text(RUN8.read_text().replace("mass_kg = 230.0", "mass_kg = 231.0"))
+    assert campaign.load_spec(_spec(tmp_path, body)).members[0].params_sha256() != a.params_sha256()
+
+
+@pytest.mark.slow
+def test_numerical_fidelity_member(tmp_path):
+    # fidelity = "numerical" runs ops.propagator orbit to orbit (8x8, NRLMSISE-00, Sun/Moon): 8 orbits
+    spec = campaign.load_spec(_spec(tmp_path, f"""
+[campaign]
+id = "num"
+mission = "{RUN8}"
+fidelity = "numerical"
+set = ["control.n_orbits=8"]
+"""))
+    out = campaign.run_campaign(spec, tmp_path / "wh", workers=0)
+    row = campaign.read_results(Warehouse(tmp_path / "wh"), "num").to_pylist()[0]
+    assert out.failed == 0 and row["fidelity"] == "numerical" and row["n_orbits"] == 8
+    # 8 orbits x 2 crossings of a 6 km swath: 96 km of the 40 075 km equator at most
+    assert 0.0 < row["coverage_percent"] <= 16 * 6.0 / 40075.0 * 100 + 1e-9
+    assert row["n_crossings"] == 16 and row["dv_total_mps"] >= 0.0

@@ -11,7 +11,8 @@ JSON (one object): ``campaign_id, members, ran, skipped, failed, stale_removed, 
 members_per_s, page`` and ``summary`` (``n_members, n_ok, n_failed``, per quantity
 ``coverage_percent, dv_total_mps, fuel_kg, maneuver_orbit_fraction, max_abs_error_m`` the
 ``n, mean, std, min, p05, p50, p95, max``, and ``fraction_above_99_percent``), ``sensitivity``
-(per varied key: ``[{value, mean, min, max, n}]`` of coverage_percent over seeds). Table/csv: one line
+(per grid/random key: ``[{value, mean, min, max, n}]`` of coverage_percent over seeds; labelled
+points excluded), ``warnings``. Table/csv: one line
 per member (``member_id, label``, the varied keys, ``seed, coverage_percent, dv_total_mps, fuel_kg,
 n_maneuvers, max_abs_error_m, status``).
 """
@@ -46,6 +47,8 @@ def run(args) -> int:
     except campaign.SpecError as exc:
         raise UserError(str(exc)) from None
     n = len(spec.members)
+    for w in spec.warnings:
+        sys.stderr.write(f"rgtops: warning: {spec.path}: {w}\n")
 
     def progress(res):
         if args.quiet:
@@ -68,7 +71,9 @@ def run(args) -> int:
     if fmt == "json":
         doc = out.as_dict()
         doc["summary"] = campaign.summarize(rows)
-        doc["sensitivity"] = {k: campaign.sensitivity(rows, k, spec.base_values) for k in spec.varied}
+        doc["sensitivity"] = {k: campaign.sensitivity(rows, k, spec.base_values, include_points=not spec.axes)
+                              for k in (spec.axes or spec.varied)}
+        doc["warnings"] = spec.warnings
         emit_json(doc)
     else:
         cols = ["member_id", "label"] + spec.varied + ["seed", "coverage_percent", "dv_total_mps", "fuel_kg",
