@@ -59,6 +59,11 @@ def test_local_cluster_equals_serial_byte_for_byte(tmp_path):
     pa_, pb = _parts(tmp_path / "serial"), _parts(tmp_path / "dask")
     assert list(pa_) == [f"small-m{k:05d}.parquet" for k in range(10)]
     assert pa_ == pb                                       # the bytes, not only the values
+    # --scheduler ADDRESS: an existing cluster (here a 1-worker one started apart from the client)
+    from distributed import LocalCluster
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cl:
+        c = campaign.run_campaign(spec, tmp_path / "remote", scheduler=cl.scheduler_address)
+    assert c.engine.startswith("scheduler tcp://") and _parts(tmp_path / "remote") == pa_
     ca = json.loads((tmp_path / "serial" / "campaign_results" / "_checksums.json").read_text())
     cb = json.loads((tmp_path / "dask" / "campaign_results" / "_checksums.json").read_text())
     assert ca == cb
