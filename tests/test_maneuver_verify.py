@@ -143,6 +143,17 @@ def test_stage_run_end_to_end(scenario, tmp_path):
         v = verify_product(f, wh, date)
         print(f"  {f.name}: {v.ok} {v.message}")
         assert v.ok, v.message
+    # a plan whose propagation check failed is never released, however consistent its files are
+    import pyarrow as pa2
+
+    plan = wh.read("maneuver_plan", [date])
+    flags = pa2.array([False] * plan.num_rows)
+    failed = plan.set_column(plan.schema.get_field_index("verified"), "verified", flags)
+    wh.write("maneuver_plan", failed, date=date)
+    for f in files:
+        v = verify_product(f, wh, date)
+        assert not v.ok and "failed its propagation check" in v.message, v.message
+    wh.write("maneuver_plan", plan, date=date)
     # a changed byte in the load is refused by its verifier
     f = files[0]
     txt = f.read_text()

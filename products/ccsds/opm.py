@@ -238,13 +238,16 @@ def parse_opm(text: str | bytes, file: str | None = None) -> OPM:
 def verify_product(path, warehouse, date: str) -> tuple[bool, str]:
     """products.verify hook: parse the OPM back and compare its maneuvers with the date's
     ``maneuver_plan`` burn rows (ignition to 1 µs, duration and ΔV to float precision, Δm = -fuel)."""
-    from products.uplink.maneuver import plan_rows_for_date
+    from products.uplink.maneuver import plan_check_refusal, plan_rows_for_date
 
     try:
         m = parse_opm(path.read_bytes(), file=path.name)
     except ValueError as exc:
         return False, str(exc)
     rows = sorted(plan_rows_for_date(warehouse, date), key=lambda r: r["ignition_utc"])
+    refusal = plan_check_refusal(rows)
+    if refusal:
+        return False, refusal
     if len(rows) != len(m.maneuvers):
         return False, f"{len(m.maneuvers)} maneuvers in the OPM, {len(rows)} burns in maneuver_plan"
     probs = []

@@ -110,14 +110,28 @@ def plan_rows_for_date(warehouse, date: str) -> list[dict]:
     return rows
 
 
+def plan_check_refusal(rows: list[dict]) -> str | None:
+    """Why a plan must not be released: a burn row whose propagation check (``ops.plan_verify``) failed."""
+    bad = [r for r in rows if r.get("verified") is False]
+    if not bad:
+        return None
+    r = bad[0]
+    return (f"plan {r.get('plan_id')} failed its propagation check ({r.get('verification_status')}): "
+            f"simulated offsets {r.get('sim_offset_min_m')}..{r.get('sim_offset_max_m')} m, band ±{r.get('band_m')} m")
+
+
 def verify_product(path, warehouse, date: str) -> tuple[bool, str]:
-    """products.verify hook: parse the load back and compare it with the date's ``maneuver_plan`` rows."""
+    """products.verify hook: parse the load back and compare it with the date's ``maneuver_plan`` rows;
+    a plan that failed its propagation check is refused, whatever the load's own consistency."""
     text = path.read_bytes()
     try:
         ld = parse_maneuver_load(text, file=path.name)
     except ValueError as exc:
         return False, str(exc)
     rows = plan_rows_for_date(warehouse, date)
+    refusal = plan_check_refusal(rows)
+    if refusal:
+        return False, refusal
     thrust = ld.burns[0]["thrust_n"] if ld.burns else 0.0
     probs = verify_maneuver_load(text, rows, thrust)
     return (not probs, "; ".join(probs) if probs else f"{len(rows)} burns match maneuver_plan, CRC32 {ld.crc32:08x}")
