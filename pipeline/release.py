@@ -2,8 +2,9 @@
 
 ``release/<date>/`` holds only products that passed verification, plus ``manifest.json``::
 
-    {"date": ..., "satellite": ..., "files": [{"name", "kind", "sha256", "crc32",
-      "inputs": [{"table", "file", "sha256"}, ...]}, ...]}
+    {"date": ..., "satellite": ..., "config": {...mission config...}, "config_sha256": ...,
+     "files": [{"name", "kind", "sha256", "crc32", "verification",
+                "inputs": [{"table", "file", "sha256"}, ...]}, ...]}
 
 ``inputs`` is the transitive set of warehouse partitions the product was made from (the producing
 stage's inputs, and the inputs of the same-day stages that produced those, from the ``runs`` table).
@@ -51,8 +52,10 @@ def stage_inputs_closure(wh: Warehouse, date: str, stage: str) -> list[dict]:
     return [{"table": t, "file": f, "sha256": s} for (t, f), s in sorted(out.items())]
 
 
-def build_release(wh: Warehouse, date: str, satellite: str, verified: list[tuple[Path, pv.Verification]]) -> Path:
-    """Copy verified products into ``release/<date>/`` (replacing what was there) with a manifest."""
+def build_release(wh: Warehouse, date: str, satellite: str, verified: list[tuple[Path, pv.Verification]],
+                  config: dict | None = None) -> Path:
+    """Copy verified products into ``release/<date>/`` (replacing what was there) with a manifest that
+    also records the mission config the products were verified with."""
     rel = wh.root / "release" / date
     staging = wh.root / "release" / f".staging-{date}"
     if staging.exists():
@@ -65,7 +68,10 @@ def build_release(wh: Warehouse, date: str, satellite: str, verified: list[tuple
         shutil.copyfile(path, staging / path.name)
         files.append({"name": path.name, "kind": ver.kind, "sha256": _sha(path), "crc32": ver.crc32,
                       "verification": ver.message, "inputs": stage_inputs_closure(wh, date, ver.stage)})
-    manifest = {"date": date, "satellite": satellite, "files": files}
+    from pipeline import config as cfgmod
+
+    manifest = {"date": date, "satellite": satellite, "files": files, "config": config,
+                "config_sha256": cfgmod.config_hash(config) if config else None}
     atomic_write_bytes(staging / "manifest.json", json.dumps(manifest, indent=1, sort_keys=True).encode())
     old = wh.root / "release" / f".old-{date}"
     if rel.exists():
@@ -76,6 +82,17 @@ def build_release(wh: Warehouse, date: str, satellite: str, verified: list[tuple
     if old.exists():
         shutil.rmtree(old)
     return rel
+
+
+def _plain(name) -> bool:
+    """A single file-name component: no separator, not '.'/'..', no NUL."""
+    return isinstance(name, str) and 0 < len(name) <= 255 and "/" not in name and "\\" not in name \
+        and "\x00" not in name and name not in (".", "..")
+
+
+def _inside(rel) -> bool:
+    """A relative path of plain components (``date=YYYY-MM-DD/part.parquet``)."""
+    return isinstance(rel, str) and not rel.startswith("/") and all(_plain(p) for p in rel.split("/"))
 
 
 def verify_release(release_dir: Path) -> tuple[bool, list[str]]:
@@ -95,6 +112,12 @@ def verify_release(release_dir: Path) -> tuple[bool, list[str]]:
         ok = False
         lines.append(f"FAIL {extra}: in the release folder but not in the manifest")
     for entry in manifest.get("files", []):
+        if not _plain(entry.get("name")) or any(not _plain(i.get("table")) or not _inside(i.get("file"))
+                                                 for i in entry.get("inputs", [])):
+            ok = False  # a tampered manifest must not make verify read files outside the warehouse
+            lines.append(f"FAIL {str(entry.get('name'))[:80]!r}: file or input name is not a plain name "
+                         "inside the release/warehouse")
+            continue
         path = release_dir / entry["name"]
         if not path.exists():
             ok = False
@@ -114,7 +137,7 @@ def verify_release(release_dir: Path) -> tuple[bool, list[str]]:
                 ok = False
                 lines.append(f"FAIL {entry['name']}: CRC trailer {stated} does not match the content ({actual})")
                 continue
-        ver = pv.verify_product(path, wh, date)
+        ver = pv.verify_product(path, wh, date, manifest.get("config"))
         if not ver.ok:
             ok = False
             lines.append(f"FAIL {entry['name']}: {ver.message}")

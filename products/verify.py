@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import fnmatch
 import importlib
+import inspect
 import re
 import zlib
 from dataclasses import dataclass
@@ -49,7 +50,9 @@ def load_crc(text: str) -> str | None:
     return m.group(1).upper() if m else None
 
 
-def verify_product(path: Path, warehouse, date: str) -> Verification:
+def verify_product(path: Path, warehouse, date: str, config: dict | None = None) -> Verification:
+    """Verify one rendered file; ``config`` (the run's mission config) gives the tolerances to verifiers
+    that take it (the release manifest records it, so ``rgtops verify`` uses the same)."""
     kind = classify(path.name)
     if kind is None:
         return Verification("unknown", "", False, f"{path.name}: no verifier for this kind of file", None)
@@ -62,8 +65,9 @@ def verify_product(path: Path, warehouse, date: str) -> Verification:
         fn = getattr(importlib.import_module(mod_name), fn_name)
     except (ModuleNotFoundError, AttributeError):
         return Verification(kind_name, stage, False, f"verifier {target} not available", crc)
+    kwargs = {"config": config} if config is not None and "config" in inspect.signature(fn).parameters else {}
     try:
-        ok, message = fn(path, warehouse, date)
+        ok, message = fn(path, warehouse, date, **kwargs)
     except Exception as exc:  # a verifier that breaks is a failed verification, with its reason
         ok, message = False, f"verification raised {type(exc).__name__}: {exc}"
     return Verification(kind_name, stage, bool(ok), message, crc)

@@ -40,8 +40,8 @@ def run(ctx: StageContext) -> StageResult:
                    and pv.classify(p.name) and pv.classify(p.name)[0] != "html") if folder.exists() else []
     if not files:
         return StageResult("no_input", message=f"no rendered products in products/{ctx.date}/")
-    checked = [(p, pv.verify_product(p, wh, ctx.date)) for p in files]
-    rel = release.build_release(wh, ctx.date, ctx.satellite, checked) if ctx.config["products"]["release"] else None
+    checked = [(p, pv.verify_product(p, wh, ctx.date, ctx.config)) for p in files]
+    rel = release.build_release(wh, ctx.date, ctx.satellite, checked, ctx.config) if ctx.config["products"]["release"] else None
     rows = []
     for p, ver in checked:
         rows.append(dict(date=ctx.date, satellite=ctx.satellite, kind=ver.kind,

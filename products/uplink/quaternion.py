@@ -132,7 +132,7 @@ def verify_quaternion_load(text: str | bytes, t_truth_tt_s, q_truth, *, toleranc
     return ok, msg, figs
 
 
-def verify_product(path: Path, warehouse, date: str) -> tuple[bool, str]:
+def verify_product(path: Path, warehouse, date: str, config: dict | None = None) -> tuple[bool, str]:
     """products.verify hook: re-parse ``path`` and verify it against ``attitude_quaternions`` of ``date``."""
     from pipeline.config import load_mission
 
@@ -141,6 +141,6 @@ def verify_product(path: Path, warehouse, date: str) -> tuple[bool, str]:
     t = tab.column("epoch_tt_s").to_numpy()
     order = np.argsort(t)
     q = np.stack([tab.column(c).to_numpy() for c in ("q_x", "q_y", "q_z", "q_w")], axis=1)[order]
-    tol = load_mission()["attitude"]["load_tolerance_arcsec"]
+    tol = (config or load_mission())["attitude"]["load_tolerance_arcsec"]
     ok, msg, _ = verify_quaternion_load(path.read_bytes(), t[order], q, tolerance_arcsec=tol, file=path.name)
     return ok, msg

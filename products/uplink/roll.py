@@ -148,9 +148,9 @@ def verify_roll_load(text: str | bytes, t_tt_s, roll_arcsec, tolerance_arcsec: f
     return RollLoadVerification(True, "", mx, rms, int(inside.sum()), len(segs), ncoef, tolerance_arcsec)
 
 
-def verify_product(path, warehouse, date: str) -> tuple[bool, str]:
+def verify_product(path, warehouse, date: str, config: dict | None = None) -> tuple[bool, str]:
     """``products.verify`` hook: re-parse ``roll_<date>.load`` and verify it against the stored 1 Hz
-    truth (``roll_profile`` of ``date``) with the default mission's [pointing] tolerance_arcsec
+    truth (``roll_profile`` of ``date``) with the run's (else the default mission's) [pointing] tolerance_arcsec
     (5 arcsec; the hook's signature carries no mission file)."""
     from pathlib import Path
 
@@ -162,6 +162,6 @@ def verify_product(path, warehouse, date: str) -> tuple[bool, str]:
     y = np.asarray(tab.column("roll_arcsec").to_pylist(), dtype=float)
     from pipeline.config import load_mission
 
-    tol = float(load_mission()["pointing"]["tolerance_arcsec"])
+    tol = float((config or load_mission())["pointing"]["tolerance_arcsec"])
     v = verify_roll_load(p.read_bytes(), t, y, tol, file=p.name)
     return v.released, v.message()
