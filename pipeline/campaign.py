@@ -488,10 +488,11 @@ def run_campaign(spec: Spec, warehouse: str | Path, workers: int | None = None, 
             client = Client(scheduler)
             engine = f"scheduler {scheduler}"
         else:
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+            n_workers = min(workers, len(todo))
+            cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
                                    dashboard_address=None, silence_logs=logging.ERROR)
             client = Client(cluster)
-            engine = f"LocalCluster {workers} workers"
+            engine = f"LocalCluster {n_workers} workers"
         try:
             futs = [client.submit(run_member, m, key=f"rgtops-member-{m.campaign_id}-{m.member_id}-"
                                   f"{m.params_sha256()[:12]}", pure=False) for m in todo]

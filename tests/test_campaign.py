@@ -264,3 +264,14 @@ set = ["control.n_orbits=8"]
     # 8 orbits x 2 crossings of a 6 km swath: 96 km of the 40 075 km equator at most
     assert 0.0 < row["coverage_percent"] <= 16 * 6.0 / 40075.0 * 100 + 1e-9
     assert row["n_crossings"] == 16 and row["dv_total_mps"] >= 0.0
+
+
+def test_example_specs_expand():
+    # the documented examples load, with the member counts their headers state
+    mc = campaign.load_spec(ROOT / "examples" / "campaign_montecarlo.toml")
+    assert len(mc.members) == 2 * 20 * 5 and mc.warnings == []
+    assert {m.seed for m in mc.members} == set(range(100, 105))
+    dl = campaign.load_spec(ROOT / "examples" / "campaign_tmla_dlong.toml")
+    grid = sorted({dict(m.overrides)["control.dlong_deg"] for m in dl.members if not m.label})
+    assert len(grid) == 25 and grid[0] == pytest.approx(23.0763680, abs=1e-10)
+    assert grid[12] == 23.077568 and grid[-1] == pytest.approx(23.0787680, abs=1e-10)

@@ -78,6 +78,11 @@ def run(args) -> int:
     else:
         cols = ["member_id", "label"] + spec.varied + ["seed", "coverage_percent", "dv_total_mps", "fuel_kg",
                                                        "n_maneuvers", "max_abs_error_m", "status"]
-        emit_rows(cols, [[campaign.member_value(r, c, spec.base_values) if c in spec.varied else r[c] for c in cols]
-                         for r in rows], fmt)
+        def cell(r, c):
+            if c not in spec.varied:
+                return r[c]
+            v = campaign.member_value(r, c, spec.base_values)
+            return f"{v:.10g}" if fmt == "table" and isinstance(v, float) else v   # DLONG needs > 6 digits
+
+        emit_rows(cols, [[cell(r, c) for c in cols] for r in rows], fmt)
     return 1 if out.failed else 0
