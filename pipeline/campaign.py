@@ -371,7 +371,6 @@ def run_member(task: MemberTask) -> dict:
     """One ``simulate control`` run → ``{"row": campaign_results row, "wall_s": s, "worker": name}``.
 
     Pure in (task): the row carries no time or host; failures become ``status = failed`` rows."""
-    from pipeline.cli import UserError
     from pipeline.cli import cmd_simulate as cs
 
     t0 = time.perf_counter()
@@ -389,7 +388,7 @@ def run_member(task: MemberTask) -> dict:
         s = res.summary()
         for k in RESULT_KEYS:
             row[k] = s.get(k)
-    except (UserError, cfgmod.ConfigError, ValueError, ArithmeticError, StopIteration) as exc:
+    except Exception as exc:  # noqa: BLE001 - one member's failure is a row (type and first line), not a crash
         row["status"] = "failed"
         row["message"] = f"{type(exc).__name__}: {exc}".splitlines()[0][:500]
     for k, v in list(row.items()):
