@@ -24,4 +24,4 @@ test: .venv/.synced browser
 	.venv/bin/python -m pytest -n 2 --dist loadgroup -q
 
 bench: .venv/.synced
-	.venv/bin/python -m bench
+	.venv/bin/python -m bench $(ARGS)
