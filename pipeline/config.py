@@ -11,6 +11,7 @@ from __future__ import annotations
 import copy
 import hashlib
 import json
+import re
 import tomllib
 from pathlib import Path
 
@@ -19,6 +20,20 @@ DEMO_PATH = Path(__file__).parent / "missions" / "demo.toml"
 
 class ConfigError(ValueError):
     pass
+
+
+# Spacecraft ids become parts of file and folder names (products/<date>/attitude_<id>_<date>.aem, the
+# ``{satellite}`` warehouse of a backfill): a plain name only, never a path (no '/', no '..', no NUL).
+SATELLITE_ID_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_+-]{0,63}(?:\.[A-Za-z0-9_+-]{1,63}){0,3}")
+
+
+def _check_ids(cfg: dict, origin: str) -> None:
+    m = cfg.get("mission", {})
+    for where, v in [("mission.satellite", m.get("satellite"))] + \
+            [(f"mission.satellites[{i}]", s) for i, s in enumerate(m.get("satellites") or [])]:
+        if v is not None and not (isinstance(v, str) and SATELLITE_ID_RE.fullmatch(v)):
+            raise ConfigError(f"{origin}: {where} = {v!r} is not a plain spacecraft id "
+                              "(letters, digits, _ + - and single dots; it becomes part of file names)")
 
 
 def demo_defaults() -> dict:
@@ -70,6 +85,7 @@ def merge(base: dict, override: dict, origin: str = "mission file") -> dict:
                 raise ConfigError(f"{origin}: unknown key {section}.{key}; known in [{section}]: "
                                   f"{', '.join(out[section])}")
             out[section][key] = _check(section, key, value, out[section][key])
+    _check_ids(out, origin)
     return out
 
 

@@ -85,7 +85,7 @@ class Warehouse:
         return self.root / table
 
     def partition_path(self, table: str, date: str | None, part: str = "data") -> Path:
-        if not _PART_RE.match(part) or part.startswith("."):
+        if not _PART_RE.match(part) or part.startswith(".") or len(part) > 200:  # 200: file-name limit 255
             raise ValueError(f"invalid partition file name {part!r}")
         spec = schemas.get(table)
         base = self.table_dir(table)

@@ -164,12 +164,15 @@ def _xml(data: bytes, src: SourceFile) -> tuple[dict, list[_Segment]]:
     from xml.etree.ElementTree import ParseError
 
     try:
-        root = DET.fromstring(data)
+        # no DTD at all (an OEM needs none): refuses external DTD references as well as entity declarations
+        root = DET.fromstring(data, forbid_dtd=True)
     except ParseError as exc:
         line = exc.position[0] if getattr(exc, "position", None) else 0
         raise IngestError(src.name, line, f"malformed XML: {exc}") from None
-    except Exception as exc:  # defusedxml refusals (entities, DTDs)
-        raise IngestError(src.name, 0, f"XML refused: {type(exc).__name__}: {exc}") from None
+    except Exception as exc:  # defusedxml refusals (DTDs, entities, external references)
+        line = data[:max(data.find(b"<!"), 0)].count(b"\n") + 1 if b"<!" in data else 0
+        raise IngestError(src.name, line, f"XML refused by the safe parser (no DTD/entities): "
+                          f"{type(exc).__name__}: {exc}") from None
     oems = [root] if _local(root.tag) == "oem" else [e for e in root.iter() if _local(e.tag) == "oem"]
     if not oems:
         raise IngestError(src.name, 1, "no <oem> element", "<oem> or <ndm><oem>...</oem></ndm>")
