@@ -68,7 +68,7 @@ class TmlaController:
 
     def __init__(self, dlong_deg: float, gain: float, rate_gain: float, computed_gains: bool,
                  start_mode: int = 1, mode1_gain: float = 1.5, max_delta_a_m: float = 1000.0,
-                 rate_time_unit_s: float = 86400.0):
+                 rate_time_unit_s: float = 86400.0, lag_fraction: float = 0.0):
         if start_mode not in (1, 2):
             raise ValueError("start_mode must be 1 or 2")
         self.dlong_deg = dlong_deg
@@ -83,6 +83,8 @@ class TmlaController:
         self.first_rel_sign = 0
         self.grid = None
         self.prev_err = None
+        self.lag_fraction = float(lag_fraction)
+        self.prev_dlam = 0.0      # previous flown raise as a node-step change, sens·Δa (deg)
 
     def step(self, lon_est_deg: float, a_est_m: float, i_rad: float, f107_ctrl_sfu: float,
              alt_km: float) -> ControlDecision:
@@ -114,8 +116,13 @@ class TmlaController:
         self.grid = wrap_deg(self.grid - self.dlong_deg)
         err = wrap_deg(lon_est_deg - self.grid)
         dt = float(nodal_period_s(a_est_m, 0.0, i_rad)) / self.rate_time_unit_s
-        rate = (err - self.prev_err) / dt
+        w1 = self.lag_fraction
+        # drift of the coming node step before this node's raise: the last measured step minus the late
+        # part of the previous raise; the error predicted to the raise's effective epoch (class docstring)
+        step = err - self.prev_err - w1 * self.prev_dlam
+        rate = step / dt
         self.prev_err = err
-        da = (kd * err + self.rate_gain * rate) / sens          # TMLA eq. 5
+        da = (kd * (err + w1 * step) + self.rate_gain * rate) / sens          # TMLA eq. 5
         da = min(max(da, 0.0), self.max_delta_a_m)
+        self.prev_dlam = sens * da
         return ControlDecision(2, err, rate, kd, da, self.grid)

@@ -98,6 +98,15 @@ class SimParams:
     swath_m: float = 6000.0
     max_delta_a_m: float = 1000.0
     rate_time_unit_s: float = 86400.0
+    lag_compensation: bool = True
+    signature_days: float = 3.0     # numerical fidelity: uncontrolled arc for the node signature (0 = off)
+    signature_degree: int = 8       # harmonics in node longitude of the signature (ops.tmla_sim.NodeSignature)
+
+
+# Fraction of a Hohmann raise (first half at the ascending node, second half at the next descending node)
+# that the node step of the same orbit does not see: the half-orbit transfer flies at a + Δa/2, the second
+# half-orbit at a + Δa, so the step sees 3/4 of Δa and the following step the last 1/4 (ops.control).
+HOHMANN_LAG_FRACTION = 0.25
 
 
 @dataclass
@@ -238,6 +247,40 @@ def simulate_pc(p: SimParams, flux: FluxHistory, seed: int = 0) -> SimResult:
                      maneuvers, cov, dv_total, p.mass_kg - mass)
 
 
+@dataclass
+class NodeSignature:
+    """Longitude-periodic part of the ascending-node longitude, δλ(λ) = Σₘ Aₘ cos mλ + Bₘ sin mλ (deg),
+    m = 1..M: the m-daily tesseral signature of the geopotential on the node crossings. On a
+    Sun-synchronous orbit every ascending node is at the same local time, so the short- and m-daily
+    tesseral perturbations of the crossing are a function of the node's geographic longitude (and of the
+    slowly varying a, e, i): adjacent tracks 5.6 km apart share it, so it does not open gaps — but the
+    node sequence steps 23° a revolution and samples it as a ±0.3 km, ~15.6-orbit (one day) oscillation,
+    close to the closed loop's own period with the eq. 14 gains (2π/√k_d ≈ 18 orbits at k_d ≈ 0.12). The
+    controller subtracts it and controls the mean track (``simulate_numerical``)."""
+    cos_deg: np.ndarray
+    sin_deg: np.ndarray
+
+    def correction_deg(self, lon_deg: float) -> float:
+        m = np.arange(1, self.cos_deg.size + 1) * math.radians(lon_deg)
+        return float(self.cos_deg @ np.cos(m) + self.sin_deg @ np.sin(m))
+
+
+def fit_node_signature(node_lon_deg, dlong_deg: float, degree: int = 8) -> NodeSignature:
+    """Least-squares fit of consecutive uncontrolled ascending-node longitudes (deg, ITRF):
+    λⱼ = λ₀ − j·DLONG + c₁·j + c₂·j² (secular step error and drag) + Σₘ₌₁..M (Aₘ cos mλⱼ + Bₘ sin mλⱼ).
+    Needs several days of nodes so the harmonics (λⱼ steps 23° per node) separate from the polynomial."""
+    lon = np.asarray(node_lon_deg, float)
+    j = np.arange(lon.size, dtype=float)
+    resid = np.degrees(np.unwrap(np.radians(lon))) + j * dlong_deg          # ~ λ₀ + drift
+    resid = resid - resid[0]
+    ang = np.radians(lon)[:, None] * np.arange(1, degree + 1)[None, :]
+    x = np.column_stack([np.ones_like(j), j, j * j, np.cos(ang), np.sin(ang)])
+    if lon.size < x.shape[1] + 10:
+        raise ValueError(f"node signature: {lon.size} nodes for {x.shape[1]} coefficients")
+    coef, *_ = np.linalg.lstsq(x, resid, rcond=None)
+    return NodeSignature(coef[3:3 + degree].copy(), coef[3 + degree:].copy())
+
+
 class ItrfLongitude:
     """GCRF → ITRF longitude at many epochs from an hourly Earth-orientation grid (``ops.frames``):
     Q (rc2i) and W (polar motion) interpolated linearly element by element, the unwrapped Earth rotation
@@ -306,7 +349,8 @@ def simulate_numerical(p: SimParams, flux: FluxHistory, seed: int = 0, force_mod
     r0 = np.asarray(r0, float).reshape(3); v0 = np.asarray(v0, float).reshape(3)
     sc = prop.Spacecraft(p.mass_kg, p.area_m2, p.cd, isp_s=p.isp_s)
     ctrl = TmlaController(p.dlong_deg, p.gain, p.rate_gain, p.computed_gains, p.start_mode,
-                          p.mode1_gain, p.max_delta_a_m, p.rate_time_unit_s)
+                          p.mode1_gain, p.max_delta_a_m, p.rate_time_unit_s,
+                          HOHMANN_LAG_FRACTION if p.lag_compensation else 0.0)
     noise_deg = math.degrees(p.noise_sigma_m / rp.RE_TMLA_M)
     n = int(p.n_orbits)
     noises = rng.standard_normal(n) * noise_deg
@@ -323,7 +367,8 @@ def simulate_numerical(p: SimParams, flux: FluxHistory, seed: int = 0, force_mod
         m = tr.burns[-1].mass_after_kg if tr.burns else mass
         return desc, asc, m
 
-    itrf = ItrfLongitude(t0, t0 + (n + 3 * (calibrate_orbits + 2) + 3) * 1.05 * p_guess)
+    itrf = ItrfLongitude(t0, t0 + (n + 3 * (calibrate_orbits + 2) + 3) * 1.05 * p_guess
+                          + max(p.signature_days, 0.0) * 86400.0)
 
     def lon_alt(t, r, v):
         return itrf.lon_deg(t, r), float(np.linalg.norm(r)) - rp.RE_TMLA_M
@@ -351,6 +396,12 @@ def simulate_numerical(p: SimParams, flux: FluxHistory, seed: int = 0, force_mod
     r0 = np.asarray(r0, float).reshape(3); v0 = np.asarray(v0, float).reshape(3)
     first = first_node(r0, v0)
     t, r, v, mass = first.t_tt_s, first.r_m, first.v_mps, p.mass_kg
+    sig = None
+    if p.signature_days > 0 and p.signature_degree > 0:
+        tr = prop.propagate(t, r, v, [t + p.signature_days * 86400.0 + 0.3 * p_guess], fm, sc, **kw)
+        ev = [first] + [e for e in tr.events if e.kind == "ascending_node" and e.t_tt_s > t + 60.0]
+        sig = fit_node_signature(np.array([lon_alt(e.t_tt_s, e.r_m, e.v_mps)[0] for e in ev]),
+                                 p.dlong_deg, p.signature_degree)
     node_t = np.empty(n); node_lon = np.empty(n); node_err = np.full(n, np.nan)
     node_mode = np.empty(n, dtype=np.int8); node_a = np.empty(n)
     cr_lon = np.empty(2 * n); cr_t = np.empty(2 * n)
@@ -364,7 +415,10 @@ def simulate_numerical(p: SimParams, flux: FluxHistory, seed: int = 0, force_mod
         mjd = p.epoch_mjd_utc + (t - t0) / 86400.0
         f_ctrl = flux.at(mjd - p.flux_delay_days) * p.flux_scale
         node_t[j] = t - t_start; node_lon[j] = lam; node_a[j] = a
-        dec = ctrl.step(wrap_deg(lam + noises[j]), a, inc, f_ctrl, (a - rp.RE_TMLA_M) / 1e3)
+        lam_meas = wrap_deg(lam + noises[j])
+        if sig is not None:         # the controller sees the node longitude without its tesseral signature
+            lam_meas = wrap_deg(lam_meas - sig.correction_deg(lam_meas))
+        dec = ctrl.step(lam_meas, a, inc, f_ctrl, (a - rp.RE_TMLA_M) / 1e3)
         node_mode[j] = dec.mode
         if math.isfinite(dec.grid_lon_deg):
             node_err[j] = math.radians(wrap_deg(lam - dec.grid_lon_deg)) * rp.RE_TMLA_M

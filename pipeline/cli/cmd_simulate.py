@@ -124,7 +124,8 @@ def sim_params(cfg: dict):
         eccentricity=orb["eccentricity"], inclination_deg=inc, mass_kg=sc["mass_kg"], area_m2=sc["area_m2"],
         cd=sc["cd"], isp_s=c["isp_s"] or sc["isp_s"], epoch_mjd_utc=mjd0, n_orbits=int(n_orb),
         n_crossings=int(n_cr), swath_m=swath_m, max_delta_a_m=c["max_delta_a_m"],
-        rate_time_unit_s=c["rate_time_unit_s"])
+        rate_time_unit_s=c["rate_time_unit_s"], lag_compensation=c["lag_compensation"],
+        signature_days=c["signature_days"], signature_degree=c["signature_degree"])
 
 
 def run_config(cfg: dict, warehouse: str | None = None, seed: int | None = None):
