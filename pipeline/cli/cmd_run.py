@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from pipeline import config as cfgmod
 from pipeline import runner
+from pipeline.warehouse import CorruptPartitionError
 from pipeline.cli import UserError
 from pipeline.cli.output import add_format_option, emit_rows, resolve_format
 
@@ -41,6 +42,12 @@ def run(args) -> int:
         raise UserError(str(exc)) from None
     except ValueError as exc:
         raise UserError(str(exc)) from None
+    except CorruptPartitionError as exc:  # e.g. the runs table itself: say which file, no traceback
+        raise UserError(f"batch stopped: {exc}; restore the file or delete it and re-run") from None
+    except OSError as exc:  # disk full, read-only warehouse ...: writes are atomic, nothing half-written stays
+        raise UserError(f"batch stopped: cannot write the warehouse: {exc.strerror or exc}"
+                        f"{f' ({exc.filename})' if exc.filename else ''}; completed stages are kept, "
+                        "run again once fixed") from None
     if args.format:
         emit_rows(["date", "stage", "status", "reason", "message", "duration_s"],
                   [[o.date, o.stage, o.status, o.reason, o.message, round(o.duration_s, 3)] for o in outcomes],

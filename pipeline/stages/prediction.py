@@ -2,7 +2,9 @@
 propagated (``ops.propagator.propagate``) from day D's converged ``orbit_fit`` state with the mission
 force model and the fitted drag scale; NRLMSISE-00 driven by the warehouse ``space_weather`` table
 (observed rows, then its predicted rows; the counts used are recorded in ``space_weather_note``).
-States in GCRF and ITRF (``ops.frames.transform_state``).
+States in GCRF and ITRF (``ops.frames.transform_state``). Reference data are assessed first
+(:func:`pipeline.refdata.assess`: EOP age, leap-second expiry, observed space weather for the fit day):
+its warnings go into the run record; a refused (too stale) EOP table fails the stage with the reason.
 """
 from __future__ import annotations
 
@@ -14,6 +16,7 @@ import pyarrow as pa
 
 from ops import frames, timescales
 from ops import propagator as prop
+from pipeline import refdata
 from pipeline.stages.base import StageContext, StageResult
 from pipeline.stages.nodes import _round_us
 from pipeline.stages.orbit_fit import mission_force_and_spacecraft
@@ -44,6 +47,10 @@ def run(ctx: StageContext) -> StageResult:
     step = float(cfg["prediction"]["step_s"])
     t_out = d0 + np.arange(0.0, days * 86400.0 - 1e-9, step)
     force, craft, sw = mission_force_and_spacecraft(cfg, wh)
+    try:
+        ref = refdata.assess(ctx.date, cfg, space_weather=sw)
+    except refdata.StaleReferenceError as exc:
+        return StageResult("failed", message=str(exc), warnings=[f"refused: {exc}"])
     craft = replace(craft, drag_scale=float(f["drag_scale"]))
     r0 = np.array([f["x_m"], f["y_m"], f["z_m"]])
     v0 = np.array([f["vx_mps"], f["vy_mps"], f["vz_mps"]])
@@ -65,6 +72,6 @@ def run(ctx: StageContext) -> StageResult:
         "drag_scale": np.full(n, float(f["drag_scale"])),
         "force_model": pa.array([fm] * n, pa.string()), "space_weather_note": pa.array([note] * n, pa.string())})
     p = wh.write("predicted_ephemeris", schemas.get("predicted_ephemeris").conform(tab), date=ctx.date)
-    return StageResult("ok", rows=n, outputs=[str(p)],
+    return StageResult("ok", rows=n, outputs=[str(p)], warnings=ref.warnings,
                        message=f"{n} states over {days:g} days at {step:g} s from the fit at "
                                f"{timescales.format_iso_utc(np.array([fit_epoch], 'datetime64[ns]'), 3)[0]}; {note}")
