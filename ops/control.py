@@ -22,6 +22,21 @@ an orbit raise:
   controller's (delayed) flux; eq. 15 gives the PC-simulation rate gain 0.0035 (the GMAS runs of
   Table 5 use 0.001, a configuration value).
 
+- **Hohmann-pair lag** (``lag_fraction`` w₁, numerical fidelity): the raise is two half-burns, at this
+  ascending node and at the next descending node, so the coming node step sees only w₀ = 3/4 of Δa (the
+  first half-orbit flies the transfer orbit at a + Δa/2) and the step after it the last w₁ = 1/4. With
+  uⱼ = (dλ/da)·Δaⱼ the node error obeys eⱼ₊₁ − 2eⱼ + eⱼ₋₁ = −(w₀uⱼ + w₁uⱼ₋₁) − drag instead of the PC
+  model's eⱼ₊₁ − 2eⱼ + eⱼ₋₁ = −uⱼ − drag (instantaneous raise, TMLA section 4 assumption 3). That
+  quarter-orbit delay costs the loop more phase than the rate term gives: with the eq. 14 gain
+  k_d ≈ 0.12 and k_r = 0.001 per day (c = k_r·86400/P ≈ 0.016 per orbit) the largest closed-loop root
+  is |z| = 1.0074 per orbit (unstable; stability needs c > w₁·k_d), against 0.9921 in the PC model and
+  0.9953 for the constant gain 0.025 (which is why constant gains held the track and eq. 14 did not).
+  Compensation: eq. 5 is applied to the error predicted to the raise's effective epoch,
+  ``Δa = (k_d·(Δλⱼ + w₁·sⱼ) + k_r·sⱼ/Δt) / (dλ/da)`` with ``sⱼ = Δλⱼ − Δλⱼ₋₁ − w₁·uⱼ₋₁`` the drift of
+  the coming step from the raises already flown (the late quarter of the previous one included). The
+  closed-loop characteristic polynomial is then exactly the PC model's (|z| = 0.9921 for any k_d); with
+  w₁ = 0 the law is eq. 5 unchanged.
+
 Units: longitudes deg, SMA m, flux sfu (1e-22 W m⁻² Hz⁻¹).
 """
 from __future__ import annotations
@@ -62,6 +77,9 @@ class TmlaController:
     starts at the first node, "the simulator must start at the correct altitude"). ``mode1_gain`` k₁ > 1
     makes the mode-1 raise overshoot the nominal altitude slightly so that the sign change the paper waits
     for happens even without noise (with k₁ = 1 and no noise the orbit approaches it from below forever).
+
+    ``lag_fraction``: the part of a raise that reaches the node step one orbit late (0 for the PC model's
+    instantaneous raise, 1/4 for the Hohmann pair; module docstring).
 
     ``step(lon_est_deg, a_est_m, i_rad, f107_ctrl_sfu, alt_km)`` is called once per ascending node with
     the estimated node longitude and returns a :class:`ControlDecision`."""

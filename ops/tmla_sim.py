@@ -19,7 +19,32 @@ mean SMA with the first-order J2 short-period term at argument of latitude 0 for
 a_osc − ā = 3·J2·R²/(2ā)·sin²i (Kozai 1959; Brouwer 1959 with e → 0).
 
 Fidelity ``numerical`` (:func:`simulate_numerical`) integrates the full force model with
-``ops.propagator`` orbit to orbit, the burns as impulses (Δv/2 tangential at each node).
+``ops.propagator`` orbit to orbit, the burns as impulses (Δv/2 tangential at each node). Two things
+differ from the PC model and each, alone, made the eq. 14 computed gains lose the track (run 8: 69-76 %
+coverage, westward excursions of 10-40 km) while the constant gain 0.025 held it:
+
+1. the raise is a Hohmann pair, 1/4 of it reaches the node step one orbit late: the controller applies
+   eq. 5 at the raise's effective epoch (``lag_compensation``, ``HOHMANN_LAG_FRACTION``; the loop
+   analysis is in ``ops.control``). J2-only, no noise, computed gains: error −1593..437 m growing
+   → −101..136 m (PC model −90..171 m).
+2. the 8×8 field puts a longitude-periodic signature on the ascending-node crossings (m = 1: ≈ 160 m,
+   m = 3: ≈ 70 m; ±150 m node-step jitter) which the node sequence samples as a one-day (15.6-orbit)
+   oscillation — near the loop's own period 2π/√k_d ≈ 18 orbits with k_d ≈ 0.12 (≈ 40 orbits with
+   0.025). Chased as a drift, it drives raises of 300-500 m within a few orbits; the orbit then sits
+   high and, the law being one-sided (only raises), drag alone brings it back kilometres west. The
+   controller subtracts the signature (:class:`NodeSignature`, fitted on ``signature_days`` of
+   uncontrolled nodes before the run — a ground-computed table in operations) and holds the mean track;
+   adjacent tracks share the signature, so the coverage is not hurt by it. It is *not* the SMA
+   osculating/mean conversion: the law uses ā only in dλ/da and the eq. 14 altitude, where its
+   ±100 m tesseral scatter is negligible (1e-5 relative, 0.1 km).
+
+With both, run 8 (8×8, NRLMSISE-00, Sun/Moon, computed gains, 30 m noise) ends the cycle at 98.9-99.1 %
+over noise seeds (paper 99.051 %), error range ≈ 0.9 km (paper "about 0.8 km"); with no noise 99.11 %.
+The remaining difference from the PC model (99.6 %) is the non-frozen orbit: as its eccentricity vector
+circulates (≈ 95 days) the descending crossings move ±1.9 km against the ascending ones, which the
+ascending-node controller cannot hold (every gap is between an ascending and a descending crossing: the
+ascending grid is 11.2 km). The frozen orbit of run 9 (e = 0.001398, ω = 90°): ±0.7 km, 99.54 %
+(paper 99.610 %).
 
 Every run is a pure function of (params, flux arrays, seed): Monte Carlo members are independent.
 Units: SI; longitudes deg; flux sfu; times: ``t_s`` seconds since the start epoch, ``mjd_utc`` days.
@@ -328,6 +353,9 @@ def simulate_numerical(p: SimParams, flux: FluxHistory, seed: int = 0, force_mod
     time ``ltan_h`` (TMLA: 6 a.m.) from the geometric Sun in GCRF. The flux history feeds the
     controller's gains (delayed) and, for ``nrlmsise00`` drag, ``space_weather`` (an
     ``ops.spaceweather.SpaceWeatherSeries``; required then).
+
+    ``p.lag_compensation`` / ``p.signature_days`` switch the two corrections of the module docstring
+    (both on by default; off reproduces the uncorrected law).
 
     ``calibrate_orbits`` > 0: first adjust the initial SMA so that the uncontrolled node step over that
     many orbits equals DLONG (the GMAS procedure, needed when starting in mode 2). Burns change the mass
