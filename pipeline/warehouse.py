@@ -76,8 +76,12 @@ def parquet_bytes(table: pa.Table) -> bytes:
 
 
 class Warehouse:
-    def __init__(self, root: str | os.PathLike):
+    """``auto_refresh``: rebuild the catalog after every write (the default, for ingest and tools); the
+    batch runner turns it off and rebuilds once per date, since a rebuild costs ~0.2 s."""
+
+    def __init__(self, root: str | os.PathLike, auto_refresh: bool = True):
         self.root = Path(root).resolve()
+        self.auto_refresh = auto_refresh
 
     # ---- paths -------------------------------------------------------------------------------
     def table_dir(self, table: str) -> Path:
@@ -118,7 +122,7 @@ class Warehouse:
 
     # ---- writes ------------------------------------------------------------------------------
     def write(self, table: str, data: pa.Table, date: str | None = None, part: str = "data",
-              refresh: bool = True) -> Path:
+              refresh: bool | None = None) -> Path:
         """Conform ``data`` to the table's schema and write one partition file atomically."""
         spec = schemas.get(table)
         conformed = spec.conform(data)
@@ -127,17 +131,17 @@ class Warehouse:
         with self.lock():
             atomic_write_bytes(path, blob)
             self._record_checksum(table, path, hashlib.sha256(blob).hexdigest())
-        if refresh:
+        if self.auto_refresh if refresh is None else refresh:
             self.refresh_catalog()
         return path
 
-    def delete_partition(self, table: str, date: str | None, part: str = "data", refresh: bool = True) -> None:
+    def delete_partition(self, table: str, date: str | None, part: str = "data", refresh: bool | None = None) -> None:
         path = self.partition_path(table, date, part)
         with self.lock():
             with contextlib.suppress(FileNotFoundError):
                 path.unlink()
             self._record_checksum(table, path, None)
-        if refresh:
+        if self.auto_refresh if refresh is None else refresh:
             self.refresh_catalog()
 
     @contextlib.contextmanager
@@ -226,7 +230,18 @@ class Warehouse:
         cat = self.root / CATALOG
         if not cat.exists():
             self.refresh_catalog()
-        return duckdb.connect(str(cat), read_only=True)
+        con = duckdb.connect(str(cat), read_only=True)
+        # a warehouse copied or moved keeps a catalog whose views name the old folder's files: rebuild it
+        # (else queries would read the other warehouse's data, or be refused by allowed_directories)
+        stale = con.execute("SELECT count(*) FROM duckdb_views() WHERE NOT internal AND "
+                            "strpos(sql, 'read_parquet') > 0 AND strpos(sql, ?) = 0",
+                            [str(self.root) + "/"]).fetchone()[0]
+        if stale:
+            con.close()
+            with contextlib.suppress(OSError):  # read-only copy: keep the old views (queries then fail clearly)
+                self.refresh_catalog()
+            con = duckdb.connect(str(cat), read_only=True)
+        return con
 
     def quarantine(self, src: Path, reason: str, sha256: str) -> Path:
         """Copy a rejected file to ``quarantine/<sha12>-<name>`` with a ``.reason.txt`` beside it."""
