@@ -8,7 +8,14 @@
    Baseline in the same process: 10 runs serially (per-run time and the parallel speed-up printed).
 
 Usage: .venv/bin/python bench/bench_control.py [--orbits N] [--drag nrlmsise00|harris_priester]
-       [--gains comp|const] [--skip-numerical] [--runs 100] [--workers 2]
+       [--gains comp|const] [--uncorrected] [--set section.key=value ...] [--skip-numerical]
+       [--runs 100] [--workers 2]
+--uncorrected: the numerical run without the Hohmann-lag compensation and the tesseral node signature
+(ops/tmla_sim.py docstring), i.e. the law as it was. Run 9 (frozen): --set orbit.eccentricity=0.001398.
+
+Measured (2 cores, 2026-12-12): numerical run 8, NRLMSISE-00, computed gains, full cycle 3579 orbits
+in ~33 s (was 247-493 s before the propagator's tabulated MSIS ratio), coverage 98.95 % (seed 0;
+uncorrected law ~69-76 %); run 9 frozen 99.54 %.
 """
 from __future__ import annotations
 
@@ -28,6 +35,8 @@ def main() -> int:
     ap.add_argument("--drag", default="nrlmsise00")
     ap.add_argument("--gains", default="comp", choices=("comp", "const"))
     ap.add_argument("--skip-numerical", action="store_true")
+    ap.add_argument("--uncorrected", action="store_true", help="numerical run with the law as it was")
+    ap.add_argument("--set", dest="sets", action="append", default=[], help="mission config override")
     ap.add_argument("--runs", type=int, default=100)
     ap.add_argument("--workers", type=int, default=2)
     a = ap.parse_args()
@@ -37,7 +46,7 @@ def main() -> int:
     from pipeline.cli import cmd_simulate as cs
     from pipeline.config import load_mission
 
-    sets = [f"force_model.drag_model={a.drag}"]
+    sets = [f"force_model.drag_model={a.drag}"] + list(a.sets)
     if a.gains == "const":
         sets.append("control.computed_gains=false")
     if a.orbits:
@@ -57,12 +66,14 @@ def main() -> int:
 
     if not a.skip_numerical:
         from ops import propagator  # noqa: F401  (numba cache load outside the timing)
-        cfg_n = load_mission(ROOT / "examples" / "tmla_run8.toml", sets + ["control.fidelity=numerical"])
+        extra = ["control.lag_compensation=false", "control.signature_days=0"] if a.uncorrected else []
+        cfg_n = load_mission(ROOT / "examples" / "tmla_run8.toml", sets + ["control.fidelity=numerical"] + extra)
         t = time.perf_counter()
         num = cs.run_config(cfg_n)
         t_num = time.perf_counter() - t
         s = num.summary()
-        print(f"numerical ({a.drag}, 8x8, Sun/Moon, {a.gains} gains) {s['n_orbits']} orbits "
+        law = "uncorrected law" if a.uncorrected else "lag-compensated, node signature removed"
+        print(f"numerical ({a.drag}, 8x8, Sun/Moon, {a.gains} gains, {law}) {s['n_orbits']} orbits "
               f"({s['duration_days']:.1f} days): {t_num:.1f} s (goal < 60 s; {t_num / t_pc:.0f}x the PC model), "
               f"{t_num / s['n_orbits'] * 1e3:.1f} ms/orbit; coverage {s['coverage_percent']:.3f} %, "
               f"dV {s['dv_total_mps']:.2f} m/s, {s['n_maneuvers']} maneuvers, error {s['error_min_m']:.0f}.."
