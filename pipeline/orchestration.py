@@ -54,6 +54,7 @@ def stage_task(stage: str, date: str, satellite: str, warehouse: str | None = No
     cfg = _mission(mission)
     cfg["mission"]["satellite"] = satellite
     wh = _warehouse(warehouse, satellite)
+    wh.auto_refresh = False  # one catalog rebuild after the stage
     mod = {m.NAME: m for m in runner.available_stages()}[stage]
     with runner.run_lock(wh, wait_s=3600.0):
         out = runner.run_stage(wh, mod, date, cfg, satellite, run_id or uuid.uuid4().hex[:12])

@@ -233,7 +233,7 @@ def run_batch(warehouse: str | Path, dates: list[str], cfg: dict, *, force: bool
               stages: list[str] | None = None, progress=None, lock_wait_s: float = 0.0) -> list[StageOutcome]:
     """Run the stage graph for each date in order, under the warehouse run lock (``lock_wait_s`` > 0
     waits that long for it, as Airflow retries do)."""
-    wh = Warehouse(warehouse)
+    wh = Warehouse(warehouse, auto_refresh=False)  # the catalog is rebuilt once per date below
     satellite = cfg["mission"]["satellite"]
     run_id = uuid.uuid4().hex[:12]
     mods = [m for m in available_stages() if stages is None or m.NAME in stages]

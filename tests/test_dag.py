@@ -58,7 +58,9 @@ def test_dag_test_of_demo_day_equals_cli_run(demo_ingested, tmp_path):
     dag_wh = tmp_path / "dag"
     shutil.copytree(src, dag_wh)
     env = _airflow_env(tmp_path, dag_wh)
-    env["RGTOPS_MISSION"] = ""
+    mission = tmp_path / "mission.toml"  # the same config as the CLI run (demo defaults + the fixture's days)
+    mission.write_text(f"[mission]\ndays = {cfg['mission']['days']}\n")
+    env["RGTOPS_MISSION"] = str(mission)
     _migrate(env)
     code = f"""
 import datetime as dt, json, sys
