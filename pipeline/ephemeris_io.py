@@ -194,3 +194,29 @@ def arrays_from_table(t: pa.Table, object_id: str | None = None) -> EphemerisArr
         if c in t.column_names:
             src[c] = sorted({x for x in t.column(c).to_pylist() if x is not None})
     return EphemerisArrays(object_id, tt[order], r, v, ri, vi, src)
+
+
+@dataclass
+class PredictedStates:
+    """The day's ``predicted_ephemeris`` rows of one satellite, time-sorted: GCRF arrays and the table."""
+
+    t_tt_s: np.ndarray
+    r_gcrf_m: np.ndarray
+    v_gcrf_mps: np.ndarray
+    table: pa.Table
+
+
+def read_predicted(warehouse, date: str, satellite: str) -> PredictedStates | None:
+    """``predicted_ephemeris`` of ``date`` for ``satellite`` (None when there is none) — the one reader
+    the roll, attitude and maneuver stages share."""
+    t = warehouse.read("predicted_ephemeris", [date])
+    if "object_id" in t.column_names:
+        t = t.filter(pa.array(np.asarray(t.column("object_id").to_pylist(), dtype=object) == satellite))
+    if t.num_rows == 0:
+        return None
+    tt = t.column("epoch_tt_s").to_numpy()
+    o = np.argsort(tt, kind="stable")
+    t = t.take(pa.array(o))
+    r = np.stack([t.column(c).to_numpy() for c in ("x_m", "y_m", "z_m")], axis=1)
+    v = np.stack([t.column(c).to_numpy() for c in ("vx_mps", "vy_mps", "vz_mps")], axis=1)
+    return PredictedStates(tt[o], r, v, t)

@@ -12,8 +12,9 @@ import sys
 
 import numpy as np
 
-from ops import frames, timescales
+from ops import frames
 from pipeline.cli import UserError
+from pipeline.cli.output import utc_option_tt_s
 from pipeline.warehouse import Warehouse
 from schemas.csv_profiles import RGTOPS_CSV_HEADER
 
@@ -34,13 +35,6 @@ def register(sub, common) -> None:
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
 
 
-def _utc_tt(text: str | None, what: str) -> float | None:
-    if text is None:
-        return None
-    try:
-        return float(timescales.utc_to_tt_s(np.array([timescales.parse_iso(text)]))[0])
-    except ValueError as exc:
-        raise UserError(f"--{what}: {exc}") from None
 
 
 def ephemeris_csv(object_id: str, frame: str, t_tt_s, r_m, v_mps) -> str:
@@ -59,7 +53,7 @@ def run_ephemeris(args) -> int:
     from pipeline.ingest.service import load_ephemeris
     from products.ccsds.oem import write_oem
 
-    t0, t1 = _utc_tt(args.start, "start"), _utc_tt(args.end, "end")
+    t0, t1 = utc_option_tt_s(args.start, "start"), utc_option_tt_s(args.end, "end")
     if t0 is not None and t1 is not None and t1 < t0:
         raise UserError("--end is before --start")
     try:

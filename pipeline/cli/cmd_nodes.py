@@ -17,7 +17,7 @@ import numpy as np
 from ops import timescales
 from ops.nodes import find_nodes
 from pipeline.cli import UserError
-from pipeline.cli.output import add_format_option, emit_rows, resolve_format
+from pipeline.cli.output import utc_option_tt_s, add_format_option, emit_rows, resolve_format
 
 COLUMNS = ["epoch_utc", "direction", "lon_deg", "alt_m", "rev", "epoch_tt_s"]
 
@@ -35,13 +35,6 @@ def register(sub, common) -> None:
     p.set_defaults(func=run)
 
 
-def _tt(text, what):
-    if text is None:
-        return None
-    try:
-        return float(timescales.utc_to_tt_s(np.array([timescales.parse_iso(text)]))[0])
-    except ValueError as exc:
-        raise UserError(f"--{what}: {exc}") from None
 
 
 def _load(args):
@@ -60,8 +53,8 @@ def _load(args):
     from pipeline.warehouse import Warehouse
 
     try:
-        return load_ephemeris(Warehouse(args.warehouse), args.satellite, _tt(args.start, "start"),
-                              _tt(args.end, "end"))
+        return load_ephemeris(Warehouse(args.warehouse), args.satellite, utc_option_tt_s(args.start, "start"),
+                              utc_option_tt_s(args.end, "end"))
     except ValueError as exc:
         raise UserError(str(exc)) from None
 

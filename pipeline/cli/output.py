@@ -89,3 +89,17 @@ def emit_json(obj: Any, out=None) -> None:
 
     json.dump(obj, out, indent=1, default=default, allow_nan=False)
     out.write("\n")
+
+
+def utc_option_tt_s(text: str | None, what: str) -> float | None:
+    """A ``--start/--end``-style UTC option → TT seconds since J2000.0 (None when not given);
+    a malformed time is a one-line user error naming the option."""
+    from ops import timescales
+    from pipeline.cli import UserError
+
+    if text is None:
+        return None
+    try:
+        return float(timescales.utc_to_tt_s(np.array([timescales.parse_iso(text)]))[0])
+    except ValueError as exc:
+        raise UserError(f"--{what}: {exc}") from None

@@ -27,6 +27,7 @@ import pyarrow as pa
 
 from ops import attitude as A
 from ops import timescales as ts
+from pipeline.ephemeris_io import read_predicted
 from pipeline.stages.base import StageContext, StageResult
 from pipeline.warehouse import atomic_write_bytes
 from schemas import base as schemas
@@ -167,18 +168,8 @@ def render_products(att: A.AttitudeTable, cfg: dict, satellite: str, date: str,
 
 
 def _read_states(ctx: StageContext):
-    t = ctx.warehouse.read("predicted_ephemeris", [ctx.date])
-    for idc in ("object_id", "satellite"):
-        if idc in t.column_names:
-            t = t.filter(pa.array(np.asarray(t.column(idc).to_pylist(), dtype=object) == ctx.satellite))
-            break
-    if t.num_rows == 0:
-        return None
-    tt = t.column("epoch_tt_s").to_numpy()
-    o = np.argsort(tt)
-    r = np.stack([t.column(c).to_numpy()[o] for c in ("x_m", "y_m", "z_m")], axis=1)
-    v = np.stack([t.column(c).to_numpy()[o] for c in ("vx_mps", "vy_mps", "vz_mps")], axis=1)
-    return tt[o], r, v
+    p = read_predicted(ctx.warehouse, ctx.date, ctx.satellite)
+    return None if p is None else (p.t_tt_s, p.r_gcrf_m, p.v_gcrf_mps)
 
 
 def _read_roll(ctx: StageContext):

@@ -26,6 +26,7 @@ from ops import plan_verify as pv
 from ops import timescales as ts
 from ops.nodes import find_nodes
 from pipeline.maneuver_inputs import plan_inputs
+from pipeline.ephemeris_io import read_predicted
 from pipeline.stages.base import StageContext, StageResult
 from pipeline.warehouse import atomic_write_bytes
 from schemas import base as schemas
@@ -208,24 +209,15 @@ def build_plan(t_tt_s, r_gcrf_m, v_gcrf_mps, cfg: dict, date: str, satellite: st
 
 
 def _read_prediction(ctx: StageContext):
-    t = ctx.warehouse.read("predicted_ephemeris", [ctx.date])
-    for idc in ("object_id", "satellite"):
-        if idc in t.column_names:
-            mask = np.asarray(t.column(idc).to_pylist(), dtype=object) == ctx.satellite
-            t = t.filter(pa.array(mask))
-            break
-    if t.num_rows == 0:
+    p = read_predicted(ctx.warehouse, ctx.date, ctx.satellite)
+    if p is None:
         return None
-    meta = {}
+    t, meta = p.table, {}
     if "force_model" in t.column_names and t.column("force_model")[0].as_py():
         meta["force_model"] = t.column("force_model")[0].as_py()
     if "drag_scale" in t.column_names and t.column("drag_scale")[0].as_py() is not None:
         meta["drag_scale"] = float(t.column("drag_scale")[0].as_py())
-    tt = t.column("epoch_tt_s").to_numpy()
-    o = np.argsort(tt)
-    r = np.stack([t.column(c).to_numpy()[o] for c in ("x_m", "y_m", "z_m")], axis=1)
-    v = np.stack([t.column(c).to_numpy()[o] for c in ("vx_mps", "vy_mps", "vz_mps")], axis=1)
-    return (tt[o], r, v), meta
+    return (p.t_tt_s, p.r_gcrf_m, p.v_gcrf_mps), meta
 
 
 def run(ctx: StageContext) -> StageResult:

@@ -16,6 +16,7 @@ import pyarrow as pa
 from ops import timescales as ts
 from ops.roll import STATUS_NAMES, RollProfile, roll_profile
 from ops.topography import apply_topography
+from pipeline.ephemeris_io import read_predicted
 from pipeline.stages.base import StageContext, StageResult
 from schemas import base as schemas
 
@@ -92,16 +93,8 @@ def states_on(t_tab, r_tab, v_tab, grid):
 
 
 def _read_states(ctx: StageContext):
-    t = ctx.warehouse.read("predicted_ephemeris", [ctx.date])
-    if "object_id" in t.column_names:
-        t = t.filter(pa.array(np.asarray(t.column("object_id").to_pylist(), dtype=object) == ctx.satellite))
-    if t.num_rows == 0:
-        return None
-    tt = t.column("epoch_tt_s").to_numpy()
-    o = np.argsort(tt)
-    r = np.stack([t.column(c).to_numpy()[o] for c in ("x_m", "y_m", "z_m")], axis=1)
-    v = np.stack([t.column(c).to_numpy()[o] for c in ("vx_mps", "vy_mps", "vz_mps")], axis=1)
-    return tt[o], r, v
+    p = read_predicted(ctx.warehouse, ctx.date, ctx.satellite)
+    return None if p is None else (p.t_tt_s, p.r_gcrf_m, p.v_gcrf_mps)
 
 
 def run(ctx: StageContext) -> StageResult:
