@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ops import frames, geodesy
+from ops import frames
 from ops import maneuvers as mv
 from ops.nodes import ground_track_error
 from ops.propagator import ForceModel, ImpulsiveBurn, Spacecraft, propagate

@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Callable, Sequence
+from typing import Sequence
 
 import numpy as np
 from numba import njit
@@ -685,7 +685,6 @@ def _g_value(kind, t, st, arg, par, ipar, eo_q, eo_w, eo_era):
     ny = hx
     nn = math.sqrt(nx * nx + ny * ny)
     hn = math.sqrt(hx * hx + hy * hy + hz * hz)
-    rn = math.sqrt(st[0] ** 2 + st[1] ** 2 + st[2] ** 2)
     if nn == 0.0:
         return 0.0
     cu = (st[0] * nx + st[1] * ny) / nn

@@ -78,7 +78,6 @@ def _day_rows(rows, key, day0, day1):
 def build_context(ctx: StageContext) -> dict:
     wh, date, cfg = ctx.warehouse, ctx.date, ctx.config
     day0 = dt.datetime.fromisoformat(date).replace(tzinfo=dt.timezone.utc)
-    day1 = day0 + dt.timedelta(days=1)
     prev = (day0 - dt.timedelta(days=1)).date().isoformat()
     runs = _rows(wh, "runs", [date])
     latest = {}
