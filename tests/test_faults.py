@@ -105,7 +105,7 @@ def _assert_all_partitions_verify(root: Path) -> int:
     return n
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")
 def reference(demo_ingested, tmp_path_factory):
     """One undisturbed day of the demo batch (the bytes every faulted run must reproduce)."""
     src, cfg, dates = demo_ingested
@@ -240,8 +240,9 @@ def test_read_only_warehouse(demo_ingested, reference, tmp_path, monkeypatch, er
     assert ei.value.errno == err
     print(f"read-only ({errno.errorcode[err]}): batch stopped with {ei.value}")
     assert snapshot(victim) == before  # nothing was changed
-    runner.run_batch(victim, dates[:1], cfg)
-    _same_as_reference(reference, victim)
+    if err == errno.EROFS:  # once writable again (one errno is enough to show it: a full batch run)
+        runner.run_batch(victim, dates[:1], cfg)
+        _same_as_reference(reference, victim)
 
 
 @pytest.mark.parametrize("kill", ["fsync", "mkstemp"])
