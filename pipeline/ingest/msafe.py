@@ -57,6 +57,8 @@ def parse(data: bytes, source: SourceFile, options: IngestOptions | None = None)
         if mon not in MONTHS:
             raise IngestError(fname, ln, f"month {mon!r} unknown", "JAN ... DEC")
         vals = [float(x) for x in m.group(3).split()]
+        if not all(np.isfinite(vals + [yf])) or not 1900.0 <= yf < 2200.0:  # 9e999 reads as inf
+            raise IngestError(fname, ln, f"value not finite or year out of range: {s.strip()[:60]!r}", ROW)
         year, mi = int(yf), MONTHS.index(mon)
         if abs((yf - year) * 12.0 - mi) > 0.5:
             raise IngestError(fname, ln, f"decimal year {yf} is not the start of {mon} {year}",
