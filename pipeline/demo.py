@@ -216,9 +216,12 @@ def run_demo(warehouse: str | Path, cfg: dict, stream=None) -> int:
     report = wh.root / "reports" / dates[-1] / "summary.html"
     print(f"report: {report}", file=out)
     print(f"index:  {wh.root / 'reports' / 'index.html'}", file=out)
+    import shutil
+
+    exe = "rgtops" if shutil.which("rgtops") else str(Path(sys.executable).parent / "rgtops")
     print("try:", file=out)
     for q in QUERIES:
-        print(f"  rgtops sql --warehouse {wh.root} \"{q}\"", file=out)
+        print(f"  {exe} sql --warehouse {wh.root} \"{q}\"", file=out)
     return runner.exit_status(results)
 
 
