@@ -12,6 +12,7 @@ import json
 
 import numpy as np
 
+from ops import timescales as ts
 from pipeline.stages.base import StageContext, StageResult
 from pipeline.warehouse import atomic_write_bytes
 from products.html import render, svg
@@ -21,11 +22,11 @@ NAME = "report"
 VERSION = 1
 OUTPUTS: list[str] = []
 REQUIRES: list[str] = []  # always report, failures included
-_WANTED = ["ingest_log", "ephemeris", "orbit_fit", "ground_track_error", "node_crossings", "maneuver_plan",
+_WANTED = ["ingest_log", "ephemeris", "predicted_ephemeris", "orbit_fit", "ground_track_error", "node_crossings", "maneuver_plan",
            "roll_profile", "roll_polynomials", "attitude_quaternions", "coverage_summary", "products"]
 # ``runs`` is read for the status line but is not an input: the report's own run record would
 # otherwise change its fingerprint on every invocation.
-INPUT_DAYS = {t: (-30, 0) for t in ("ground_track_error",)}
+INPUT_DAYS = {"ground_track_error": (-30, 0), "predicted_ephemeris": (-1, 0), "ephemeris": (-1, 0)}
 
 
 def _known(names):
@@ -75,6 +76,56 @@ def _day_rows(rows, key, day0, day1):
     return [r for r in rows if r.get(key) is not None and day0 <= r[key] < day1]
 
 
+def predicted_drift(ctx: StageContext):
+    """Ground-track error at the ascending nodes of the day's prediction, on the grid of the ``nodes``
+    stage (TMLA mode 2): (days from D 00:00, error_m) — the drift the batch expects."""
+    from ops.nodes import find_nodes, ground_track_error
+    from pipeline.ephemeris_io import read_predicted
+    from pipeline.stages import nodes as nodes_stage
+
+    p = read_predicted(ctx.warehouse, ctx.date, ctx.satellite)
+    if p is None:
+        return None
+    cfg = ctx.config
+    k = max(1, int(round(30.0 / max(float(np.median(np.diff(p.t_tt_s))), 1e-3))))  # 30 s is plenty for Hermite
+    n = find_nodes(p.t_tt_s[::k], p.r_gcrf_m[::k], p.v_gcrf_mps[::k], method=cfg["nodes"]["interpolation"])
+    asc = np.nonzero(n.ascending)[0]
+    if not asc.size:
+        return None
+    dlong = nodes_stage.grid_dlong_deg(cfg)
+    t_ref, lon_ref = nodes_stage.grid_reference(ctx.warehouse, cfg, ctx.satellite, cfg["nodes"]["interpolation"])
+    period = nodes_stage.nominal_nodal_period_s(cfg, dlong)
+    rev = np.round((n.t_tt_s[asc] - t_ref) / period).astype(int)
+    err = ground_track_error(n.lon_deg[asc], rev, lon_ref, dlong)
+    day0 = ts.utc_day_bounds_tt_s(ctx.date)[0]
+    return (n.t_tt_s[asc] - day0) / 86400.0, err.error_m
+
+
+def prediction_residuals(ctx: StageContext):
+    """Yesterday's prediction against the GPS-derived ephemeris of yesterday (both GCRF), in RTN of the
+    GPS state: (hours from D−1 00:00, radial, along-track, cross-track [m]) — how good the prediction was."""
+    from ops.interpolation import interpolate_states
+    from ops.orbit_fit import to_rtn
+    from pipeline.ephemeris_io import read_predicted
+    from pipeline.ingest.service import load_ephemeris
+
+    prev = (dt.date.fromisoformat(ctx.date) - dt.timedelta(days=1)).isoformat()
+    p = read_predicted(ctx.warehouse, prev, ctx.satellite)
+    if p is None:
+        return None
+    t0, t1 = ts.utc_day_bounds_tt_s(prev)
+    try:
+        e = load_ephemeris(ctx.warehouse, ctx.satellite, t0, t1)
+    except Exception:  # no GPS data for that day: no residuals to show
+        return None
+    inside = (e.t_tt_s >= p.t_tt_s[0]) & (e.t_tt_s <= p.t_tt_s[-1])
+    if inside.sum() < 2:
+        return None
+    r_pred, _ = interpolate_states(p.t_tt_s, p.r_gcrf_m, p.v_gcrf_mps, e.t_tt_s[inside])
+    d = to_rtn(r_pred - e.r_gcrf_m[inside], e.r_gcrf_m[inside], e.v_gcrf_mps[inside])
+    return (e.t_tt_s[inside] - t0) / 3600.0, d[:, 0], d[:, 1], d[:, 2]
+
+
 def build_context(ctx: StageContext) -> dict:
     wh, date, cfg = ctx.warehouse, ctx.date, ctx.config
     day0 = dt.datetime.fromisoformat(date).replace(tzinfo=dt.timezone.utc)
@@ -105,12 +156,22 @@ def build_context(ctx: StageContext) -> dict:
 
     # orbit fit
     fit = _rows(wh, "orbit_fit", [date])
+    res = prediction_residuals(ctx)
+    resid_plot = None
+    if res is not None:
+        h, dr, dt_, dn = res
+        resid_plot = svg.line_plot([{"x": h, "y": dr, "label": "radial"}, {"x": h, "y": dt_, "label": "along-track"},
+                                    {"x": h, "y": dn, "label": "cross-track"}],
+                                   title=f"yesterday's prediction minus GPS ({prev})", xlabel=f"hours of {prev} (UTC)",
+                                   ylabel="difference [m]")
     sections.append(_table_section(
         "Orbit fit to GPS data", fit,
         ["epoch_utc", "status", "n_used", "n_rejected", "iterations", "rms_m", "rms_radial_m", "rms_along_m",
          "rms_cross_m", "drag_scale", "fit_start_utc", "fit_end_utc", "message"],
         note="residuals of the fitted orbit to the GPS-derived positions (radial / along-track / cross-track)",
         empty="no orbit fit for this date", bad=lambda r: r.get("status") not in ("ok", "converged")))
+    if resid_plot:
+        sections[-1]["plots"].append(resid_plot)
 
     # ground-track error history and predicted drift
     gte = _rows(wh, "ground_track_error")
@@ -123,6 +184,9 @@ def build_context(ctx: StageContext) -> dict:
             rs = sorted((r for r in gte if r.get("source", "ephemeris") == src), key=lambda r: r["epoch_utc"])
             series.append({"x": [(r["epoch_utc"] - day0).total_seconds() / 86400 for r in rs],
                            "y": [r[errcol] for r in rs], "label": src, "markers": True})
+        drift = predicted_drift(ctx)
+        if drift is not None:
+            series.append({"x": drift[0], "y": drift[1], "label": "predicted (from today's fit)", "markers": True})
         sec["plots"].append(svg.line_plot(series, title="ground-track error (east positive)",
                                           xlabel=f"days from {date}", ylabel="error at equator [m]",
                                           hbands=[(-band, band)]))
