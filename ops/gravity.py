@@ -106,7 +106,10 @@ def _epoch_years(yyyymmdd: str, file: str, line: int) -> float:
     if not m:
         raise GravityFileError(file, line, f"bad reference epoch {yyyymmdd!r}", "yyyymmdd")
     y, mo, d = int(m.group(1)), int(m.group(2)), int(m.group(3))
-    day = np.datetime64(f"{y:04d}-{mo:02d}-{d:02d}", "D")
+    try:
+        day = np.datetime64(f"{y:04d}-{mo:02d}-{d:02d}", "D")
+    except ValueError:
+        raise GravityFileError(file, line, f"bad reference epoch {yyyymmdd!r} (no such date)", "yyyymmdd") from None
     days = (day - np.datetime64("2000-01-01", "D")).astype(float) - 0.5 + float(m.group(4) or 0.0)
     return days * 86400.0 / _JULIAN_YEAR_S
 
@@ -201,6 +204,10 @@ def parse_gfc(text: str, name: str = "<gfc>", epoch_tt_s: float | None = None,
     for n, m, c, s in recs:
         cc[n, m] += c
         ss[n, m] += s
+    if not (np.isfinite(cc).all() and np.isfinite(ss).all()):  # finite terms whose time scaling overflows
+        n, m = np.argwhere(~(np.isfinite(cc) & np.isfinite(ss)))[0]
+        raise GravityFileError(name, None, f"coefficient n={n} m={m} not finite at the requested epoch",
+                               "finite static + time-variable terms")
     return GravityField(name, mu, re_m, cc, ss, nmax, nmax, head.get("tide_system", "unknown"),
                         "\n".join(lines[: end + 1]))
 

@@ -81,11 +81,12 @@ def parse_coordinates(text: str, fname: str, data: bytes, budget: list[int]) -> 
         except ValueError:
             raise IngestError(fname, _line_of(data, t), f"coordinate tuple {t[:60]!r} not lon,lat[,alt]",
                               "lon,lat[,alt] in degrees/metres separated by whitespace") from None
-    bad = ~np.isfinite(out).all(axis=1) | (np.abs(out[:, 1]) > 90.0) | (np.abs(out[:, 0]) > 360.0)
+    bad = ~np.isfinite(out).all(axis=1) | (np.abs(out[:, 1]) > 90.0) | (np.abs(out[:, 0]) > 360.0) \
+        | (np.abs(out[:, 2]) > 1e6)
     if bad.any():
         t = tuples[int(np.flatnonzero(bad)[0])]
         raise IngestError(fname, _line_of(data, t), f"coordinate {t!r} out of range",
-                          "|lat| <= 90, |lon| <= 360, finite")
+                          "|lat| <= 90, |lon| <= 360, |alt| <= 1e6 m, finite")
     return out
 
 

@@ -58,19 +58,19 @@ def parse(data: bytes, source: SourceFile, options: IngestOptions | None = None)
             raise IngestError(fname, ln, f"{len(f)} fields instead of 5", rts.CSV_COLUMNS)
         try:
             t = int(f[0])
-            if t < 0:
+            if t < 0 or t > 2**31 - 1:  # the schema's int32
                 raise ValueError
         except ValueError:
-            raise IngestError(fname, ln, f"track_id {f[0]!r} is not an integer >= 0", "e.g. 1") from None
+            raise IngestError(fname, ln, f"track_id {f[0]!r} is not an integer in 0..2147483647", "e.g. 1") from None
         try:
             la, lo = float(f[2]), float(f[3])
             hh = float(f[4]) if f[4].strip() else 0.0
         except ValueError:
             raise IngestError(fname, ln, "lat_deg/lon_deg/h_m not numbers", "decimal degrees, metres") from None
         if not (math.isfinite(la) and math.isfinite(lo) and math.isfinite(hh)) or abs(la) > 90.0 \
-                or not -180.0 <= lo < 360.0:
+                or not -180.0 <= lo < 360.0 or abs(hh) > 1e6:
             raise IngestError(fname, ln, f"lat {la} / lon {lo} / h {hh} out of range",
-                              "lat in [-90, 90], lon in [-180, 360), finite h")
+                              "lat in [-90, 90], lon in [-180, 360), |h| <= 1e6 m")
         if t != last_track:
             if t in seen_done:
                 raise IngestError(fname, ln, f"track {t} resumes after another track",
