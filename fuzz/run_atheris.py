@@ -172,7 +172,11 @@ def report() -> str:
         out.append(f"| {name} | {mins:.1f} | {n:,} | {ok:,} | {ref:,} | {cr} | {corp} | {runs} |")
     crashes = [(name, c) for name, *_, cl in rows for c in cl]
     if crashes:
-        out += ["", "## Crashes found", ""] + [f"- {name}: {c}" for name, c in crashes]
+        out += ["", "## Crashes found (each fixed in the reader; the input is replayed by tests/test_fuzz_corpus.py)", ""]
+        for name, c in crashes:
+            sha = c.split(":", 1)[0].replace("crash-", "")
+            kept = sorted(p.name for p in (CORPUS / name).glob(f"*{sha}*")) if (CORPUS / name).exists() else []
+            out.append(f"- {name}: {c}" + (f" — kept as `fuzz/corpus/{name}/{kept[0]}`" if kept else " — NOT KEPT"))
     missing = [n for n in TARGETS if n not in {r[0] for r in rows}]
     if missing:
         out += ["", "Not yet run with atheris (covered by the hypothesis tests only): " + ", ".join(missing) + "."]
