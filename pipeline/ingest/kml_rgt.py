@@ -168,6 +168,8 @@ def parse(data: bytes, source: SourceFile, options: IngestOptions | None = None)
         raise IngestError(fname, _line_of(data, "<LineString"), f"track placemark name {lname!r}",
                           "RGT <number>")
     track = int(m.group(1))
+    if track > 2**31 - 1:  # the schema's int32
+        raise IngestError(fname, _line_of(data, "<LineString"), f"track number {track} out of range", "RGT 1..1387")
     if len(line) < 2:
         raise IngestError(fname, _line_of(data, "<coordinates>"), "track line has fewer than 2 vertices",
                           "a LineString of the track")
@@ -191,6 +193,8 @@ def parse(data: bytes, source: SourceFile, options: IngestOptions | None = None)
             raise IngestError(fname, ln, f"time-tag description {desc!r} not understood",
                               "RGT n / dd-Mon-yyyy hh:mm:ss / DOY ddd / Cycle cc")
         rgt, when, doy, cyc = int(m.group(1)), m.group(2), int(m.group(3)), int(m.group(4))
+        if cyc > 2**31 - 1:
+            raise IngestError(fname, ln, f"cycle {cyc} out of range", "Cycle cc (a small integer)")
         try:
             t = _dt.datetime.strptime(" ".join(when.split()), "%d-%b-%Y %H:%M:%S")
         except ValueError:
