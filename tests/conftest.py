@@ -26,6 +26,15 @@ def warehouse(tmp_path):
     return Warehouse(tmp_path / "wh")
 
 
+@pytest.hookimpl(tryfirst=True)
+def pytest_collection_modifyitems(config, items):
+    """The fuzz tests share one xdist worker: their memory measurement leaves tracemalloc running
+    (stopping it while another thread allocates crashes CPython 3.11), and that slows what runs after."""
+    for item in items:
+        if item.fspath.basename.startswith("test_fuzz"):
+            item.add_marker(pytest.mark.xdist_group("fuzz"))
+
+
 DEMO_DAYS = 2
 
 

@@ -132,9 +132,16 @@ def run_bounded(check, data: bytes, time_limit_s: float, trace_memory: bool = Tr
     returned as ``("refused", exc)``. Any other exception propagates (the fuzz test then fails with the
     input shown by hypothesis); exceeding the time limit raises :class:`Hang`."""
     old = signal.signal(signal.SIGALRM, _alarm)
+    base = 0
     if trace_memory:
-        tracemalloc.start()
+        # started once and never stopped: tracemalloc.stop() racing with allocations in another thread
+        # (xdist's execnet receiver) crashes CPython 3.11 with a segfault (seen in the suite); the peak is
+        # taken above the memory already traced when the input starts. The fuzz tests share one xdist
+        # worker (tests/conftest.py) so the tracing overhead stays there.
+        if not tracemalloc.is_tracing():
+            tracemalloc.start()
         tracemalloc.reset_peak()
+        base = tracemalloc.get_traced_memory()[0]
     t0 = time.perf_counter()
     signal.setitimer(signal.ITIMER_REAL, time_limit_s)
     try:
@@ -145,8 +152,7 @@ def run_bounded(check, data: bytes, time_limit_s: float, trace_memory: bool = Tr
         elapsed = time.perf_counter() - t0
         peak = 0
         if trace_memory:
-            peak = tracemalloc.get_traced_memory()[1]
-            tracemalloc.stop()
+            peak = max(0, tracemalloc.get_traced_memory()[1] - base)
     status, err = res if isinstance(res, tuple) else ("ok", None)
     if elapsed > time_limit_s:  # a C-level loop that ignored the alarm until it returned
         raise Hang(f"took {elapsed:.2f} s > {time_limit_s} s")
