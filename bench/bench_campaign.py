@@ -107,7 +107,7 @@ def main() -> int:
     tmp = Path(a.keep) if a.keep else Path(tempfile.mkdtemp(prefix="bench-campaign-"))
     tmp.mkdir(parents=True, exist_ok=True)
     try:
-        spec_path = pc_spec(tmp, a.members)
+        spec_path = pc_spec(tmp, max(a.members, a.speedup_members))
         if a.speedup_members:
             n = a.speedup_members
             o0, w0 = run(campaign.load_spec(spec_path), tmp / "serial", 0, n)
