@@ -20,6 +20,7 @@ from ops import attitude as A
 from ops import targets as T
 from ops import timescales as ts
 from pipeline.config import load_mission
+from kepler import kepler_states
 
 CFG = load_mission()
 ATT = CFG["attitude"]
@@ -27,26 +28,6 @@ BORE = np.asarray(CFG["pointing"]["boresight_body"], float)
 MU = 3.986004418e14
 WGS_A, WGS_F = 6378137.0, 1 / 298.257223563
 T0 = float(ts.utc_to_tt_s(np.array([np.datetime64("2025-10-01T00:00:00", "ns")]))[0])
-
-
-def kepler_states(t, a_m=6968137.0, e=0.0012, inc_deg=94.0, raan_deg=30.0, argp_deg=90.0):
-    n = np.sqrt(MU / a_m**3)
-    m = n * (t - t[0])
-    ea = m.copy()
-    for _ in range(10):
-        ea -= (ea - e * np.sin(ea) - m) / (1 - e * np.cos(ea))
-    nu = 2 * np.arctan2(np.sqrt(1 + e) * np.sin(ea / 2), np.sqrt(1 - e) * np.cos(ea / 2))
-    p = a_m * (1 - e * e)
-    rr = p / (1 + e * np.cos(nu))
-    rp = np.stack([rr * np.cos(nu), rr * np.sin(nu), 0 * nu], 1)
-    vp = np.stack([-np.sqrt(MU / p) * np.sin(nu), np.sqrt(MU / p) * (e + np.cos(nu)), 0 * nu], 1)
-    o, i, w = np.deg2rad([raan_deg, inc_deg, argp_deg])
-    rot = np.array([[np.cos(o) * np.cos(w) - np.sin(o) * np.sin(w) * np.cos(i),
-                     -np.cos(o) * np.sin(w) - np.sin(o) * np.cos(w) * np.cos(i), np.sin(o) * np.sin(i)],
-                    [np.sin(o) * np.cos(w) + np.cos(o) * np.sin(w) * np.cos(i),
-                     -np.sin(o) * np.sin(w) + np.cos(o) * np.cos(w) * np.cos(i), -np.cos(o) * np.sin(i)],
-                    [np.sin(w) * np.sin(i), np.cos(w) * np.sin(i), np.cos(i)]])
-    return rp @ rot.T, vp @ rot.T
 
 
 def intersect(rho_itrf, u_itrf, h_m):
