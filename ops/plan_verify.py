@@ -204,13 +204,16 @@ def plan_from_prediction(t_tt_s, r_m, v_mps, nodes, lon_ref_deg: float, dlong_de
     kc = kappa if kappa > 0 else kappa_an
     v_req = -math.sqrt(2 * kc * width)
     cycle_revs = 2 * -v_req / kc
-    # first k > 0 with d(k) = restart, or a west excursion past the band
+    # first k > 0 with d(k) = restart moving east, or a west excursion past the band. Past the restart
+    # point but already drifting west (a cycle just begun, e.g. replanning the day after a maneuver): no
+    # burn now, the next edge is the next eastward crossing. West: the smooth offset plus the periodic
+    # amplitude itself (the residual, margin / margin_factor) beyond the band.
     rev_edge, edge = None, "none"
-    if dk[0] >= restart_m:
+    if dk[0] >= restart_m and rate[0] > 0:
         rev_edge, edge = 0.0, "east"
     else:
         up = np.nonzero((dk[1:] >= restart_m) & (dk[:-1] < restart_m))[0]
-        down = np.nonzero(dk < -(band_m - margin))[0]
+        down = np.nonzero(dk < -(band_m - (margin / margin_factor if margin_factor > 0 else margin)))[0]
         if up.size and (not down.size or up[0] < down[0]):
             j = up[0]
             rev_edge = float(ks[j] + (restart_m - dk[j]) / (dk[j + 1] - dk[j]) * (ks[j + 1] - ks[j]))

@@ -32,6 +32,7 @@ class EphemerisArrays:
     r_itrf_m: np.ndarray | None = None
     v_itrf_mps: np.ndarray | None = None
     source: dict = field(default_factory=dict)
+    maneuver: np.ndarray | None = None      # (N,) bool: the SP3-c/d 'M' flag (a maneuver since the previous epoch)
 
     def __len__(self) -> int:
         return int(self.t_tt_s.shape[0])
@@ -106,13 +107,14 @@ def ephemeris_table(object_id, labels, time_scale: str, r_m, v_mps, frame: str, 
                     source_file: str, source_sha256: str, orig_frame: str | None = None,
                     orig_time_scale: str | None = None, orig_center: str = "EARTH", segment_index=0,
                     source_line=None, acc_mps2=None, velocity_derived=False,
-                    t_tt_s=None) -> pa.Table:
+                    t_tt_s=None, maneuver_flag=None) -> pa.Table:
     """Rows of the ``ephemeris`` table from states in ``frame`` at labels in ``time_scale``.
 
     ``labels`` datetime64 read in ``time_scale`` (UTC, TAI, TT, GPS), or pass ``t_tt_s`` directly;
     ``r_m`` (N,3) m, ``v_mps`` (N,3) m/s (NaN allowed: stored as null in GCRF and ITRF); ``frame`` one of
     :data:`ops.frames.FRAMES` or an alias. GCRF and ITRF columns are both filled; when ``frame`` is
     ITRF the ITRF columns are the given numbers. Rows are not sorted here (the service sorts).
+    ``maneuver_flag``: (N,) bool from formats that carry one (SP3-c/d 'M'), else the column stays null.
 
     Every parser's states pass :func:`check_states` here: a non-finite or implausible position or epoch
     raises :class:`~pipeline.ingest.base.IngestError` naming ``source_file`` and the record's line."""
@@ -160,6 +162,8 @@ def ephemeris_table(object_id, labels, time_scale: str, r_m, v_mps, frame: str, 
         for k, name in enumerate(("ax_orig_mps2", "ay_orig_mps2", "az_orig_mps2")):
             cols[name] = pa.array(a[:, k], type=pa.float64(), from_pandas=True)  # NaN → null
     cols["velocity_derived"] = pa.array(np.broadcast_to(np.asarray(velocity_derived, dtype=bool), (n,)))
+    if maneuver_flag is not None:
+        cols["maneuver_flag"] = pa.array(np.asarray(maneuver_flag, dtype=bool).reshape(n))
     cols["orig_frame"] = pa.array([orig_frame or frame] * n, pa.string())
     cols["orig_time_scale"] = pa.array([orig_time_scale or time_scale] * n, pa.string())
     cols["orig_center"] = pa.array([orig_center] * n, pa.string())
@@ -193,7 +197,10 @@ def arrays_from_table(t: pa.Table, object_id: str | None = None) -> EphemerisArr
     for c in ("source_file", "source_sha256", "format", "orig_frame", "orig_time_scale"):
         if c in t.column_names:
             src[c] = sorted({x for x in t.column(c).to_pylist() if x is not None})
-    return EphemerisArrays(object_id, tt[order], r, v, ri, vi, src)
+    man = None
+    if "maneuver_flag" in t.column_names:
+        man = t.column("maneuver_flag").fill_null(False).to_numpy(zero_copy_only=False).astype(bool)[order]
+    return EphemerisArrays(object_id, tt[order], r, v, ri, vi, src, man)
 
 
 @dataclass

@@ -31,6 +31,7 @@ import pyarrow.parquet as pq
 
 from schemas import base as schemas
 
+_VERIFIED: set = set()   # (path, size, mtime_ns, inode, recorded sha256) verified by this process
 CATALOG = "catalog.duckdb"
 _PART_RE = re.compile(r"^[A-Za-z0-9_.=-]+$")
 _DATE_RE = re.compile(r"^\d{4}-\d{2}-\d{2}$")
@@ -167,21 +168,35 @@ class Warehouse:
         return found
 
     def verify_file(self, table: str, path: Path) -> None:
+        """Raise :class:`CorruptPartitionError` unless the file's sha256 is the one recorded at write time.
+        A file already verified by this process is not hashed again while its (size, mtime_ns, inode) and
+        the recorded digest are unchanged (a year-long reference track is read every day)."""
         sums = self._load_checksums(table)
         rel = str(path.relative_to(self.table_dir(table)))
+        st = path.stat()
+        key = (str(path.resolve()), st.st_size, st.st_mtime_ns, st.st_ino, sums.get(rel))
+        if key in _VERIFIED:
+            return
         digest = hashlib.sha256(path.read_bytes()).hexdigest()
+        if sums.get(rel) == digest:
+            if len(_VERIFIED) > 100_000:
+                _VERIFIED.clear()
+            _VERIFIED.add(key)
+            return
         if sums.get(rel) != digest:
             raise CorruptPartitionError(
                 f"{path}: sha256 {digest[:12]}… does not match the recorded {str(sums.get(rel))[:12]}…")
 
-    def read(self, table: str, dates: list[str] | None = None, verify: bool = True) -> pa.Table:
-        """All rows of a table (optionally some dates), conformed to its schema; checksums checked."""
+    def read(self, table: str, dates: list[str] | None = None, verify: bool = True, filter=None) -> pa.Table:
+        """All rows of a table (optionally some dates), conformed to its schema; checksums checked.
+        ``filter``: an optional ``pyarrow.compute`` expression on the table's columns (row groups whose
+        statistics exclude it are not read), e.g. a time window."""
         spec = schemas.get(table)
         parts = []
         for p in self.files(table, dates):
             if verify:
                 self.verify_file(table, p)
-            t = pq.read_table(p)
+            t = pq.read_table(p, filters=filter) if filter is not None else pq.read_table(p)
             t = t.drop_columns([c for c in t.column_names if c not in spec.schema.names])
             parts.append(spec.conform(t))
         if not parts:

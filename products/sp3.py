@@ -24,8 +24,10 @@ def _epoch_fields(label: np.datetime64) -> tuple[int, int, int, int, int, float]
 
 def write_sp3d(sat_id: str, t_tt_s: np.ndarray, r_itrf_m: np.ndarray, v_itrf_mps: np.ndarray, *,
                time_system: str = "GPS", coord_sys: str = "IGS20", agency: str = "RGTO",
-               comments: tuple[str, ...] = ()) -> str:
-    """SP3-d text (``#dV``) for one satellite; ``sat_id`` is a 3-character id such as ``L99``."""
+               comments: tuple[str, ...] = (), maneuver=None) -> str:
+    """SP3-d text (``#dV``) for one satellite; ``sat_id`` is a 3-character id such as ``L99``.
+    ``maneuver``: optional (N,) bool, the orbit-maneuver flag 'M' (P record column 79) of each epoch —
+    set on the first epoch after (or at) a maneuver."""
     if len(sat_id) != 3:
         raise ValueError(f"SP3 satellite id must be 3 characters, got {sat_id!r}")
     t = np.asarray(t_tt_s, float)
@@ -51,12 +53,14 @@ def write_sp3d(sat_id: str, t_tt_s: np.ndarray, r_itrf_m: np.ndarray, v_itrf_mps
               "%i    0    0    0    0      0      0      0      0         0",
               "%i    0    0    0    0      0      0      0      0         0"]
     lines += [("/* " + c)[:80] for c in comments] or ["/* rgtops demo mission ephemeris"]
+    man = np.zeros(n, bool) if maneuver is None else np.asarray(maneuver, bool).reshape(n)
     r_km = np.asarray(r_itrf_m, float) / 1e3
     v_dms = np.asarray(v_itrf_mps, float) * 10.0
     for k in range(n):
         y, mo, d, hh, mm, ss = _epoch_fields(labels[k])
         lines.append(f"*  {y:4d} {mo:2d} {d:2d} {hh:2d} {mm:2d} {ss:11.8f}")
-        lines.append(f"P{sat_id}{r_km[k, 0]:14.6f}{r_km[k, 1]:14.6f}{r_km[k, 2]:14.6f}{999999.999999:14.6f}")
+        p = f"P{sat_id}{r_km[k, 0]:14.6f}{r_km[k, 1]:14.6f}{r_km[k, 2]:14.6f}{999999.999999:14.6f}"
+        lines.append(p + " " * 18 + "M" if man[k] else p)
         lines.append(f"V{sat_id}{v_dms[k, 0]:14.6f}{v_dms[k, 1]:14.6f}{v_dms[k, 2]:14.6f}{999999.999999:14.6f}")
     lines.append("EOF")
     return "\n".join(lines) + "\n"

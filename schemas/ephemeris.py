@@ -32,6 +32,8 @@ FIELDS = [
     col("az_orig_mps2", F64, doc="acceleration z as given, orig_frame"),
     col("velocity_derived", BOOL, doc="true when the file had no velocities and they were derived "
         "(CPF: derivative of a local 8-point Lagrange interpolant of the positions)"),
+    col("maneuver_flag", BOOL, doc="SP3-c/d orbit-maneuver flag (P record column 79 'M'): an orbit maneuver "
+        "occurred after the previous epoch or at this one; null where the format has no such flag"),
     col("orig_frame", STR, doc="frame named by the file (e.g. IGS14, ITRF, EME2000, ICRF)"),
     col("orig_time_scale", STR, doc="time system named by the file (GPS, TAI, UTC, ...)"),
     col("orig_center", STR, doc="central body named by the file (always EARTH once accepted)"),

@@ -182,3 +182,52 @@ def test_unknown_time_system_refused(sp3dir):
     f = sp3dir / "ssas3a20.b18358.e19003.DG_.sp3"
     with pytest.raises(IngestError, match="time system"):
         _parse(f, _corrupt(f, b"%c L  cc TAI", b"%c L  cc XYZ"))
+
+
+def _flag_p_line(data: bytes, k: int) -> tuple[bytes, int]:
+    """The file with the orbit-maneuver flag 'M' put in column 79 of its k-th P record (SP3-c/d layout:
+    cols 75-80 are clock-event E, clock-predicted P, two blanks, maneuver M, orbit-predicted P)."""
+    lines = data.split(b"\n")
+    p = [i for i, ln in enumerate(lines) if ln.startswith(b"P")]
+    i = p[k]
+    lines[i] = lines[i].rstrip(b"\r").ljust(78) + b"M"
+    return b"\n".join(lines), i + 1
+
+
+def test_maneuver_flag_column_79(sp3dir):
+    """SP3-c/d: an 'M' in column 79 of a P record is kept on that epoch's row (``maneuver_flag``); the other
+    rows are False; the flag of a dropped bad record moves to the next kept epoch ('a maneuver after the
+    previous epoch or at this one')."""
+    f = sp3dir / "ssas3a20.b18358.e19003.DG_.sp3"
+    data, line = _flag_p_line(f.read_bytes(), 10)
+    res = _parse(f, data)
+    t = res.tables["ephemeris"]
+    man = t.column("maneuver_flag").to_pylist()
+    assert sum(man) == 1 and _row(t, line)["maneuver_flag"] is True
+    plain = _parse(f).tables["ephemeris"].column("maneuver_flag").to_pylist()
+    assert not any(plain) and len(plain) == len(man)
+    # example-d: G01's record at the second epoch is bad (0.000000) and dropped; its flag moves to the third
+    g = sp3dir / "example-d-1.sp3"
+    raw = g.read_bytes()
+    idx = [i for i, ln in enumerate(raw.split(b"\n")) if ln.startswith(b"PG01")]
+    lines = raw.split(b"\n")
+    lines[idx[1]] = lines[idx[1]].ljust(78) + b"M"
+    t2 = _parse(g, b"\n".join(lines), satellite="G01").tables["ephemeris"]
+    assert t2.column("maneuver_flag").to_pylist() == [False, True]
+    assert t2.column("source_line").to_pylist()[1] == idx[2] + 1
+
+
+def test_writer_maneuver_flag_round_trip():
+    """products.sp3.write_sp3d puts 'M' in column 79 of the flagged epochs; the reader gives them back."""
+    from products.sp3 import write_sp3d
+
+    t = 8.0e8 + 30.0 * np.arange(6)
+    r = np.tile([7.0e6, 1.0e5, 2.0e5], (6, 1)) + np.outer(np.arange(6), [0.0, 2.25e5, 0.0])
+    v = np.tile([10.0, 7.5e3, 20.0], (6, 1))
+    flags = np.array([False, False, True, False, False, True])
+    text = write_sp3d("L99", t, r, v, maneuver=flags).encode()
+    plines = [ln for ln in text.split(b"\n") if ln.startswith(b"P")]
+    assert [len(ln) == 79 and ln[78:79] == b"M" for ln in plines] == flags.tolist()
+    src = SourceFile("x.sp3", "x.sp3", hashlib.sha256(text).hexdigest())
+    out = sp3.parse(text, src, IngestOptions()).tables["ephemeris"]
+    assert out.column("maneuver_flag").to_pylist() == flags.tolist()

@@ -189,3 +189,22 @@ def test_grace_a_gps_orbit_fit_12h_predict_12h(data_dir):
     # of metres after 12 h (measured 37 m) — 10 m and 150 m bounds catch any frame/time/drag blunder
     assert f.rms_m < 10.0
     assert np.abs(d[:, 1]).max() < 150.0 and np.abs(d[:, 0]).max() < 20.0
+
+
+def test_maneuver_arc_selection():
+    """pipeline.stages.orbit_fit.maneuver_arc: the arc after the last flagged epoch when it spans
+    fit.min_arc_s, else the arc before the first flag (partial: the prediction misses the maneuver)."""
+    from pipeline.stages.orbit_fit import maneuver_arc
+
+    t = 30.0 * np.arange(2880)                  # one day at 30 s
+    idx = np.arange(t.size)
+    flags = np.zeros(t.size, bool)
+    same, note, part = maneuver_arc(t, flags, idx, 6000.0)
+    assert same is idx and note == "" and not part
+    flags[[1000, 1096]] = True                  # a Hohmann pair half a revolution apart
+    after, note, part = maneuver_arc(t, flags, idx, 6000.0)
+    assert after[0] == 1097 and after[-1] == 2879 and not part and "arc after the maneuver" in note
+    flags[:] = False
+    flags[[2700, 2796]] = True                  # 40 min of data after the second burn: too short
+    before, note, part = maneuver_arc(t, flags, idx, 6000.0)
+    assert before[0] == 0 and before[-1] == 2699 and part and "does not contain the maneuver" in note

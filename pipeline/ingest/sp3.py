@@ -255,6 +255,8 @@ def parse(data: bytes, source: SourceFile, options: IngestOptions) -> ParseResul
     # ---- positions -------------------------------------------------------------------------
     P = L.gather(start + p_idx, 46)
     pln = lineno[p_idx]
+    # SP3-c/d orbit-maneuver flag, P record column 79: a maneuver after the previous epoch or at this one
+    man = (L.gather(start + p_idx, 79)[:, 78] == b"M") if h["version"] not in ("a", "b") else np.zeros(p_idx.size, bool)
     xyz_km = np.column_stack([_floats(P, c, c + 14, pln, src, "position") for c in (4, 18, 32)])
     p_epoch = np.searchsorted(e_idx, p_idx) - 1
     if (p_epoch < 0).any():
@@ -282,7 +284,11 @@ def parse(data: bytes, source: SourceFile, options: IngestOptions) -> ParseResul
     if pbad.any():
         warnings.append(f"{int(pbad.sum())} position records with 0.000000 components (bad/absent) dropped")
     keep = ~pbad
-    xyz_km, vel, p_epoch, pln = xyz_km[keep], vel[keep], p_epoch[keep], pln[keep]
+    kept = np.flatnonzero(keep)
+    moved = np.searchsorted(kept, np.flatnonzero(man & pbad))   # a dropped record's flag moves to the next kept one
+    man = man.copy()
+    man[kept[moved[moved < kept.size]]] = True
+    xyz_km, vel, p_epoch, pln, man = xyz_km[keep], vel[keep], p_epoch[keep], pln[keep], man[keep]
     if xyz_km.shape[0] == 0:
         raise IngestError(src.name, start + 1, f"no valid position records for satellite {want}")
     lab = labels[p_epoch]
@@ -323,7 +329,8 @@ def parse(data: bytes, source: SourceFile, options: IngestOptions) -> ParseResul
 
     tab = ephemeris_table(want, lab, scale, xyz_km * 1000.0, vel * v_scale, "ITRF", fmt=FORMAT,
                           source_file=src.name, source_sha256=src.sha256, orig_frame=h["coord"],
-                          orig_time_scale=tsys, source_line=pln)
+                          orig_time_scale=tsys, source_line=pln,
+                          maneuver_flag=None if h["version"] in ("a", "b") else man)
     utc = tab.column("epoch_utc").to_numpy().astype("datetime64[ns]")  # .as_py() fails on sub-µs epochs
     return ParseResult({"ephemeris": tab}, warnings, object_id=want,
                        time_start_utc=utc[0], time_end_utc=utc[-1],

@@ -8,6 +8,13 @@ model: the mission's ``[force_model]``/``[atmosphere]`` (``ForceModel.from_missi
 State partials use a J2-only model (4x faster, same solution: ``fit_orbit(partials_force=)``).
 A fit that fails (too few points, divergence, no convergence) still writes its row with
 ``status = "failed"`` and the reason, and the stage returns ``failed``.
+
+Maneuvers: an orbit arc is broken at a maneuver (a fit across a burn would spread the Δv over the
+residuals). Epochs flagged by the GPS file (SP3-c/d 'M' flag: a maneuver after the previous epoch or at
+this one) split the span; the fit uses the positions after the last flagged epoch when they cover at least
+``fit.min_arc_s`` (the drag scale is then estimated only if that arc is at least half of ``fit.span_s``).
+When the arc after the maneuver is shorter, the positions before the first flagged epoch are fitted
+instead and the stage is ``partial``: its prediction does not contain the maneuver.
 """
 from __future__ import annotations
 
@@ -24,7 +31,7 @@ from pipeline.stages.nodes import _round_us
 from schemas import base as schemas
 
 NAME = "orbit_fit"
-VERSION = 1
+VERSION = 2
 INPUTS = ["ephemeris", "space_weather"]
 OUTPUTS = ["orbit_fit"]
 INPUT_DAYS = {"ephemeris": (-2, -1)}
@@ -73,6 +80,14 @@ def run(ctx: StageContext) -> StageResult:
     if idx.size < int(fc["min_points"]):
         return StageResult("no_input", message=f"{idx.size} GPS positions of {sat} in the fit span "
                                                f"(need {fc['min_points']})")
+    idx, arc_note, arc_partial = maneuver_arc(e.t_tt_s, e.maneuver, idx, float(fc["min_arc_s"]))
+    if idx.size < int(fc["min_points"]):
+        return StageResult("no_input", message=f"{idx.size} GPS positions of {sat} in the fit arc "
+                                               f"(need {fc['min_points']}); {arc_note}")
+    estimate_drag = bool(fc["estimate_drag_scale"])
+    if arc_note and e.t_tt_s[idx[-1]] - e.t_tt_s[idx[0]] < 0.5 * float(fc["span_s"]):
+        estimate_drag = False
+        arc_note += "; drag scale not estimated on this short arc"
     stride = int(np.ceil(idx.size / int(fc["max_points"])))
     use = idx[::-1][::stride][::-1]          # keep the last point (the fit epoch)
     t, r = e.t_tt_s[use], e.r_gcrf_m[use]
@@ -82,7 +97,7 @@ def run(ctx: StageContext) -> StageResult:
            "fit_start_utc": _ts(t[0]), "fit_end_utc": _ts(t[-1]), "n_points": int(t.size)}
     try:
         f = of.fit_orbit(t, r, epoch, r0, v0, force, craft,
-                         estimate_drag_scale=bool(fc["estimate_drag_scale"]),
+                         estimate_drag_scale=estimate_drag,
                          max_iterations=int(fc["max_iterations"]), outlier_sigma=float(fc["outlier_sigma"]),
                          convergence_m=float(fc["convergence_m"]), min_points=int(fc["min_points"]),
                          space_weather=sw, partials_force=prop.ForceModel(gravity_model="j2"))
@@ -99,10 +114,31 @@ def run(ctx: StageContext) -> StageResult:
         "rms_radial_m": f.rms_rtn_m[0], "rms_along_m": f.rms_rtn_m[1], "rms_cross_m": f.rms_rtn_m[2],
         "iterations": f.iterations, "n_used": f.n_used, "n_rejected": f.n_rejected, "status": "converged",
         "message": "RMS history " + ", ".join(f"{h:.3f}" for h in f.history) + " m"
-                   + (f"; {sw.status_note()}" if sw is not None else "")})
+                   + (f"; {sw.status_note()}" if sw is not None else "") + (f"; {arc_note}" if arc_note else "")})
     tab = _one_row(row)
     p = wh.write("orbit_fit", tab, date=ctx.date)
-    return StageResult("ok", rows=1, outputs=[str(p)],
+    return StageResult("partial" if arc_partial else "ok", rows=1, outputs=[str(p)],
+                       warnings=[arc_note] if arc_partial else [],
                        message=f"fit of {f.n_used}/{f.n_points} positions: RMS {f.rms_m:.2f} m "
                                f"(R/T/N {f.rms_rtn_m[0]:.2f}/{f.rms_rtn_m[1]:.2f}/{f.rms_rtn_m[2]:.2f}), "
-                               f"drag scale {f.drag_scale:.3f}, {f.iterations} iterations")
+                               f"drag scale {f.drag_scale:.3f}, {f.iterations} iterations"
+                               + (f"; {arc_note}" if arc_note else ""))
+
+
+def maneuver_arc(t_tt_s: np.ndarray, maneuver: np.ndarray | None, idx: np.ndarray,
+                 min_arc_s: float) -> tuple[np.ndarray, str, bool]:
+    """The fit arc within the span ``idx`` (indices into time-sorted ``t_tt_s``, TT s) given the per-epoch
+    maneuver flags: (indices, note, partial) — see the module docstring. No flag: ``(idx, "", False)``."""
+    if maneuver is None or idx.size == 0 or not maneuver[idx].any():
+        return idx, "", False
+    flagged = idx[maneuver[idx]]
+    lab = lambda k: timescales.format_iso_utc(timescales.tt_s_to_utc(np.array([t_tt_s[k]])), 0)[0]  # noqa: E731
+    after = idx[idx > flagged[-1]]
+    if after.size >= 2 and t_tt_s[after[-1]] - t_tt_s[after[0]] >= min_arc_s:
+        return after, (f"arc after the maneuver flagged at {lab(flagged[-1])} "
+                       f"({(t_tt_s[after[-1]] - t_tt_s[after[0]]) / 3600:.1f} h)"), False
+    before = idx[idx < flagged[0]]
+    return before, (f"maneuver flagged at {lab(flagged[0])}: only "
+                    f"{(t_tt_s[after[-1]] - t_tt_s[after[0]]) / 3600 if after.size >= 2 else 0.0:.1f} h of data after it "
+                    f"(fit.min_arc_s {min_arc_s:.0f} s), the arc before it is fitted and the prediction does not "
+                    f"contain the maneuver"), True

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 import pyarrow as pa
+import pyarrow.compute as pc
 
 from ops import timescales as ts
 from ops.roll import STATUS_NAMES, RollProfile, roll_profile
@@ -21,7 +22,7 @@ from pipeline.stages.base import StageContext, StageResult
 from schemas import base as schemas
 
 NAME = "roll_profile"
-VERSION = 1
+VERSION = 2
 INPUTS = ["predicted_ephemeris", "reference_track"]
 OUTPUTS = ["roll_profile"]
 INPUT_DAYS = {"predicted_ephemeris": (0, 0)}
@@ -34,13 +35,12 @@ def track_points(t: pa.Table, window_tt_s: tuple[float, float] | None = None, to
     docstring; heights from the topography grid where it has data."""
     if t.num_rows == 0:
         raise ValueError("reference track is empty")
-    kind = np.asarray(t.column("point_kind").to_pylist(), dtype=object)
-    keep = kind == "vertex"
+    keep = pc.fill_null(pc.equal(t.column("point_kind"), "vertex"), False).to_numpy(zero_copy_only=False)
     if not keep.any():
         keep = np.ones(t.num_rows, bool)
     tid = np.asarray(t.column("track_id").to_numpy(zero_copy_only=False))[keep]
     pidx = np.asarray(t.column("point_index").to_numpy(zero_copy_only=False))[keep]
-    col = {c: np.asarray(t.column(c).to_pylist(), dtype=float)[keep]
+    col = {c: np.asarray(t.column(c).cast(pa.float64()).to_numpy(zero_copy_only=False), dtype=float)[keep]
            for c in ("lat_deg", "lon_deg", "h_m", "epoch_tt_s")}
     o = np.lexsort((pidx, tid))
     col = {k: v[o] for k, v in col.items()}
@@ -53,6 +53,17 @@ def track_points(t: pa.Table, window_tt_s: tuple[float, float] | None = None, to
             col = {kk: v[sl] for kk, v in col.items()}
     h, xyz = apply_topography(col["lat_deg"], col["lon_deg"], col["h_m"], topography)
     return xyz, col["lat_deg"], col["lon_deg"], h, col["epoch_tt_s"]
+
+
+def read_track(wh, window_tt_s: tuple[float, float]) -> pa.Table:
+    """The ``reference_track`` rows :func:`track_points` needs for a day: the time-tagged points within
+    the window ± ``TRACK_MARGIN_S`` and every untagged point, read with a filter (a year-long track is
+    not loaded for each day); the whole table when fewer than 4 tagged points fall in the window."""
+    lo, hi = window_tt_s[0] - TRACK_MARGIN_S, window_tt_s[1] + TRACK_MARGIN_S
+    et = pc.field("epoch_tt_s")
+    part = wh.read("reference_track", filter=((et >= lo) & (et <= hi)) | et.is_null(nan_is_null=True))
+    ep = part.column("epoch_tt_s").to_numpy(zero_copy_only=False)
+    return part if int(np.isfinite(ep).sum()) >= 4 else wh.read("reference_track")
 
 
 def profile_table(rp: RollProfile) -> pa.Table:
@@ -122,7 +133,7 @@ def run(ctx: StageContext) -> StageResult:
         except IngestError as exc:
             return StageResult("failed", message=f"topography file: {exc}")
     try:
-        xyz, *_ = track_points(wh.read("reference_track"), (d0, d1), topo)
+        xyz, *_ = track_points(read_track(wh, (d0, d1)), (d0, d1), topo)
     except ValueError as exc:
         return StageResult("no_input", message=str(exc))
     rp = roll_profile(grid, r, v, xyz, roll_limit_deg=float(pc["roll_limit_deg"]))
