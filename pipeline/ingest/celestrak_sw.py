@@ -312,6 +312,9 @@ def _parse_cssi(text: str, source: SourceFile) -> ParseResult:
                     try:
                         issued = _dt.datetime.strptime(" ".join(m.groups()), "%Y %b %d %H %M %S").replace(
                             tzinfo=_dt.timezone.utc)
+                        if not 1900 <= issued.year <= 2261:   # the ns timestamps of the table end in 2262
+                            issued = None
+                            raise ValueError(s)
                     except ValueError:
                         warnings.append(f"line {ln}: UPDATED stamp {s!r} not understood; issued_utc null")
                 continue

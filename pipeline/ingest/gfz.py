@@ -65,6 +65,10 @@ def parse(data: bytes, source: SourceFile, options: IngestOptions | None = None)
         ints = [days, bsr, apd, sn, *ap]
         if not all(map(np.isfinite, kp + [fobs, fadj])) or any(abs(v) > 2**31 - 1 for v in ints):
             raise IngestError(fname, ln, "field not finite or out of range (NaN, inf, beyond int32)", COLUMNS)
+        if any(v != -1.0 and not 0.0 <= v <= 9.0 for v in kp):      # Kp is 0 .. 9 (-1: missing)
+            raise IngestError(fname, ln, "Kp out of 0..9", "Kp1..Kp8 in 0.000 .. 9.000, -1.000 missing")
+        if any(v != -1.0 and not 0.0 <= v < 1.0e4 for v in (fobs, fadj)):
+            raise IngestError(fname, ln, "F10.7 out of range", "F10.7obs/F10.7adj in 0 .. 10000 sfu, -1.0 missing")
         if (d - _EPOCH_1932).days != days:
             raise IngestError(fname, ln, f"days={days} does not match the date {d} "
                               f"(expected {(d - _EPOCH_1932).days})", "days since 1932-01-01")
