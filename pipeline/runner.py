@@ -188,6 +188,9 @@ def run_lock(wh: Warehouse, wait_s: float = 0.0):
     fh.truncate()
     fh.write(f"pid {os.getpid()} since {dt.datetime.now(dt.timezone.utc).isoformat(timespec='seconds')}\n")
     fh.flush()
+    gone = wh.sweep_temp_files()          # leftovers of a killed earlier run (we hold the batch lock)
+    if gone:
+        print(f"removed {len(gone)} temp file(s) left by an interrupted write", file=sys.stderr)
     try:
         yield
     finally:

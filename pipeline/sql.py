@@ -8,8 +8,10 @@ the warehouse by DuckDB's ``allowed_directories`` with external access switched 
 The catalog never serves a corrupt table: before a query runs, every partition file of each warehouse
 table it names (found in DuckDB's own parse tree, ``json_serialize_sql``) is checked against
 ``_checksums.json`` (:meth:`Warehouse.verify_file`); a mismatch refuses the query with the file named
-(:class:`CorruptTableError`). Reading a warehouse Parquet file by path with ``read_parquet('...')``
-bypasses this check (the view is the supported way).
+(:class:`CorruptTableError`). Files named by path — ``read_parquet('...')`` and the other file-reading
+table functions, or ``FROM '<path>'`` — are checked the same way: every file a literal path or glob
+matches inside a warehouse table folder must pass its checksum; a table function whose path is not a
+literal (it could not be checked before the query runs) is refused.
 """
 from __future__ import annotations
 
@@ -47,6 +49,79 @@ def referenced_tables(con, query: str) -> set[str]:
     return names & set(schemas.all_tables())
 
 
+def referenced_paths(con, query: str) -> list[str]:
+    """Literal file paths/globs the query reads: the string arguments of its table functions and the
+    quoted paths used as tables (``FROM 'x.parquet'``). A table function with a non-literal argument
+    (an expression, a subquery) raises ``ValueError``."""
+    tree = json.loads(con.execute("SELECT json_serialize_sql(?)", [query]).fetchone()[0])
+    out: list[str] = []
+
+    def literals(o, fn: str):
+        if isinstance(o, dict):
+            if o.get("class") == "CONSTANT":
+                lit = o.get("literal") or {}
+                if isinstance(lit.get("text"), str):
+                    out.append(lit["text"])
+                elif isinstance((o.get("value") or {}).get("value"), str):
+                    out.append(o["value"]["value"])
+                return
+            if o.get("class") == "FUNCTION" and o.get("function_name") == "list_value":
+                for a in o.get("arguments") or o.get("children") or []:
+                    literals(a.get("expression", a) if isinstance(a, dict) else a, fn)
+                return
+            if "expression" in o and len(o) <= 2:
+                return literals(o["expression"], fn)
+            if o.get("class") == "COMPARISON" or o.get("type") == "COMPARE_EQUAL":   # named options: name = value
+                return
+            raise ValueError(f"{fn}(): only literal file paths are accepted here (the files are checked "
+                             "against their checksums before the query runs)")
+        if isinstance(o, list):
+            for x in o:
+                literals(x, fn)
+
+    def walk(o):
+        if isinstance(o, dict):
+            if o.get("type") == "TABLE_FUNCTION" and isinstance(o.get("function"), dict):
+                f = o["function"]
+                for a in f.get("arguments") or f.get("children") or []:
+                    if isinstance(a, dict) and a.get("name"):       # named parameter (hive_partitioning = ...)
+                        continue
+                    literals(a.get("expression", a) if isinstance(a, dict) else a, f.get("function_name", "?"))
+            if o.get("type") == "BASE_TABLE" and isinstance(o.get("table_name"), str) and (
+                    "/" in o["table_name"] or "." in o["table_name"]):
+                out.append(o["table_name"])
+            for v in o.values():
+                walk(v)
+        elif isinstance(o, list):
+            for v in o:
+                walk(v)
+
+    walk(tree)
+    return out
+
+
+def check_paths(wh: Warehouse, patterns) -> None:
+    """Raise :class:`CorruptTableError` if a file matched by ``patterns`` (paths or globs, relative to the
+    current directory as DuckDB reads them) is a warehouse partition failing its checksum."""
+    import glob
+    from pathlib import Path
+
+    root = wh.root.resolve()
+    tables = set(schemas.all_tables())
+    for pat in patterns:
+        for m in glob.glob(pat, recursive=True):
+            rp = Path(m).resolve()
+            if not rp.is_file() or root not in rp.parents:
+                continue
+            rel = rp.relative_to(root).parts
+            if rel and rel[0] in tables and rp.suffix == ".parquet":
+                try:
+                    wh.verify_file(rel[0], wh.table_dir(rel[0]) / Path(*rel[1:]))
+                except CorruptPartitionError as exc:
+                    raise CorruptTableError(f"{m} is not served: {exc} (corrupt partition; re-run the stage "
+                                            "that writes it, or restore the file)") from None
+
+
 def check_tables(wh: Warehouse, tables) -> None:
     """Raise :class:`CorruptTableError` if any partition of ``tables`` fails its checksum."""
     for t in sorted(tables):
@@ -71,6 +146,7 @@ def run_readonly_query(warehouse_dir: str, query: str) -> pa.Table:
         if stmts[0].type not in _ALLOWED:
             raise ValueError(f"only SELECT queries are allowed (got {stmts[0].type.name})")
         check_tables(wh, referenced_tables(con, query))
+        check_paths(wh, referenced_paths(con, query))
         con.execute(f"SET allowed_directories=['{str(wh.root).replace(chr(39), chr(39) * 2)}/']")
         con.execute("SET enable_external_access=false")
         con.execute("SET lock_configuration=true")

@@ -156,6 +156,24 @@ class Warehouse:
             finally:
                 fcntl.flock(fh, fcntl.LOCK_UN)
 
+    def sweep_temp_files(self, min_age_s: float = 600.0) -> list[Path]:
+        """Remove the temp files (``.tmp-*``) an interrupted atomic write left behind (a SIGKILL between
+        the temp write and the rename) when older than ``min_age_s`` — a write in flight takes seconds,
+        so a younger one may belong to a live writer. Readers never see them (they are not ``*.parquet``
+        names and the catalog lists only recorded partitions); this only reclaims the space. Returns the
+        removed paths."""
+        import time as _time
+
+        if not self.root.exists():
+            return []
+        now, gone = _time.time(), []
+        for p in self.root.rglob(".tmp-*"):
+            with contextlib.suppress(FileNotFoundError):
+                if p.is_file() and now - p.stat().st_mtime > min_age_s:
+                    p.unlink()
+                    gone.append(p)
+        return gone
+
     # ---- reads -------------------------------------------------------------------------------
     def files(self, table: str, dates: list[str] | None = None) -> list[Path]:
         base = self.table_dir(table)

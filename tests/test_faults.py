@@ -167,10 +167,18 @@ def test_sigkill_mid_write(demo_ingested, reference, tmp_path):
         for t in schemas.all_tables():
             for p in wh.files(t):
                 assert not p.name.startswith(".tmp-")
-    leftovers = sorted(str(p.relative_to(victim)) for p in victim.rglob(".tmp-*"))
+    leftovers = sorted(victim.rglob(".tmp-*"))
+    assert leftovers, "a kill between the temp write and the rename leaves its temp file"
+    for p in leftovers:                    # as if the killed run ended an hour ago
+        os.utime(p, (p.stat().st_atime - 3600, p.stat().st_mtime - 3600))
+    fresh = victim / "runs" / ".tmp-live-writer"      # a temp file of a write in flight: not swept
+    fresh.write_bytes(b"x")
     final = runner.run_batch(victim, dates[:1], cfg)
     assert all(o.status != "failed" for o in final), [(o.stage, o.message) for o in final]
-    print(f"resumed: {[(o.stage, o.status) for o in final]}; orphan temp files ignored: {len(leftovers)}")
+    assert not any(p.exists() for p in leftovers), "the next run (holding the batch lock) sweeps old temp files"
+    assert fresh.exists()
+    fresh.unlink()
+    print(f"resumed: {[(o.stage, o.status) for o in final]}; orphan temp files swept: {len(leftovers)}")
     _same_as_reference(reference, victim)
     _assert_all_partitions_verify(victim)
 

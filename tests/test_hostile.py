@@ -414,3 +414,27 @@ def test_rgtops_sql_cli_refusals_are_one_line(sql_warehouse):
                              cwd=ROOT, capture_output=True, text=True, timeout=120)
         assert out.returncode != 0 and "Traceback" not in out.stderr and "root:" not in out.stdout, (q, out.stderr)
         assert len(out.stderr.strip().splitlines()) == 1, out.stderr
+
+
+def test_sql_by_path_never_serves_a_corrupt_partition(tmp_path, data_dir):
+    """A warehouse Parquet file read by path (read_parquet, FROM '<path>', a glob) is checked against its
+    recorded checksum like the catalog views: one changed byte refuses the query, naming the file; a
+    computed path (which could not be checked first) is refused."""
+    from pipeline.ingest.service import ingest_files
+    from pipeline.sql import CorruptTableError, run_readonly_query
+    from pipeline.warehouse import Warehouse
+
+    wh = Warehouse(tmp_path / "wh")
+    assert ingest_files(wh, [data_dir / "flux/Jan2011F10.txt"], IngestOptions())[0].status == "accepted"
+    part = wh.files("space_weather")[0]
+    q_ok = f"SELECT count(*) AS n FROM read_parquet('{part}')"
+    assert run_readonly_query(str(wh.root), q_ok).column("n")[0].as_py() > 0
+    data = bytearray(part.read_bytes())
+    data[len(data) // 2] ^= 0x01
+    part.write_bytes(bytes(data))
+    for q in (q_ok, f"SELECT * FROM '{part}'", f"SELECT * FROM read_parquet('{wh.root}/space_weather/**/*.parquet')",
+              "SELECT * FROM space_weather"):
+        with pytest.raises(CorruptTableError, match="not served"):
+            run_readonly_query(str(wh.root), q)
+    with pytest.raises(ValueError, match="only literal file paths"):
+        run_readonly_query(str(wh.root), f"SELECT * FROM read_parquet('{part.parent}/' || '{part.name}')")
