@@ -32,17 +32,31 @@ def files(tmp_path_factory):
     return d, sc
 
 
+@pytest.fixture(scope="module")
+def profile(files):
+    """``rgtops roll profile`` of the scenario at 1 s as CSV text (written to profile.csv for the fit tests;
+    a module fixture so the fit test does not depend on which worker ran the profile test)."""
+    import contextlib
+
+    d, _ = files
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = main(["roll", "profile", "--ephemeris", str(d / "cur.oem"), "--reference", str(d / "ref.csv"),
+                   "--step-s", "1", "--format", "csv"])
+    assert rc == 0, err.getvalue()
+    (d / "profile.csv").write_text(out.getvalue())
+    return out.getvalue()
+
+
 def _run(capsys, argv):
     rc = main(argv)
     out = capsys.readouterr()
     return rc, out.out, out.err
 
 
-def test_profile_contract_columns_and_agreement(files, capsys):
+def test_profile_contract_columns_and_agreement(files, profile):
     d, sc = files
-    rc, out, err = _run(capsys, ["roll", "profile", "--ephemeris", str(d / "cur.oem"), "--reference",
-                                 str(d / "ref.csv"), "--step-s", "1", "--format", "csv"])
-    assert rc == 0, err
+    out = profile
     rows = list(csv.reader(io.StringIO(out)))
     assert rows[0] == ["epoch_utc", "roll_arcsec", "target_lat_deg", "target_lon_deg"]
     assert rows[1][0] == "2025-10-01T00:00:00.000000Z"
@@ -56,13 +70,10 @@ def test_profile_contract_columns_and_agreement(files, capsys):
     d_ = np.abs(roll - ref)[:-5]
     print(f"\nCLI profile vs in-memory roll: max |diff| {np.max(d_):.2e} arcsec")
     assert np.max(d_) < 0.01
-    (d / "profile.csv").write_text(out)
 
 
-def test_fit_json_and_verified_load(files, capsys):
+def test_fit_json_and_verified_load(files, profile, capsys):
     d, _ = files
-    if not (d / "profile.csv").exists():
-        pytest.skip("needs the profile test")
     rc, out, err = _run(capsys, ["roll", "fit", "--profile", str(d / "profile.csv"), "--segment-s", "4320",
                                  "--order", "7", "--load", str(d / "roll.load"), "--format", "json"])
     assert rc == 0, err
