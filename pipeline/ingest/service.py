@@ -59,8 +59,31 @@ def _now_utc() -> np.datetime64:
 
 
 def _accepted_shas(warehouse) -> dict[str, np.datetime64]:
-    """sha256 → latest ingested_at_utc of its accepted rows."""
-    t = warehouse.read("ingest_log")
+    """sha256 → latest ingested_at_utc of its accepted rows (from the memoized :func:`ingest_log_table`)."""
+    return _read_accepted_shas(warehouse)
+
+
+_LOG_CACHE: dict = {}
+
+
+def ingest_log_table(warehouse) -> pa.Table:
+    """The whole ``ingest_log`` (checksums verified), memoized like :func:`_accepted_shas` on the bytes of
+    its ``_checksums.json`` and the (size, mtime) of its partitions — one read per ingest, not per stage."""
+    import hashlib
+
+    sums = warehouse.table_dir("ingest_log") / "_checksums.json"
+    files = tuple((str(f), f.stat().st_size, f.stat().st_mtime_ns) for f in warehouse.files("ingest_log"))
+    key = (str(warehouse.root.resolve()), hashlib.sha256(sums.read_bytes()).hexdigest() if sums.exists() else "",
+           files)
+    if key not in _LOG_CACHE:
+        if len(_LOG_CACHE) > 16:
+            _LOG_CACHE.clear()
+        _LOG_CACHE[key] = warehouse.read("ingest_log")
+    return _LOG_CACHE[key]
+
+
+def _read_accepted_shas(warehouse) -> dict[str, np.datetime64]:
+    t = ingest_log_table(warehouse)
     out: dict[str, np.datetime64] = {}
     for sha, st, at in zip(t.column("sha256").to_pylist(), t.column("status").to_pylist(),
                            t.column("ingested_at_utc").to_numpy(zero_copy_only=False)):

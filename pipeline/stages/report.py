@@ -139,18 +139,29 @@ def build_context(ctx: StageContext) -> dict:
     sections = []
 
     # inputs received and gaps
-    logs = _rows(wh, "ingest_log")
-    eph = [r for r in _rows(wh, "ephemeris", [prev]) if r.get("object_id") == ctx.satellite]
+    try:
+        from pipeline.ingest.service import ingest_log_table
+
+        lt = ingest_log_table(wh)
+        logs = lt.slice(max(0, lt.num_rows - 20)).to_pylist()      # the page shows the last 20
+    except Exception:  # unreadable: shown as empty, with the stage status
+        logs = []
+    try:
+        et = wh.read("ephemeris", dates=[prev]).select(["object_id", "epoch_tt_s"])
+        ids = np.asarray(et.column("object_id").to_pylist(), dtype=object)
+        eph = np.asarray(et.column("epoch_tt_s").to_numpy(zero_copy_only=False), float)[ids == ctx.satellite]
+    except Exception:
+        eph = np.array([])
     note = None
-    if eph:
-        t = np.sort(np.array([r["epoch_tt_s"] for r in eph]))
+    if eph.size:
+        t = np.sort(eph)
         gaps = np.diff(t)
         note = (f"GPS ephemeris for {prev} (the fit day): {len(t)} epochs, step {np.median(gaps):.0f} s, "
                 f"largest gap {gaps.max():.0f} s" if len(t) > 1 else f"{len(t)} epoch")
     else:
         note = f"no GPS ephemeris for {prev}: the orbit fit and everything after it could not be made"
         warnings.append(note)
-    sections.append(_table_section("Inputs received", logs[-20:],
+    sections.append(_table_section("Inputs received", logs,
                                    [c for c in ("file_name", "format", "status", "rows", "reason") if logs and c in logs[0]],
                                    note=note, bad=lambda r: r.get("status") == "rejected"))
 
