@@ -17,6 +17,11 @@ crash) and ``-rss_limit_mb``. The growing working corpus lives outside the repos
 (``$RGTOPS_FUZZ_WORK``, default ``/tmp/rgtops-atheris/<target>``); each crashing input is copied to
 ``fuzz/corpus/<target>/crash-<sha12>`` (replayed by ``tests/test_fuzz_corpus.py``) and fuzzing goes on.
 A run appends its numbers (minutes, inputs tried, crashes, corpus size) to ``fuzz/results/<target>.jsonl``.
+
+The working corpus is kept in the repository, minimized: ``--save-corpus`` runs libFuzzer's ``-merge=1``
+(only inputs that add coverage) and packs the result as ``fuzz/corpus_work/<target>.tar.xz``
+(deterministic tar: sorted names, zero mtimes); a run whose working folder holds no corpus yet starts
+from that archive, so fuzzing resumes where the last campaign stopped.
 """
 from __future__ import annotations
 
@@ -35,6 +40,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(ROOT / "tests")]
 
 CORPUS = ROOT / "fuzz" / "corpus"
+SAVED = ROOT / "fuzz" / "corpus_work"
 RESULTS = ROOT / "fuzz" / "results"
 WORK = Path(os.environ.get("RGTOPS_FUZZ_WORK", "/tmp/rgtops-atheris"))
 
@@ -61,7 +67,47 @@ IMPORTANT = ["sp3", "oem_kvn", "oem_xml", "celestrak_csv", "celestrak_cssi", "dr
              "mission_toml"]
 
 
-def _fuzz_one(name: str, seconds: float, max_len: int, timeout_s: int, rss_mb: int) -> int:
+def _restore_corpus(name: str, work: Path) -> int:
+    """Unpack ``fuzz/corpus_work/<name>.tar.xz`` into an empty working folder; returns the files added."""
+    import tarfile
+
+    arc = SAVED / f"{name}.tar.xz"
+    if not arc.exists() or any(not p.name.startswith("seed-") for p in work.iterdir()):
+        return 0
+    n = 0
+    with tarfile.open(arc, "r:xz") as tf:
+        for m in tf.getmembers():
+            if m.isfile() and "/" not in m.name and not m.name.startswith("."):
+                (work / m.name).write_bytes(tf.extractfile(m).read())
+                n += 1
+    return n
+
+
+def _pack_corpus(name: str, folder: Path) -> Path:
+    """Deterministic ``fuzz/corpus_work/<name>.tar.xz`` of ``folder``'s files (sorted, mtime 0, root)."""
+    import io
+    import lzma
+    import tarfile
+
+    buf = io.BytesIO()
+    with tarfile.open(fileobj=buf, mode="w", format=tarfile.USTAR_FORMAT) as tf:
+        for p in sorted(folder.iterdir()):
+            if not p.is_file():
+                continue
+            data = p.read_bytes()
+            info = tarfile.TarInfo(p.name)
+            info.size, info.mtime, info.mode, info.uid, info.gid = len(data), 0, 0o644, 0, 0
+            tf.addfile(info, io.BytesIO(data))
+    SAVED.mkdir(parents=True, exist_ok=True)
+    out = SAVED / f"{name}.tar.xz"
+    tmp = out.with_suffix(".tmp")
+    tmp.write_bytes(lzma.compress(buf.getvalue(), preset=9 | lzma.PRESET_EXTREME))
+    os.replace(tmp, out)
+    return out
+
+
+def _fuzz_one(name: str, seconds: float, max_len: int, timeout_s: int, rss_mb: int,
+              merge_into: Path | None = None, passthru: list[str] | None = None) -> int:
     import atheris
 
     from fuzz.harness import apply, random_steps
@@ -85,6 +131,8 @@ def _fuzz_one(name: str, seconds: float, max_len: int, timeout_s: int, rss_mb: i
     work.mkdir(parents=True, exist_ok=True)
     for i, (sname, d) in enumerate(seeds):
         (work / f"seed-{i}-{hashlib.sha256(d).hexdigest()[:8]}").write_bytes(d)
+    if merge_into is None and (n := _restore_corpus(name, work)):
+        print(f"[corpus] {name}: {n} inputs restored from {SAVED / (name + '.tar.xz')}", file=sys.stderr, flush=True)
     crash_dir = CORPUS / name
     stats = {"inputs": 0, "ok": 0, "refused": 0, "crashes": 0, "crash_files": [], "signatures": set()}
     t_start = time.time()
@@ -137,6 +185,22 @@ def _fuzz_one(name: str, seconds: float, max_len: int, timeout_s: int, rss_mb: i
 
     import atexit
 
+    if merge_into is not None:                       # minimize the working corpus into merge_into
+        # libFuzzer's merge re-executes argv[0] with its own flags: argv[0] is a wrapper script that runs
+        # this child again and hands those flags through after "--"
+        merge_into.mkdir(parents=True, exist_ok=True)
+        wrapper = merge_into.parent / "run-child.sh"
+        if not wrapper.exists():
+            wrapper.write_text(f"#!/bin/sh\nexec '{sys.executable}' '{Path(__file__).resolve()}' {name} --_child "
+                               f"--_merge '{merge_into}' --max-len {max_len} --timeout {timeout_s} "
+                               f"--rss-mb {rss_mb} -- \"$@\"\n")
+            wrapper.chmod(0o755)
+        argv = [str(wrapper)] + (passthru or ["-merge=1", str(merge_into), str(work),
+                                              f"-max_len={max(max_len, 64_000)}", f"-timeout={timeout_s}",
+                                              f"-rss_limit_mb={rss_mb}"])
+        atheris.Setup(argv, test_one, custom_mutator=mutator)
+        atheris.Fuzz()
+        return 0
     atexit.register(_finish)
     max_len = max(max_len, max(len(d) for _, d in seeds) + 1024)
     argv = [sys.argv[0], str(work), f"-max_total_time={int(seconds)}", f"-max_len={max_len}",
@@ -195,7 +259,15 @@ def main(argv=None) -> int:
     ap.add_argument("--rss-mb", type=int, default=3072, help="libFuzzer -rss_limit_mb")
     ap.add_argument("--list", action="store_true")
     ap.add_argument("--report", action="store_true", help="write fuzz/RESULTS.md and print it")
+    ap.add_argument("--save-corpus", action="store_true",
+                    help="minimize each target's working corpus (libFuzzer -merge=1) into fuzz/corpus_work/<target>.tar.xz")
     ap.add_argument("--_child", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--_merge", help=argparse.SUPPRESS)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    passthru = None
+    if "--" in argv:                                   # libFuzzer flags handed to a merge child
+        k = argv.index("--")
+        argv, passthru = argv[:k], argv[k + 1:]
     a = ap.parse_args(argv)
     from fuzz.targets import TARGETS
 
@@ -208,14 +280,38 @@ def main(argv=None) -> int:
         (ROOT / "fuzz" / "RESULTS.md").write_text(text)
         print(text)
         return 0
+    rc = 0
     names = list(TARGETS) if a.all else (IMPORTANT if a.important else a.targets)
     unknown = [n for n in names if n not in TARGETS]
     if unknown or not names:
         ap.error(f"unknown or no targets {unknown}; see --list")
     if a._child:
-        return _fuzz_one(names[0], a.minutes * 60.0, a.max_len, a.timeout, a.rss_mb)
+        return _fuzz_one(names[0], a.minutes * 60.0, a.max_len, a.timeout, a.rss_mb,
+                         merge_into=Path(a._merge) if a._merge else None, passthru=passthru)
+    if a.save_corpus:
+        import shutil
+        import tempfile
+
+        for n in names:
+            if not (WORK / n).exists():
+                print(f"[skip] {n}: no working corpus in {WORK / n}")
+                continue
+            tmp = Path(tempfile.mkdtemp(prefix=f"merge-{n}-"))
+            cmd = [sys.executable, __file__, n, "--max-len", str(a.max_len), "--timeout", str(a.timeout),
+                   "--rss-mb", str(a.rss_mb), "--_child", "--_merge", str(tmp / "out")]
+            r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+            files = sorted((tmp / "out").iterdir()) if (tmp / "out").exists() else []
+            if r.returncode != 0 or not files:
+                print(f"[fail] {n}: merge exit {r.returncode}: {r.stderr[-300:]}")
+                rc = 1
+            else:
+                out = _pack_corpus(n, tmp / "out")
+                print(f"[saved] {n}: {len(list((WORK / n).iterdir()))} -> {len(files)} inputs, "
+                      f"{out.stat().st_size / 1024:.0f} KiB {out.relative_to(ROOT)}")
+            shutil.rmtree(tmp, ignore_errors=True)
+        return rc
     # one child process per target (libFuzzer owns the process), at most --jobs at a time
-    pending, running, rc = list(names), [], 0
+    pending, running = list(names), []
     while pending or running:
         while pending and len(running) < a.jobs:
             n = pending.pop(0)
