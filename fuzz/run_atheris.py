@@ -230,10 +230,16 @@ def report() -> str:
            "Inputs tried = libFuzzer executions of the target's check (valid parse or documented refusal; "
            "anything else is a crash, kept in `fuzz/corpus/<target>/crash-*` and replayed by "
            "`tests/test_fuzz_corpus.py`).", "",
-           "| target | minutes | inputs tried | valid | refused | crashes | working corpus | runs |",
-           "|---|---:|---:|---:|---:|---:|---:|---:|"]
+           "Minutes are wall-clock minutes of fuzzing summed over the runs (a later run resumes from the "
+           "earlier one's corpus); saved corpus = inputs kept, minimized, in `fuzz/corpus_work/<target>.tar.xz`.", "",
+           "| target | minutes | inputs tried | valid | refused | crashes | working corpus | saved corpus | runs |",
+           "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    import tarfile
+
     for name, mins, n, ok, ref, cr, corp, runs, _ in rows:
-        out.append(f"| {name} | {mins:.1f} | {n:,} | {ok:,} | {ref:,} | {cr} | {corp} | {runs} |")
+        arc = SAVED / f"{name}.tar.xz"
+        saved = len(tarfile.open(arc, "r:xz").getnames()) if arc.exists() else 0
+        out.append(f"| {name} | {mins:.1f} | {n:,} | {ok:,} | {ref:,} | {cr} | {corp} | {saved} | {runs} |")
     crashes = [(name, c) for name, *_, cl in rows for c in cl]
     if crashes:
         out += ["", "## Crashes found (each fixed in the reader; the input is replayed by tests/test_fuzz_corpus.py)", ""]
@@ -244,6 +250,9 @@ def report() -> str:
     missing = [n for n in TARGETS if n not in {r[0] for r in rows}]
     if missing:
         out += ["", "Not yet run with atheris (covered by the hypothesis tests only): " + ", ".join(missing) + "."]
+    notes = ROOT / "fuzz" / "RESULTS_NOTES.md"       # hand-written notes, kept across regenerations
+    if notes.exists():
+        out += ["", notes.read_text().rstrip()]
     return "\n".join(out) + "\n"
 
 
