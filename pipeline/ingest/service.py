@@ -58,17 +58,14 @@ def _now_utc() -> np.datetime64:
     return np.datetime64(_dt.datetime.now(_dt.timezone.utc).replace(tzinfo=None), "ns")
 
 
-def _accepted_shas(warehouse) -> dict[str, np.datetime64]:
-    """sha256 → latest ingested_at_utc of its accepted rows (from the memoized :func:`ingest_log_table`)."""
-    return _read_accepted_shas(warehouse)
-
-
 _LOG_CACHE: dict = {}
 
 
 def ingest_log_table(warehouse) -> pa.Table:
-    """The whole ``ingest_log`` (checksums verified), memoized like :func:`_accepted_shas` on the bytes of
-    its ``_checksums.json`` and the (size, mtime) of its partitions — one read per ingest, not per stage."""
+    """The whole ``ingest_log`` (checksums verified), memoized on the bytes of its ``_checksums.json``
+    (every ingest records its partition's sha256 there) and the (size, mtime) of its partitions: a long
+    backfill reads hundreds of ingest-log partitions once per ingest, not once per stage, while a changed
+    or corrupted partition is read (and verified) again."""
     import hashlib
 
     sums = warehouse.table_dir("ingest_log") / "_checksums.json"
@@ -82,7 +79,8 @@ def ingest_log_table(warehouse) -> pa.Table:
     return _LOG_CACHE[key]
 
 
-def _read_accepted_shas(warehouse) -> dict[str, np.datetime64]:
+def _accepted_shas(warehouse) -> dict[str, np.datetime64]:
+    """sha256 → latest ingested_at_utc of its accepted rows."""
     t = ingest_log_table(warehouse)
     out: dict[str, np.datetime64] = {}
     for sha, st, at in zip(t.column("sha256").to_pylist(), t.column("status").to_pylist(),
