@@ -32,28 +32,27 @@ class CorruptTableError(ValueError):
 
 def referenced_tables(con, query: str) -> set[str]:
     """Warehouse table names the query reads (BASE_TABLE references in DuckDB's parse tree)."""
-    tree = json.loads(con.execute("SELECT json_serialize_sql(?)", [query]).fetchone()[0])
-    names: set[str] = set()
-
-    def walk(o):
-        if isinstance(o, dict):
-            if o.get("type") == "BASE_TABLE" and isinstance(o.get("table_name"), str):
-                names.add(o["table_name"].lower())
-            for v in o.values():
-                walk(v)
-        elif isinstance(o, list):
-            for v in o:
-                walk(v)
-
-    walk(tree)
+    names = {o["table_name"].lower() for o in _parse_nodes(con, query)
+             if o.get("type") == "BASE_TABLE" and isinstance(o.get("table_name"), str)}
     return names & set(schemas.all_tables())
+
+
+def _parse_nodes(con, query: str):
+    """Every object (dict) of DuckDB's parse tree of ``query`` (``json_serialize_sql``), depth first."""
+    stack = [json.loads(con.execute("SELECT json_serialize_sql(?)", [query]).fetchone()[0])]
+    while stack:
+        o = stack.pop()
+        if isinstance(o, dict):
+            yield o
+            stack.extend(reversed(list(o.values())))
+        elif isinstance(o, list):
+            stack.extend(reversed(o))
 
 
 def referenced_paths(con, query: str) -> list[str]:
     """Literal file paths/globs the query reads: the string arguments of its table functions and the
     quoted paths used as tables (``FROM 'x.parquet'``). A table function with a non-literal argument
     (an expression, a subquery) raises ``ValueError``."""
-    tree = json.loads(con.execute("SELECT json_serialize_sql(?)", [query]).fetchone()[0])
     out: list[str] = []
 
     def literals(o, fn: str):
@@ -79,24 +78,16 @@ def referenced_paths(con, query: str) -> list[str]:
             for x in o:
                 literals(x, fn)
 
-    def walk(o):
-        if isinstance(o, dict):
-            if o.get("type") == "TABLE_FUNCTION" and isinstance(o.get("function"), dict):
-                f = o["function"]
-                for a in f.get("arguments") or f.get("children") or []:
-                    if isinstance(a, dict) and a.get("name"):       # named parameter (hive_partitioning = ...)
-                        continue
-                    literals(a.get("expression", a) if isinstance(a, dict) else a, f.get("function_name", "?"))
-            if o.get("type") == "BASE_TABLE" and isinstance(o.get("table_name"), str) and (
-                    "/" in o["table_name"] or "." in o["table_name"]):
-                out.append(o["table_name"])
-            for v in o.values():
-                walk(v)
-        elif isinstance(o, list):
-            for v in o:
-                walk(v)
-
-    walk(tree)
+    for o in _parse_nodes(con, query):
+        if o.get("type") == "TABLE_FUNCTION" and isinstance(o.get("function"), dict):
+            f = o["function"]
+            for a in f.get("arguments") or f.get("children") or []:
+                if isinstance(a, dict) and a.get("name"):       # named parameter (hive_partitioning = ...)
+                    continue
+                literals(a.get("expression", a) if isinstance(a, dict) else a, f.get("function_name", "?"))
+        if o.get("type") == "BASE_TABLE" and isinstance(o.get("table_name"), str) and (
+                "/" in o["table_name"] or "." in o["table_name"]):
+            out.append(o["table_name"])
     return out
 
 
