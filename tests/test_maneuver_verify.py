@@ -179,3 +179,34 @@ def test_forecast_decay_scale(scenario):
     assert p1.delta_sma_m == pytest.approx(p0.delta_sma_m, rel=1e-3)
     assert p2.rev_edge < p0.rev_edge
     assert p2.cycle_s == pytest.approx(p0.cycle_s / math.sqrt(2.0), rel=1e-9)
+
+
+def test_failed_check_moves_the_aim_point_inward_by_the_excess():
+    """pipeline.stages.maneuver_plan.corrected_plan: a plan whose propagation check shows the track
+    1164 m east (band ±1000 m) is redone with its restart point moved 1.1 × 164 m inward and checked
+    again; the passing plan is kept and its message says what was done. A plan that failed only its
+    e-vector check is left alone (moving the band edges would not help)."""
+    from types import SimpleNamespace as NS
+
+    from pipeline.stages.maneuver_plan import corrected_plan
+
+    p = NS(band_m=1000.0, restart_m=800.0, west_turn_m=None)
+    first = NS(margin_m=429.0, burns=[1, 2], message="plan A")
+    failing = NS(passed=False, sim_offset_min_m=-637.0, sim_offset_max_m=1164.0)
+    asked = []
+
+    def plan(restart_m, west_m):
+        asked.append((restart_m, west_m))
+        return NS(margin_m=429.0, burns=[1, 2], message="plan B")
+
+    def check(q):
+        return NS(passed=True, sim_offset_min_m=-637.0, sim_offset_max_m=751.0)
+
+    pp, ver = corrected_plan(first, failing, p, plan, check)
+    assert asked == [(pytest.approx(571.0 - 1.1 * 164.0), -571.0)]
+    assert ver.passed and pp.message.startswith("plan B") and "restart 571 -> 391 m" in pp.message
+    # a failure that is not the band (e-vector): untouched
+    asked.clear()
+    evec = NS(passed=False, sim_offset_min_m=-600.0, sim_offset_max_m=700.0)
+    pp, ver = corrected_plan(first, evec, p, plan, check)
+    assert asked == [] and pp is first and ver is evec

@@ -32,7 +32,7 @@ from pipeline.warehouse import atomic_write_bytes
 from schemas import base as schemas
 
 NAME = "maneuver_plan"
-VERSION = 1
+VERSION = 2
 INPUTS = ["predicted_ephemeris"]
 OUTPUTS = ["maneuver_plan"]
 INPUT_DAYS = {"predicted_ephemeris": (0, 0)}
@@ -105,6 +105,53 @@ def _utc(t_tt_s: float) -> np.datetime64:
     return np.datetime64(int((lab + 500) // 1000) * 1000, "ns")
 
 
+CORRECTION_ATTEMPTS = 2
+CORRECTION_FACTOR = 1.1
+
+
+def corrected_plan(pp, ver, p, plan, check):
+    """An operator's correction of a plan whose propagation check left the band: the restart point
+    (east) or the west turn point the plan aims at is moved inward by ``CORRECTION_FACTOR`` times the
+    excess the propagation showed, the plan is redone (``plan(restart_m, west_m)``) and checked again
+    (``check(plan)``), at most ``CORRECTION_ATTEMPTS`` times. The periodic node-longitude terms of the
+    weeks ahead can exceed the margin taken from the prediction's fit residuals; this uses the
+    propagated truth instead. Returns the first passing plan, else the one with the smallest excess
+    (its message says what was done)."""
+    best = (pp, ver)
+
+    def excess(v):
+        return max(v.sim_offset_max_m - p.band_m, -p.band_m - v.sim_offset_min_m, 0.0)
+
+    notes = []
+    for _ in range(CORRECTION_ATTEMPTS):
+        if ver.passed:
+            break
+        east, west = ver.sim_offset_max_m - p.band_m, -p.band_m - ver.sim_offset_min_m
+        if east <= 0 and west <= 0:          # failed on the e-vector, not the band: nothing to move
+            break
+        r_used = min(p.restart_m, p.band_m - pp.margin_m)
+        w_used = -r_used if p.west_turn_m is None else max(p.west_turn_m, -(p.band_m - pp.margin_m))
+        r_new = r_used - CORRECTION_FACTOR * east if east > 0 else r_used
+        w_new = w_used + CORRECTION_FACTOR * west if west > 0 else w_used
+        if r_new - w_new < 0.2 * p.band_m:
+            notes.append("no room left in the band for a corrected cycle")
+            break
+        q = plan(r_new, w_new)
+        if not q.burns:
+            break
+        qv = check(q)
+        notes.append(f"corrected after the propagation check: restart {r_used:.0f} -> {r_new:.0f} m, west turn "
+                     f"{w_used:.0f} -> {w_new:.0f} m ({'passed' if qv.passed else 'failed'})")
+        pp, ver = q, qv
+        if excess(qv) < excess(best[1]):
+            best = (q, qv)
+    if not ver.passed:
+        pp, ver = best
+    if notes:
+        pp.message += "; " + "; ".join(notes)
+    return pp, ver
+
+
 def build_plan(t_tt_s, r_gcrf_m, v_gcrf_mps, cfg: dict, date: str, satellite: str,
                grid: tuple[float, float, float, float], space_weather=None, verify: bool | None = None,
                force=None, drag_scale: float = 1.0) -> PlanBundle:
@@ -145,18 +192,26 @@ def build_plan(t_tt_s, r_gcrf_m, v_gcrf_mps, cfg: dict, date: str, satellite: st
     if nodes[0].size < 4:
         raise ValueError("the predicted ephemeris holds fewer than 4 ascending nodes")
     rev0 = int(np.floor((nodes[0][0] - t_ref) / p_rep + 0.25))      # the nodes stage's rev numbering
-    pp = pv.plan_from_prediction(tp, rp_, vp, nodes, lon_ref, dlong, rev0, p.band_m, p.restart_m, p.west_turn_m,
-                                 float(man["horizon_days"]) * 86400.0, p.mass_kg, p.thrust_n, p.isp_s,
-                                 mode=p.burn_mode, decay_scale=scale_fn)
-    if scale_note:
-        pp.message += f"; {scale_note}"
+    def plan(restart_m, west_m):
+        return pv.plan_from_prediction(tp, rp_, vp, nodes, lon_ref, dlong, rev0, p.band_m, restart_m, west_m,
+                                       float(man["horizon_days"]) * 86400.0, p.mass_kg, p.thrust_n, p.isp_s,
+                                       mode=p.burn_mode, decay_scale=scale_fn)
+
+    pp = plan(p.restart_m, p.west_turn_m)
     ver = None
     do_verify = bool(man["verify"]) if verify is None else verify
     if pp.burns and do_verify:
-        span = float(man["verify_days"]) * 86400.0 or (pp.t_edge_tt_s - t[0] + pp.cycle_s)
         sc = Spacecraft(p.mass_kg, p.area_m2, p.cd, drag_scale=drag_scale, isp_s=p.isp_s)
-        ver = pv.verify_plan(t[0], r[0], v[0], pp, span, force, sc, lon_ref, dlong, rev0, p.band_m,
-                             space_weather=space_weather, reference=reference)
+
+        def check(q):
+            span = float(man["verify_days"]) * 86400.0 or (q.t_edge_tt_s - t[0] + q.cycle_s)
+            return pv.verify_plan(t[0], r[0], v[0], q, span, force, sc, lon_ref, dlong, rev0, p.band_m,
+                                  space_weather=space_weather, reference=reference)
+
+        ver = check(pp)
+        pp, ver = corrected_plan(pp, ver, p, plan, check)
+    if scale_note:
+        pp.message += f"; {scale_note}"
     plan_id = f"{satellite}-{date}"
     status = "not_run" if ver is None else ver.status
     common = dict(date=date, satellite=satellite, plan_id=plan_id, decay_m_per_day=pp.decay.decay_m_per_day,
