@@ -32,6 +32,7 @@ import pyarrow.parquet as pq
 from schemas import base as schemas
 
 _VERIFIED: set = set()   # (path, size, mtime_ns, inode, recorded sha256) verified by this process
+_READ_CACHE: dict = {}   # (table, path, size, mtime_ns, inode) -> conformed partition (read(cache=True))
 CATALOG = "catalog.duckdb"
 _PART_RE = re.compile(r"^[A-Za-z0-9_.=-]+$")
 _DATE_RE = re.compile(r"^\d{4}-\d{2}-\d{2}$")
@@ -205,18 +206,33 @@ class Warehouse:
             raise CorruptPartitionError(
                 f"{path}: sha256 {digest[:12]}… does not match the recorded {str(sums.get(rel))[:12]}…")
 
-    def read(self, table: str, dates: list[str] | None = None, verify: bool = True, filter=None) -> pa.Table:
+    def read(self, table: str, dates: list[str] | None = None, verify: bool = True, filter=None,
+             cache: bool = False) -> pa.Table:
         """All rows of a table (optionally some dates), conformed to its schema; checksums checked.
         ``filter``: an optional ``pyarrow.compute`` expression on the table's columns (row groups whose
-        statistics exclude it are not read), e.g. a time window."""
+        statistics exclude it are not read), e.g. a time window. ``cache``: keep each partition read in
+        this process while its (size, mtime_ns, inode) are unchanged — for small history tables read
+        every day (runs, products, ground-track error), never for the large ones."""
         spec = schemas.get(table)
         parts = []
         for p in self.files(table, dates):
+            key = None
+            if cache and filter is None:
+                st = p.stat()
+                key = (table, str(p.resolve()), st.st_size, st.st_mtime_ns, st.st_ino)
+                if key in _READ_CACHE:
+                    parts.append(_READ_CACHE[key])
+                    continue
             if verify:
                 self.verify_file(table, p)
             t = pq.read_table(p, filters=filter) if filter is not None else pq.read_table(p)
             t = t.drop_columns([c for c in t.column_names if c not in spec.schema.names])
-            parts.append(spec.conform(t))
+            t = spec.conform(t)
+            if key is not None:
+                if len(_READ_CACHE) > 50_000:
+                    _READ_CACHE.clear()
+                _READ_CACHE[key] = t
+            parts.append(t)
         if not parts:
             return spec.empty()
         return pa.concat_tables(parts)

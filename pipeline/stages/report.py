@@ -37,11 +37,14 @@ def _known(names):
 INPUTS = _known(_WANTED)
 
 
+HISTORY_TABLES = {"runs", "products", "ground_track_error"}      # small, read for every day: cached reads
+
+
 def _rows(wh, table: str, dates=None) -> list[dict]:
     if table not in schemas.all_tables():
         return []
     try:
-        return wh.read(table, dates=dates).to_pylist()
+        return wh.read(table, dates=dates, cache=table in HISTORY_TABLES).to_pylist()
     except Exception:  # a missing or unreadable table shows as empty on the page, with the stage status
         return []
 
@@ -264,9 +267,13 @@ def build_context(ctx: StageContext) -> dict:
 def _index(ctx: StageContext) -> str:
     wh = ctx.warehouse
     days = []
+    by_day: dict = {}
+    for table in ("runs", "products"):          # each history read once (cached partitions), grouped by day
+        for r in _rows(wh, table):
+            by_day.setdefault((table, r.get("date")), []).append(r)
     for d in sorted(p.name for p in (wh.root / "reports").iterdir() if p.is_dir()):
-        runs = {r["stage"]: r for r in _rows(wh, "runs", [d])}
-        prods = _rows(wh, "products", [d])
+        runs = {r["stage"]: r for r in by_day.get(("runs", d), [])}
+        prods = by_day.get(("products", d), [])
         problems = [f"{k} {v['status']}" for k, v in runs.items() if v["status"] not in ("ok", "skipped")]
         problems += [f"{p['kind']} refused" for p in prods if not p.get("verified")]
         days.append({"date": d, "ok": sum(v["status"] == "ok" for v in runs.values()),
