@@ -108,10 +108,16 @@ def fingerprint(stage, inputs, config_sha: str) -> str:
 
 
 def _last_run(wh: Warehouse, stage: str, date: str, satellite: str) -> dict | None:
+    """The stage's own runs record of ``date`` (its ``stage-<name>`` part only), or None when there is
+    none — or when it fails its checksum: a record renamed into place but killed before its checksum was
+    recorded (or damaged) means "no trusted previous run", so the stage runs again and rewrites it."""
     path = wh.partition_path("runs", date, part=f"stage-{stage}")
     if not path.exists():
         return None
-    rows = wh.read("runs", dates=[date]).to_pylist()
+    try:
+        rows = wh.read_file("runs", path).to_pylist()
+    except CorruptPartitionError:
+        return None
     rows = [r for r in rows if r["stage"] == stage and r["satellite"] == satellite]
     return rows[-1] if rows else None
 
@@ -152,7 +158,10 @@ def _why(prev: dict | None, fp: str, inputs, config_sha: str, force: bool, intac
 def _record(wh: Warehouse, run_id: str, stage, date: str, satellite: str, result: StageResult, reason: str,
             inputs, fp: str, config_sha: str, started: float, ended: float) -> None:
     path = wh.partition_path("runs", date, part=f"stage-{stage.NAME}")
-    old = wh.read("runs", dates=[date]).to_pylist() if path.exists() else []
+    try:                      # the stage's own earlier records (an untrusted record file is replaced)
+        old = wh.read_file("runs", path).to_pylist() if path.exists() else []
+    except CorruptPartitionError:
+        old = []
     old = [r for r in old if r["stage"] == stage.NAME]
     row = dict(run_id=run_id, stage=stage.NAME, date=date, satellite=satellite, status=result.status,
                reason=reason, message=result.message, warnings_json=json.dumps(result.warnings),

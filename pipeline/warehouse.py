@@ -223,11 +223,7 @@ class Warehouse:
                 if key in _READ_CACHE:
                     parts.append(_READ_CACHE[key])
                     continue
-            if verify:
-                self.verify_file(table, p)
-            t = pq.read_table(p, filters=filter) if filter is not None else pq.read_table(p)
-            t = t.drop_columns([c for c in t.column_names if c not in spec.schema.names])
-            t = spec.conform(t)
+            t = self.read_file(table, p, verify=verify, filter=filter)
             if key is not None:
                 if len(_READ_CACHE) > 50_000:
                     _READ_CACHE.clear()
@@ -236,6 +232,16 @@ class Warehouse:
         if not parts:
             return spec.empty()
         return pa.concat_tables(parts)
+
+    def read_file(self, table: str, path: Path, verify: bool = True, filter=None) -> pa.Table:
+        """One partition file of ``table``, conformed to its schema (checksum checked unless ``verify``
+        is false; :class:`CorruptPartitionError` on a mismatch or a missing record)."""
+        spec = schemas.get(table)
+        if verify:
+            self.verify_file(table, path)
+        t = pq.read_table(path, filters=filter) if filter is not None else pq.read_table(path)
+        t = t.drop_columns([c for c in t.column_names if c not in spec.schema.names])
+        return spec.conform(t)
 
     def dates(self, table: str) -> list[str]:
         base = self.table_dir(table)

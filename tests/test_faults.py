@@ -323,3 +323,28 @@ def test_corrupted_input_partition_stops_the_stage_with_its_name(reference, tmp_
     assert o.status == "failed" and "CorruptPartitionError" in o.message and p.name in o.message, o.message
     print("stage stopped:", o.message[:200])
     assert runner.exit_status(outs) == 1
+
+
+def test_runs_record_renamed_but_not_checksummed_means_run_again(tmp_path):
+    """A SIGKILL between the rename of a stage's runs record and the recording of its checksum leaves a
+    record the warehouse cannot trust. The runner treats it as "no previous run" for that stage and
+    rewrites it, instead of failing the whole batch on it (found when a clean-clone run of
+    tests/test_batch.py's SIGKILL test happened to kill exactly there)."""
+    import datetime as dt
+
+    from pipeline.stages import orbit_fit
+    from pipeline.stages.base import StageResult
+
+    wh = Warehouse(tmp_path / "wh")
+    t = dt.datetime.now(dt.timezone.utc).timestamp()
+    res = StageResult("ok", rows=1, message="m")
+    runner._record(wh, "r1", orbit_fit, "2025-10-01", "L99", res, "first run", [], "fp", "cfg", t, t + 1)
+    assert runner._last_run(wh, "orbit_fit", "2025-10-01", "L99")["inputs_sha256"] == "fp"
+    path = wh.partition_path("runs", "2025-10-01", part="stage-orbit_fit")
+    wh._record_checksum("runs", path, None)           # as if killed right after the rename
+    with pytest.raises(CorruptPartitionError):
+        wh.read("runs")
+    assert runner._last_run(wh, "orbit_fit", "2025-10-01", "L99") is None
+    runner._record(wh, "r2", orbit_fit, "2025-10-01", "L99", res, "re-run", [], "fp2", "cfg", t, t + 1)
+    rows = wh.read("runs").to_pylist()                 # trusted again: one fresh record
+    assert [r["run_id"] for r in rows] == ["r2"]
