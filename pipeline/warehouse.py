@@ -32,7 +32,7 @@ import pyarrow.parquet as pq
 from schemas import base as schemas
 
 _VERIFIED: set = set()   # (path, size, mtime_ns, inode, recorded sha256) verified by this process
-_READ_CACHE: dict = {}   # (table, path, size, mtime_ns, inode) -> conformed partition (read(cache=True))
+_READ_CACHE: dict = {}   # (table, path, size, mtime_ns, inode, recorded sha256) -> partition (read(cache=True))
 CATALOG = "catalog.duckdb"
 _PART_RE = re.compile(r"^[A-Za-z0-9_.=-]+$")
 _DATE_RE = re.compile(r"^\d{4}-\d{2}-\d{2}$")
@@ -202,24 +202,25 @@ class Warehouse:
                 _VERIFIED.clear()
             _VERIFIED.add(key)
             return
-        if sums.get(rel) != digest:
-            raise CorruptPartitionError(
-                f"{path}: sha256 {digest[:12]}… does not match the recorded {str(sums.get(rel))[:12]}…")
+        raise CorruptPartitionError(
+            f"{path}: sha256 {digest[:12]}… does not match the recorded {str(sums.get(rel))[:12]}…")
 
     def read(self, table: str, dates: list[str] | None = None, verify: bool = True, filter=None,
              cache: bool = False) -> pa.Table:
         """All rows of a table (optionally some dates), conformed to its schema; checksums checked.
         ``filter``: an optional ``pyarrow.compute`` expression on the table's columns (row groups whose
         statistics exclude it are not read), e.g. a time window. ``cache``: keep each partition read in
-        this process while its (size, mtime_ns, inode) are unchanged — for small history tables read
+        this process while its (size, mtime_ns, inode) and recorded sha256 are unchanged — for small history tables read
         every day (runs, products, ground-track error), never for the large ones."""
         spec = schemas.get(table)
         parts = []
+        sums = self._load_checksums(table) if cache and filter is None else None
         for p in self.files(table, dates):
             key = None
-            if cache and filter is None:
+            if sums is not None:      # keyed on the recorded digest too: a changed record is read again
                 st = p.stat()
-                key = (table, str(p.resolve()), st.st_size, st.st_mtime_ns, st.st_ino)
+                rel = str(p.relative_to(self.table_dir(table)))
+                key = (table, str(p.resolve()), st.st_size, st.st_mtime_ns, st.st_ino, sums.get(rel))
                 if key in _READ_CACHE:
                     parts.append(_READ_CACHE[key])
                     continue

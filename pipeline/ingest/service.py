@@ -58,25 +58,11 @@ def _now_utc() -> np.datetime64:
     return np.datetime64(_dt.datetime.now(_dt.timezone.utc).replace(tzinfo=None), "ns")
 
 
-_LOG_CACHE: dict = {}
-
-
 def ingest_log_table(warehouse) -> pa.Table:
-    """The whole ``ingest_log`` (checksums verified), memoized on the bytes of its ``_checksums.json``
-    (every ingest records its partition's sha256 there) and the (size, mtime) of its partitions: a long
-    backfill reads hundreds of ingest-log partitions once per ingest, not once per stage, while a changed
-    or corrupted partition is read (and verified) again."""
-    import hashlib
-
-    sums = warehouse.table_dir("ingest_log") / "_checksums.json"
-    files = tuple((str(f), f.stat().st_size, f.stat().st_mtime_ns) for f in warehouse.files("ingest_log"))
-    key = (str(warehouse.root.resolve()), hashlib.sha256(sums.read_bytes()).hexdigest() if sums.exists() else "",
-           files)
-    if key not in _LOG_CACHE:
-        if len(_LOG_CACHE) > 16:
-            _LOG_CACHE.clear()
-        _LOG_CACHE[key] = warehouse.read("ingest_log")
-    return _LOG_CACHE[key]
+    """The whole ``ingest_log`` through the warehouse's per-partition read cache (``read(cache=True)``):
+    a long backfill reads its hundreds of partitions once per process, and a changed or re-recorded
+    partition is read (and verified) again."""
+    return warehouse.read("ingest_log", cache=True)
 
 
 def _accepted_shas(warehouse) -> dict[str, np.datetime64]:
