@@ -130,22 +130,46 @@ class GroundTrackError:
     rel_error_m: np.ndarray
 
 
-def ground_track_error(lon_asc_deg, rev, lon_ref_deg: float, dlong_deg: float) -> GroundTrackError:
+@dataclass
+class LinearGrid:
+    """The fixed grid ``lon_k = lon_ref − k·DLONG`` (TMLA control mode 2 with an analytic grid): rev 0 at
+    ``t_ref_tt_s`` / ``lon_ref_deg``, revolutions counted with the nominal nodal period. The same
+    interface as :class:`ops.rgt.ReferenceGrid` (``rev_of``, ``lon_of_rev``, ``dlong_deg``,
+    ``nodal_period_s``); missions with an RGT set use that one."""
+
+    t_ref_tt_s: float
+    lon_ref_deg: float
+    dlong_deg: float
+    nodal_period_s: float
+
+    def rev_of(self, t_tt_s) -> np.ndarray:
+        t = np.atleast_1d(np.asarray(t_tt_s, float))
+        return np.floor((t - self.t_ref_tt_s) / self.nodal_period_s + 0.25).astype(np.int64)
+
+    def lon_of_rev(self, rev) -> np.ndarray:
+        return geodesy.wrap_lon_deg(self.lon_ref_deg - np.asarray(rev, np.int64) * float(self.dlong_deg))
+
+
+def ground_track_error(lon_asc_deg, rev, lon_ref_deg, dlong_deg: float | None = None) -> GroundTrackError:
     """Ground-track error at ascending nodes (TMLA control modes 2 and 1, seed 000 section 3).
 
-    lon_asc_deg (K,) ITRF longitudes of ascending nodes; rev (K,) their revolution numbers counted from
-    the grid's reference node (rev 0 at lon_ref_deg); dlong_deg: DLONG, the westward node shift per
-    revolution (> 0). Absolute error = wrap(lon − (lon_ref − rev·DLONG)); relative error between
-    successive revolutions = wrap(lon_k − lon_{k−1} + DLONG). Metres along the WGS84 equator.
+    lon_asc_deg (K,) ITRF longitudes of ascending nodes; rev (K,) their revolution numbers on the grid.
+    The grid is either a grid object (``lon_of_rev(rev)``: :class:`LinearGrid`, or the RGT set's
+    :class:`ops.rgt.ReferenceGrid`, whose grid longitudes are the RGTs' own node longitudes) passed as
+    ``lon_ref_deg``, or ``lon_ref_deg``/``dlong_deg`` of the linear grid lon_ref − rev·DLONG.
+    Absolute error = wrap(lon − grid_k); relative error between successive revolutions =
+    wrap((lon_k − lon_{k−1}) − (grid_k − grid_{k−1})). Metres along the WGS84 equator, east positive.
     """
     lon = np.asarray(lon_asc_deg, float)
     rv = np.asarray(rev, np.int64)
-    grid = geodesy.wrap_lon_deg(lon_ref_deg - rv * float(dlong_deg))
+    g = lon_ref_deg if hasattr(lon_ref_deg, "lon_of_rev") else LinearGrid(0.0, float(lon_ref_deg),
+                                                                            float(dlong_deg), 1.0)
+    grid = np.asarray(g.lon_of_rev(rv), float).reshape(lon.shape)
     err = geodesy.wrap_lon_deg(lon - grid)
     rel = np.full(lon.shape, np.nan)
     if lon.size > 1:
         consecutive = np.diff(rv) == 1
-        d = geodesy.wrap_lon_deg(lon[1:] - lon[:-1] + float(dlong_deg))
+        d = geodesy.wrap_lon_deg((lon[1:] - lon[:-1]) - (grid[1:] - grid[:-1]))
         rel[1:] = np.where(consecutive, d, np.nan)
     return GroundTrackError(rev=rv, grid_lon_deg=grid, error_deg=err, error_m=geodesy.equatorial_arc_m(err),
                             rel_error_deg=rel, rel_error_m=geodesy.equatorial_arc_m(rel))

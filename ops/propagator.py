@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 from typing import Sequence
 
 import numpy as np
@@ -99,10 +100,13 @@ class ForceModel:
     space_weather: object = "warehouse"      # "warehouse" | {"f107_sfu", "f107a_sfu", "ap"}
     third_body: tuple = ()
     hp_height: str = "geodetic"              # not a MODEL.json key: "geocentric_ellipsoid" = Orekit's H-P height
+    earth_rotation: str = "iers"             # not a MODEL.json key: "uniform" = the RGT design's ideal Earth (ops.rgt)
 
     def __post_init__(self):
         if self.hp_height not in ("geodetic", "geocentric_ellipsoid"):
             raise ValueError("hp_height must be geodetic or geocentric_ellipsoid")
+        if self.earth_rotation not in ("iers", "uniform"):
+            raise ValueError("earth_rotation must be iers or uniform")
         if self.gravity_model not in GRAVITY_MODELS:
             raise ValueError(f"gravity.model {self.gravity_model!r}; valid: {', '.join(GRAVITY_MODELS)}")
         if self.drag_model not in DRAG_MODELS:
@@ -814,9 +818,17 @@ def _build_context(force: ForceModel, sc: Spacecraft, t_lo: float, t_hi: float, 
     t0 = math.floor(t_lo / _EO_STEP_S) * _EO_STEP_S - 3 * _EO_STEP_S
     ne = int(math.ceil((t_hi - t0) / _EO_STEP_S)) + 4
     tg = t0 + _EO_STEP_S * np.arange(ne)
-    eo = frames.earth_orientation(tg)
-    era = np.unwrap(eo.era_rad)
-    eo_era = np.concatenate([era, eo.omega_rad_s])
+    if force.earth_rotation == "uniform":
+        # the RGT design's ideal Earth (ops.rgt.UNIFORM_OMEGA_RADPS): rotation about a fixed pole at a
+        # constant rate, no precession-nutation or polar motion; "GCRF" is then that ideal inertial frame
+        from ops.rgt import UNIFORM_OMEGA_RADPS
+        eye = np.broadcast_to(np.eye(3), (ne, 3, 3)).copy()
+        eo = SimpleNamespace(rc2i=eye, rpom=eye.copy())
+        eo_era = np.concatenate([UNIFORM_OMEGA_RADPS * tg, np.full(ne, UNIFORM_OMEGA_RADPS)])
+    else:
+        eo = frames.earth_orientation(tg)
+        era = np.unwrap(eo.era_rad)
+        eo_era = np.concatenate([era, eo.omega_rad_s])
     par[7], par[8] = t0, _EO_STEP_S
     ipar[5] = ne
     # body grid

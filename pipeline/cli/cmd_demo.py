@@ -8,6 +8,8 @@ from pipeline.cli import UserError
 def register(sub, common) -> None:
     p = sub.add_parser("demo", parents=[common], help="run the built-in demo mission end to end")
     p.add_argument("--days", type=int, help="number of daily batches (default mission.days)")
+    p.add_argument("--ingest-only", action="store_true",
+                   help="write and ingest the inputs of --days days, run no batch (then: rgtops run --date D)")
     cfgmod.add_mission_options(p)
     p.set_defaults(func=run)
 
@@ -22,4 +24,4 @@ def run(args) -> int:
         cfg = cfgmod.load_mission(args.mission, sets)
     except cfgmod.ConfigError as exc:
         raise UserError(str(exc)) from None
-    return run_demo(args.warehouse, cfg)
+    return run_demo(args.warehouse, cfg, ingest_only=args.ingest_only)

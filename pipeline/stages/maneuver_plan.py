@@ -33,20 +33,18 @@ from schemas import base as schemas
 
 NAME = "maneuver_plan"
 VERSION = 2
-INPUTS = ["predicted_ephemeris"]
+INPUTS = ["predicted_ephemeris", "reference_track"]
 OUTPUTS = ["maneuver_plan"]
 INPUT_DAYS = {"predicted_ephemeris": (0, 0)}
 
 
-def grid_for(ctx_or_wh, cfg: dict, satellite: str) -> tuple[float, float, float, float]:
-    """(t_ref_tt_s, lon_ref_deg, dlong_deg, nominal nodal period s) of the ground-track grid, exactly as
-    the ``nodes`` stage defines it (``pipeline.stages.nodes``: ``[nodes] grid_reference``, DLONG)."""
+def grid_for(ctx_or_wh, cfg: dict, satellite: str):
+    """The ground-track control grid exactly as the ``nodes`` stage defines it
+    (``pipeline.stages.nodes.reference_grid``: the RGT set's node longitudes, or a linear grid)."""
     from pipeline.stages import nodes as nodes_stage
 
     wh = getattr(ctx_or_wh, "warehouse", ctx_or_wh)
-    dlong = nodes_stage.grid_dlong_deg(cfg)
-    t_ref, lon_ref = nodes_stage.grid_reference(wh, cfg, satellite, cfg["nodes"]["interpolation"])
-    return t_ref, lon_ref, dlong, nodes_stage.nominal_nodal_period_s(cfg, dlong)
+    return nodes_stage.reference_grid(wh, cfg, satellite, cfg["nodes"]["interpolation"])[0]
 
 
 @dataclass
@@ -153,7 +151,7 @@ def corrected_plan(pp, ver, p, plan, check):
 
 
 def build_plan(t_tt_s, r_gcrf_m, v_gcrf_mps, cfg: dict, date: str, satellite: str,
-               grid: tuple[float, float, float, float], space_weather=None, verify: bool | None = None,
+               grid, space_weather=None, verify: bool | None = None,
                force=None, drag_scale: float = 1.0) -> PlanBundle:
     """Plan (and verify) from a predicted ephemeris; pure except for the propagation. See the module doc."""
     from ops.propagator import ForceModel, Spacecraft
@@ -165,7 +163,7 @@ def build_plan(t_tt_s, r_gcrf_m, v_gcrf_mps, cfg: dict, date: str, satellite: st
     v = np.asarray(v_gcrf_mps, float)
     p = plan_inputs(cfg)
     man = cfg["maneuver"]
-    t_ref, lon_ref, dlong, p_rep = grid
+    lon_ref, dlong = grid, grid.dlong_deg          # the grid object stands for lon_ref (ops.nodes.ground_track_error)
     force = force or ForceModel.from_mission(cfg)
     horizon_s = float(man["horizon_days"]) * 86400.0
     scale_fn, scale_note = None, ""
@@ -191,7 +189,9 @@ def build_plan(t_tt_s, r_gcrf_m, v_gcrf_mps, cfg: dict, date: str, satellite: st
             scale_fn, scale_note = flux_decay_scale(space_weather, t, r, v, float(man["horizon_days"]))
     if nodes[0].size < 4:
         raise ValueError("the predicted ephemeris holds fewer than 4 ascending nodes")
-    rev0 = int(np.floor((nodes[0][0] - t_ref) / p_rep + 0.25))      # the nodes stage's rev numbering
+    rev0 = int(grid.rev_of(nodes[0][0])[0])                          # the nodes stage's rev numbering
+    if rev0 < 0:
+        raise ValueError("the first predicted ascending node has no RGT in the stored reference set")
     def plan(restart_m, west_m):
         return pv.plan_from_prediction(tp, rp_, vp, nodes, lon_ref, dlong, rev0, p.band_m, restart_m, west_m,
                                        float(man["horizon_days"]) * 86400.0, p.mass_kg, p.thrust_n, p.isp_s,

@@ -28,8 +28,8 @@ from pipeline.stages.base import StageContext, StageResult
 from schemas import base as schemas
 
 NAME = "nodes"
-VERSION = 3
-INPUTS = ["ephemeris", "predicted_ephemeris"]
+VERSION = 4
+INPUTS = ["ephemeris", "predicted_ephemeris", "reference_track"]
 OUTPUTS = ["node_crossings", "ground_track_error"]
 INPUT_DAYS = {"ephemeris": (-1, 1), "predicted_ephemeris": (-2, -1)}
 PAD_S = 600.0
@@ -103,6 +103,27 @@ def _predicted(wh, sat, date, t0, t1):
     return None
 
 
+def reference_grid(wh, cfg: dict, sat: str, method: str):
+    """The control grid of the mission (``[nodes] grid_reference``): ``"rgt"`` — the stored RGT set's
+    ascending-node longitudes (``pipeline.rgt.grid_from_warehouse``, ``ops.rgt.ReferenceGrid``; DESIGN.md
+    "one reference"); ``"first_node"`` / ``"config"`` — the linear grid lon_ref − rev·DLONG
+    (``ops.nodes.LinearGrid``). Returns (grid, note); with ``"rgt"`` and no time-tagged set stored the
+    linear first-node grid is used and the note says so."""
+    from ops.nodes import LinearGrid
+    from pipeline import rgt as prgt
+
+    note = ""
+    if cfg["nodes"]["grid_reference"] == "rgt":
+        g = prgt.grid_from_warehouse(wh, cfg)
+        if g is not None:
+            return g, ""
+        note = "no time-tagged RGT set stored: linear grid from the first stored node"
+        cfg = {**cfg, "nodes": {**cfg["nodes"], "grid_reference": "first_node"}}
+    dlong = grid_dlong_deg(cfg)
+    t_ref, lon_ref = grid_reference(wh, cfg, sat, method)
+    return LinearGrid(t_ref, lon_ref, dlong, nominal_nodal_period_s(cfg, dlong)), note
+
+
 def grid_reference(wh, cfg: dict, sat: str, method: str) -> tuple[float, float]:
     """(t_ref_tt_s, lon_ref_deg) of the grid's rev-0 ascending node (module docstring)."""
     nd = cfg["nodes"]
@@ -110,8 +131,8 @@ def grid_reference(wh, cfg: dict, sat: str, method: str) -> tuple[float, float]:
         text = nd["reference_epoch_utc"] or cfg["orbit"]["reference_epoch_utc"]
         t_ref = float(timescales.utc_to_tt_s(np.array([timescales.parse_iso(text)]))[0])
         return t_ref, float(nd["reference_lon_deg"])
-    if nd["grid_reference"] != "first_node":
-        raise ValueError(f"nodes.grid_reference: expected first_node | config, got {nd['grid_reference']!r}")
+    if nd["grid_reference"] not in ("first_node", "rgt"):
+        raise ValueError(f"nodes.grid_reference: expected rgt | first_node | config, got {nd['grid_reference']!r}")
     for day in sorted(wh.dates("ephemeris")):
         t0, t1 = timescales.utc_day_bounds_tt_s(day)
         e = _ephemeris(wh, sat, t0, t1 + PAD_S)
@@ -129,14 +150,28 @@ def _subset(n: NodeCrossings, keep: np.ndarray) -> NodeCrossings:
                             for k in n.__dataclass_fields__})
 
 
-def node_tables(n: NodeCrossings, sat: str, source: str, method: str, t_ref: float, lon_ref: float,
-                dlong: float, period_s: float, keep: np.ndarray | None = None) -> tuple[pa.Table, pa.Table]:
+def node_tables(n: NodeCrossings, sat: str, source: str, method: str, grid, keep: np.ndarray | None = None
+                ) -> tuple[pa.Table, pa.Table]:
     """Rows of node_crossings and ground_track_error for the crossings ``n`` (only those in ``keep``;
-    the others, e.g. the last node before the day, serve the relative error of the first node)."""
+    the others, e.g. the last node before the day, serve the relative error of the first node).
+    ``grid``: the control grid (``reference_grid``); an ascending node's rev is the grid's, a descending
+    node carries the rev of the ascending node before it; nodes with no RGT reference are left out of
+    ``ground_track_error``."""
     keep = np.ones(len(n), bool) if keep is None else np.asarray(keep, bool)
-    rev_all = np.floor((n.t_tt_s - t_ref) / period_s + 0.25).astype(np.int64)
-    g_all = ground_track_error(n.lon_deg[n.ascending], rev_all[n.ascending], lon_ref, dlong)
-    keep_asc = keep[n.ascending]
+    rev_all = np.full(len(n), -1, np.int64)
+    asc_idx = np.flatnonzero(n.ascending)
+    if asc_idx.size:
+        rev_all[asc_idx] = grid.rev_of(n.t_tt_s[asc_idx])
+        # a descending node: the rev of the preceding ascending node (the one before the first: rev − 1)
+        last = np.maximum.accumulate(np.where(n.ascending, np.arange(len(n)), -1))
+        desc = ~n.ascending
+        has = desc & (last >= 0)
+        rev_all[has] = rev_all[last[has]]
+        first_rev = rev_all[asc_idx[0]]
+        rev_all[desc & (last < 0)] = first_rev - 1 if first_rev >= 0 else -1
+    asc_ok = n.ascending & (rev_all >= 0)
+    g_all = ground_track_error(n.lon_deg[asc_ok], rev_all[asc_ok], grid)
+    keep_asc = keep[asc_ok]
     g = type(g_all)(**{k: getattr(g_all, k)[keep_asc] for k in g_all.__dataclass_fields__})
     n = _subset(n, keep)
     rev = rev_all[keep]
@@ -147,8 +182,9 @@ def node_tables(n: NodeCrossings, sat: str, source: str, method: str, t_ref: flo
         "x_m": n.r_gcrf_m[:, 0], "y_m": n.r_gcrf_m[:, 1], "z_m": n.r_gcrf_m[:, 2],
         "vx_mps": n.v_gcrf_mps[:, 0], "vy_mps": n.v_gcrf_mps[:, 1], "vz_mps": n.v_gcrf_mps[:, 2],
         "interpolation": [method] * k})
-    a = n.ascending
+    a = n.ascending & (rev >= 0)
     m = int(a.sum())
+    t_ref, lon_ref = _grid_anchor(grid)
     ref_lab = _ts_utc(np.full(m, t_ref))
     ge = pa.table({
         "object_id": [sat] * m, "source": [source] * m, "epoch_utc": _ts_utc(n.t_tt_s[a]),
@@ -156,9 +192,17 @@ def node_tables(n: NodeCrossings, sat: str, source: str, method: str, t_ref: flo
         "error_deg": g.error_deg, "error_m": g.error_m,
         "rel_error_deg": pa.array(g.rel_error_deg, from_pandas=True),
         "rel_error_m": pa.array(g.rel_error_m, from_pandas=True),
-        "dlong_deg": np.full(m, dlong), "lon_ref_deg": np.full(m, lon_ref),
+        "dlong_deg": np.full(m, grid.dlong_deg), "lon_ref_deg": np.full(m, lon_ref),
         "reference_epoch_utc": ref_lab})
     return schemas.get("node_crossings").conform(nc), schemas.get("ground_track_error").conform(ge)
+
+
+def _grid_anchor(grid) -> tuple[float, float]:
+    """(epoch, longitude) of the grid's reference node: RGT 1's node of the stored set (or the first
+    stored RGT), or the linear grid's rev-0 node."""
+    if hasattr(grid, "t_ref_tt_s"):
+        return float(grid.t_ref_tt_s), float(grid.lon_ref_deg)
+    return float(grid.node_t_tt_s[0]), float(grid.node_lon_deg[0])
 
 
 def run(ctx: StageContext) -> StageResult:
@@ -183,8 +227,8 @@ def run(ctx: StageContext) -> StageResult:
         return StageResult("no_input", message=f"only {t.size} states of {sat} around {ctx.date}")
     n = find_nodes(t, r, v if method == "hermite" else None, method=method)
     inside = (n.t_tt_s >= t0) & (n.t_tt_s < t1)
-    t_ref, lon_ref = grid_reference(wh, cfg, sat, method)
-    nc, ge = node_tables(n, sat, source, method, t_ref, lon_ref, dlong, period, inside)
+    grid, grid_note = reference_grid(wh, cfg, sat, method)
+    nc, ge = node_tables(n, sat, source, method, grid, inside)
     p1 = wh.write("node_crossings", nc, date=ctx.date, refresh=False)
     p2 = wh.write("ground_track_error", ge, date=ctx.date)
     span_h = (min(t[-1], t1) - max(t[0], t0)) / 3600.0
@@ -194,4 +238,6 @@ def run(ctx: StageContext) -> StageResult:
            f"{err.min():.0f}..{err.max():.0f} m" if ge.num_rows else f"{nc.num_rows} nodes from {source}")
     if status == "partial":
         msg += f"; ephemeris covers only {span_h:.1f} h of the day"
+    if grid_note:
+        msg += f"; {grid_note}"
     return StageResult(status, rows=nc.num_rows + ge.num_rows, message=msg, outputs=[str(p1), str(p2)])

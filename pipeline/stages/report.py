@@ -95,11 +95,11 @@ def predicted_drift(ctx: StageContext):
     asc = np.nonzero(n.ascending)[0]
     if not asc.size:
         return None
-    dlong = nodes_stage.grid_dlong_deg(cfg)
-    t_ref, lon_ref = nodes_stage.grid_reference(ctx.warehouse, cfg, ctx.satellite, cfg["nodes"]["interpolation"])
-    period = nodes_stage.nominal_nodal_period_s(cfg, dlong)
-    rev = np.round((n.t_tt_s[asc] - t_ref) / period).astype(int)
-    err = ground_track_error(n.lon_deg[asc], rev, lon_ref, dlong)
+    grid, _ = nodes_stage.reference_grid(ctx.warehouse, cfg, ctx.satellite, cfg["nodes"]["interpolation"])
+    rev = grid.rev_of(n.t_tt_s[asc])
+    ok = rev >= 0
+    asc, rev = asc[ok], rev[ok]
+    err = ground_track_error(n.lon_deg[asc], rev, grid)
     day0 = ts.utc_day_bounds_tt_s(ctx.date)[0]
     return (n.t_tt_s[asc] - day0) / 86400.0, err.error_m
 

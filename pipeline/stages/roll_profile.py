@@ -22,7 +22,7 @@ from pipeline.stages.base import StageContext, StageResult
 from schemas import base as schemas
 
 NAME = "roll_profile"
-VERSION = 2
+VERSION = 3
 INPUTS = ["predicted_ephemeris", "reference_track"]
 OUTPUTS = ["roll_profile"]
 INPUT_DAYS = {"predicted_ephemeris": (0, 0)}
@@ -55,12 +55,42 @@ def track_points(t: pa.Table, window_tt_s: tuple[float, float] | None = None, to
     return xyz, col["lat_deg"], col["lon_deg"], h, col["epoch_tt_s"]
 
 
-def read_track(wh, window_tt_s: tuple[float, float]) -> pa.Table:
-    """The ``reference_track`` rows :func:`track_points` needs for a day: the time-tagged points within
-    the window ± ``TRACK_MARGIN_S`` and every untagged point, read with a filter (a year-long track is
-    not loaded for each day); the whole table when fewer than 4 tagged points fall in the window."""
+def read_track(wh, window_tt_s: tuple[float, float], cfg: dict | None = None) -> pa.Table:
+    """The ``reference_track`` rows :func:`track_points` needs for a day.
+
+    With a time-tagged RGT set (``pipeline.rgt.grid_from_warehouse``) the set is the reference of every
+    cycle: the window is mapped into the stored cycle (t − k·T for each cycle k it touches, T =
+    ``pipeline.rgt.cycle_length_s``), those points read with a filter, their epochs shifted back by k·T
+    and their ``track_id`` replaced by the global revolution number (k·N + track − 1 + stored-cycle
+    offset), so that (track_id, point_index) is the flight order across RGT and cycle boundaries — a day
+    between two RGTs uses both. Without a tagged set: the time-tagged points within the window ±
+    ``TRACK_MARGIN_S`` and every untagged point, or the whole table when fewer than 4 tagged points fall
+    in the window (a track from an earlier repeat cycle without a cycle length)."""
     lo, hi = window_tt_s[0] - TRACK_MARGIN_S, window_tt_s[1] + TRACK_MARGIN_S
     et = pc.field("epoch_tt_s")
+    grid = None
+    if cfg is not None and cfg["nodes"]["grid_reference"] == "rgt":
+        from pipeline import rgt as prgt
+
+        grid = prgt.grid_from_warehouse(wh, cfg)
+    if grid is not None:
+        T, N = grid.cycle_s, grid.revs
+        first = float(grid.node_t_tt_s[0]) - (int(grid.track_id[0]) - 1) * grid.nodal_period_s
+        parts = []
+        for k in range(int(np.floor((lo - first) / T)), int(np.floor((hi - first) / T)) + 1):
+            part = wh.read("reference_track", filter=(et >= lo - k * T) & (et <= hi - k * T))
+            if part.num_rows == 0:
+                continue
+            ep = part.column("epoch_tt_s").to_numpy(zero_copy_only=False) + k * T
+            tid = part.column("track_id").to_numpy(zero_copy_only=False).astype(np.int64)
+            rev = (grid.cycle + k - 1) * N + (tid - 1)
+            part = part.set_column(part.schema.get_field_index("epoch_tt_s"), "epoch_tt_s", pa.array(ep))
+            part = part.set_column(part.schema.get_field_index("track_id"), "track_id",
+                                   pa.array(rev, pa.int64()))
+            parts.append(part)
+        if parts:
+            return pa.concat_tables(parts, promote_options="permissive")
+        return wh.read("reference_track", filter=et < -1e300)          # no RGT point in the window
     part = wh.read("reference_track", filter=((et >= lo) & (et <= hi)) | et.is_null(nan_is_null=True))
     ep = part.column("epoch_tt_s").to_numpy(zero_copy_only=False)
     return part if int(np.isfinite(ep).sum()) >= 4 else wh.read("reference_track")
@@ -133,7 +163,7 @@ def run(ctx: StageContext) -> StageResult:
         except IngestError as exc:
             return StageResult("failed", message=f"topography file: {exc}")
     try:
-        xyz, *_ = track_points(read_track(wh, (d0, d1)), (d0, d1), topo)
+        xyz, *_ = track_points(read_track(wh, (d0, d1), cfg), (d0, d1), topo)
     except ValueError as exc:
         return StageResult("no_input", message=str(exc))
     rp = roll_profile(grid, r, v, xyz, roll_limit_deg=float(pc["roll_limit_deg"]))

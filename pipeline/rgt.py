@@ -1,0 +1,276 @@
+"""A mission's reference ground track set: design from the mission config, files, and the warehouse grid.
+
+``[rgt]`` in the mission TOML (``pipeline/missions/demo.toml`` lists every key):
+
+- the anchor: RGT 1's ascending node at ``node_lon_deg`` (ITRF) and ``node_epoch_utc`` (in mission
+  cycle ``node_cycle``; "" = ``orbit.reference_epoch_utc``);
+- the solved reference orbit (``node_radius_m``, ``node_v_east_mps``, ``node_v_north_mps``,
+  ``node_v_up_mps``, ``cycle_length_s``), printed by ``rgtops design rgt --solve``; all 0 = solve it
+  (ops.rgt.solve_reference_orbit, a few minutes for a 91-day cycle);
+- ``step_s``: the sampling step of the RGT vertices.
+
+The design force model is the mission's gravity field (``[force_model]`` file/degree/order) on the ideal
+Earth of ``ops.rgt`` (uniform rotation, fixed pole), no drag and no third bodies: the part of the
+dynamics that repeats in the Earth-fixed frame. The RGT set (``ops.rgt.RGTSet``) is written as CSV (the
+rgtops reference-track CSV v1, one file per RGT and one file with the whole set), KML in the ICESat-2
+layout, and an index CSV; stored once in ``reference_track`` it is the single reference of the batch:
+:func:`grid_from_warehouse` gives the control grid (the RGTs' node longitudes, ``ops.rgt.ReferenceGrid``)
+and :func:`cycle_length_s` the shift that maps its time tags into any cycle.
+"""
+from __future__ import annotations
+
+import datetime as _dt
+from pathlib import Path
+
+import numpy as np
+
+from ops import rgt as ops_rgt
+from ops import timescales as ts
+
+DESIGN_MAX_STEP_S = 300.0         # DOP853 at rtol 1e-11 chooses ~200 s steps here; 120 s (the default) adds cost, not accuracy
+INDEX_COLUMNS = "track_id,node_lon_deg,node_epoch_utc,cycle,cycle_length_s"
+
+
+def design_force(cfg: dict):
+    """ForceModel of the RGT design (module docstring)."""
+    from ops.propagator import ForceModel
+
+    fm = cfg["force_model"]
+    f = ForceModel.from_dict({
+        "gravity": {"model": fm["gravity_model"], "file": fm["gravity_file"], "degree": fm["degree"],
+                    "order": fm["order"]},
+        "drag": {"model": "none"}, "third_body": []})
+    f.earth_rotation = "uniform"
+    return f
+
+
+def _propagate_fn(cfg: dict):
+    from ops.propagator import Spacecraft, propagate
+
+    force = design_force(cfg)
+    craft = Spacecraft(1000.0, 1.0, 2.2)          # no drag: mass and area do not enter
+
+    def fn(t0, r0, v0, t_out):
+        tr = propagate(t0, r0, v0, t_out, force, craft, max_step_s=DESIGN_MAX_STEP_S)
+        return tr.r_m, tr.v_mps
+
+    def traj(t0, r0, v0, t_out):
+        tr = propagate(t0, r0, v0, t_out, force, craft, events=["ascending_node"], max_step_s=DESIGN_MAX_STEP_S)
+        return tr.r_m, tr.v_mps, [e.t_tt_s for e in tr.events if e.kind == "ascending_node"]
+
+    return fn, traj
+
+
+def anchor(cfg: dict) -> tuple[float, float, int]:
+    """(t_tt_s, lon_deg, cycle) of RGT 1's ascending node as the config gives it."""
+    r = cfg["rgt"]
+    text = r["node_epoch_utc"] or cfg["orbit"]["reference_epoch_utc"]
+    t = float(ts.utc_to_tt_s(np.array([ts.parse_iso(text)]))[0])
+    return t, float(r["node_lon_deg"]), int(r["node_cycle"])
+
+
+def stored_orbit(cfg: dict) -> ops_rgt.ReferenceOrbit | None:
+    """The solved reference orbit the config carries (None when its ``[rgt]`` state is 0)."""
+    r = cfg["rgt"]
+    if not (r["node_radius_m"] > 0 and r["cycle_length_s"] > 0):
+        return None
+    t, lon, _ = anchor(cfg)
+    o = cfg["orbit"]
+    return ops_rgt.ReferenceOrbit(t, lon, float(r["node_radius_m"]),
+                                  np.array([r["node_v_east_mps"], r["node_v_north_mps"], r["node_v_up_mps"]], float),
+                                  float(r["cycle_length_s"]), int(o["repeat_revs"]), int(o["repeat_days"]))
+
+
+def reference_orbit(cfg: dict, solve: bool = False, progress=None) -> ops_rgt.ReferenceOrbit:
+    """The mission's exact-repeat reference orbit with its closure measured (one propagation over the
+    cycle): the stored solution, or solved when ``solve`` or when the config has none."""
+    fn, _ = _propagate_fn(cfg)
+    orb = None if solve else stored_orbit(cfg)
+    if orb is None:
+        t, lon, _ = anchor(cfg)
+        o = cfg["orbit"]
+        guess = ops_rgt.mean_repeat_guess(t, lon, int(o["repeat_revs"]), int(o["repeat_days"]),
+                                          float(o["inclination_deg"]), float(o["eccentricity"]), float(o["argp_deg"]))
+        orb = ops_rgt.solve_reference_orbit(guess, fn, max_iterations=40, tol_pos_m=0.01, tol_vel_mps=1e-5,
+                                            progress=progress)
+    orb.closure_pos_m, orb.closure_vel_mps = ops_rgt.closure_of(orb, fn)
+    return orb
+
+
+def rgt_set(cfg: dict, orbit: ops_rgt.ReferenceOrbit, step_s: float | None = None,
+            tracks: int | None = None) -> ops_rgt.RGTSet:
+    """Sample the reference orbit over one cycle (epochs of the anchor's cycle) and cut it into RGTs
+    (only the first ``tracks`` RGTs when given)."""
+    _, traj = _propagate_fn(cfg)
+    return ops_rgt.sample_rgt_set(orbit, traj, float(step_s or cfg["rgt"]["step_s"]), tracks)
+
+
+def cycle_length_s(cfg: dict) -> float:
+    """T of the mission's RGT set: ``rgt.cycle_length_s``, else N nominal nodal periods (Lee eq. 1)."""
+    T = float(cfg["rgt"]["cycle_length_s"])
+    if T > 0:
+        return T
+    from pipeline.stages import nodes as nodes_stage
+
+    dl = nodes_stage.grid_dlong_deg(cfg)
+    return float(cfg["orbit"]["repeat_revs"]) * nodes_stage.nominal_nodal_period_s(cfg, dl)
+
+
+def _labels(t_tt_s):
+    return ts.tt_s_to_utc(np.asarray(t_tt_s, float))
+
+
+def track_csv(s: ops_rgt.RGTSet, tracks, cycle_shift_s: float = 0.0, comments=()) -> bytes:
+    """RGTs ``tracks`` of the set as rgtops reference-track CSV v1 (epochs shifted by ``cycle_shift_s``)."""
+    from pipeline.ingest.reftrack_csv import write_csv
+
+    k = np.isin(s.track, np.asarray(list(tracks)))
+    return write_csv(s.track[k], s.lat_deg[k], s.lon_deg[k], np.zeros(int(k.sum())),
+                     _labels(s.t_tt_s[k] + cycle_shift_s), comments=comments)
+
+
+def _kml_time(label) -> str:
+    d = _dt.datetime.fromisoformat(ts.format_iso_utc(np.asarray([label]), 0)[0].replace("Z", ""))
+    return d.strftime("%d-%b-%Y %H:%M:%S"), d.timetuple().tm_yday
+
+
+def track_kml(s: ops_rgt.RGTSet, track: int, cycle: int, cycle_shift_s: float = 0.0,
+              tag_every_s: float = 60.0) -> bytes:
+    """One RGT as KML in the ICESat-2 layout (``pipeline.ingest.kml_rgt``): the LineString of every
+    vertex, then one time-tagged Point a ``tag_every_s`` on vertices, description
+    ``RGT n / dd-Mon-yyyy hh:mm:ss / DOY ddd / Cycle cc``."""
+    from xml.sax.saxutils import escape
+
+    k = np.flatnonzero(s.track == track)
+    t = s.t_tt_s[k] + cycle_shift_s
+    lat, lon = s.lat_deg[k], s.lon_deg[k]
+    coords = " ".join(f"{lon[i]!r},{lat[i]!r},0" for i in range(k.size))
+    out = ['<?xml version="1.0" encoding="utf-8"?>',
+           '<kml xmlns="http://www.opengis.net/kml/2.2">', "<Document>",
+           f"<name>IS2-layout RGT {track} cycle {cycle} (rgtops design rgt)</name>",
+           f"<Placemark><name>RGT {track}</name><LineString><altitudeMode>clampToGround</altitudeMode>"
+           f"<coordinates>{coords}</coordinates></LineString></Placemark>"]
+    labels = _labels(t)
+    # whole seconds UTC: tag the vertices that fall on a whole second, one a tag_every_s from the node
+    last = -np.inf
+    for i in range(k.size):
+        ns = np.asarray(labels[i], "datetime64[ns]").astype(np.int64)
+        if ns % 1_000_000_000 != 0 or t[i] - last < tag_every_s - 1e-6:
+            continue
+        last = t[i]
+        when, doy = _kml_time(labels[i])
+        desc = f"RGT {track}\n{when}\nDOY {doy:03d}\nCycle {cycle}"
+        out.append(f"<Folder><Placemark><description>{escape(desc)}</description><Point>"
+                   f"<altitudeMode>clampToGround</altitudeMode><coordinates>{lon[i]!r},{lat[i]!r},0</coordinates>"
+                   f"</Point></Placemark><name>RGT {track} DOY-{doy:03d} {when}</name></Folder>")
+    out += ["</Document>", "</kml>"]
+    return ("\n".join(out) + "\n").encode()
+
+
+def index_csv(s: ops_rgt.RGTSet, cycle: int, cycle_shift_s: float = 0.0) -> bytes:
+    """RGT index: track, node longitude, node epoch (UTC, cycle ``cycle``), cycle, cycle length."""
+    lab = ts.format_iso_utc(_labels(s.node_t_tt_s + cycle_shift_s), 6)
+    rows = [INDEX_COLUMNS] + [f"{k + 1},{s.node_lon_deg[k]!r},{lab[k]},{cycle},{s.cycle_s!r}"
+                              for k in range(s.node_t_tt_s.size)]
+    return ("\n".join(rows) + "\n").encode()
+
+
+def write_set(out: Path, s: ops_rgt.RGTSet, cycle: int, set_cycle: int, mission: str,
+              per_track: bool = True) -> list[Path]:
+    """Write the set's files under ``out`` (epochs of mission cycle ``cycle``; the set's own epochs are
+    of ``set_cycle``): ``rgt_set.csv`` (every RGT), ``rgt_index.csv``, and per RGT ``RGT_nnnn.csv`` and
+    ``RGT_nnnn.kml`` when ``per_track``. Atomic writes."""
+    from pipeline.warehouse import atomic_write_bytes
+
+    out.mkdir(parents=True, exist_ok=True)
+    shift = (int(cycle) - int(set_cycle)) * s.cycle_s
+    files = []
+    note = (f"{mission} reference ground track set, cycle {cycle} epochs, {s.node_t_tt_s.size} RGTs, "
+            f"cycle {s.cycle_s:.3f} s (rgtops design rgt)",)
+    p = out / "rgt_set.csv"
+    atomic_write_bytes(p, track_csv(s, range(1, s.node_t_tt_s.size + 1), shift, note))
+    files.append(p)
+    p = out / "rgt_index.csv"
+    atomic_write_bytes(p, index_csv(s, cycle, shift))
+    files.append(p)
+    if per_track:
+        for k in range(1, s.node_t_tt_s.size + 1):
+            p = out / f"RGT_{k:04d}.csv"
+            atomic_write_bytes(p, track_csv(s, [k], shift, note))
+            files.append(p)
+            p = out / f"RGT_{k:04d}.kml"
+            atomic_write_bytes(p, track_kml(s, k, cycle, shift))
+            files.append(p)
+    return files
+
+
+# --- the stored set in the warehouse ---------------------------------------------------------------
+
+def _node_of(point_index, epoch_tt_s, lat_deg, lon_deg) -> tuple[float, float]:
+    """Ascending node (epoch TT s, lon deg) of a track from its first vertices: the vertex epochs
+    interpolated in point index between time tags, then the line through the first two vertices
+    extrapolated to latitude 0 (the published ICESat-2 files start ~0.5 s after the node)."""
+    tag = np.isfinite(epoch_tt_s)
+    if tag.sum() < 2:
+        return np.nan, np.nan
+    tv = np.interp(point_index, point_index[tag], epoch_tt_s[tag])
+    if abs(lat_deg[0]) < 1e-12 or lat_deg[1] == lat_deg[0]:
+        return float(tv[0]), float(lon_deg[0])
+    f = -lat_deg[0] / (lat_deg[1] - lat_deg[0])
+    dlon = ((lon_deg[1] - lon_deg[0] + 180.0) % 360.0) - 180.0
+    lon = ((lon_deg[0] + f * dlon + 180.0) % 360.0) - 180.0
+    return float(tv[0] + f * (tv[1] - tv[0])), float(lon)
+
+
+def grid_from_table(t, cfg: dict) -> ops_rgt.ReferenceGrid | None:
+    """The RGT control grid from ``reference_track`` rows (every track that has time tags)."""
+    import pyarrow.compute as pc
+
+    if t is None or t.num_rows == 0:
+        return None
+    vert = pc.fill_null(pc.equal(t.column("point_kind"), "vertex"), False)
+    t = t.filter(vert)
+    if t.num_rows == 0:
+        return None
+    tid = t.column("track_id").to_numpy(zero_copy_only=False).astype(np.int64)
+    pidx = t.column("point_index").to_numpy(zero_copy_only=False).astype(np.int64)
+    ep = np.asarray(t.column("epoch_tt_s").cast("float64").to_numpy(zero_copy_only=False), float)
+    lat = np.asarray(t.column("lat_deg").to_numpy(zero_copy_only=False), float)
+    lon = np.asarray(t.column("lon_deg").to_numpy(zero_copy_only=False), float)
+    cyc = t.column("cycle").to_pylist()
+    o = np.lexsort((pidx, tid))
+    tid, pidx, ep, lat, lon = tid[o], pidx[o], ep[o], lat[o], lon[o]
+    cyc = [cyc[i] for i in o]
+    starts = np.flatnonzero(np.r_[True, np.diff(tid) != 0])
+    ends = np.r_[starts[1:], tid.size]
+    tracks, nt, nl, cycles = [], [], [], set()
+    for a, b in zip(starts, ends):
+        tn, ln = _node_of(pidx[a:b], ep[a:b], lat[a:b], lon[a:b])
+        if np.isfinite(tn):
+            tracks.append(int(tid[a]))
+            nt.append(tn)
+            nl.append(ln)
+            cycles.add(cyc[a] if cyc[a] is not None else int(cfg["rgt"]["set_cycle"]))
+    if not tracks:
+        return None
+    if len(cycles) > 1:
+        raise ValueError(f"reference_track holds RGTs of several cycles {sorted(cycles)}: store one set")
+    return ops_rgt.ReferenceGrid(np.array(tracks), np.array(nt), np.array(nl), int(cfg["orbit"]["repeat_revs"]),
+                                 cycle_length_s(cfg), int(cycles.pop()))
+
+
+def read_grid_rows(wh):
+    """The ``reference_track`` rows the grid needs: the first vertices of each track and the time tags
+    (a filter: the whole 1.5 M-point set is not read for the grid)."""
+    import pyarrow.compute as pc
+
+    if not wh.files("reference_track"):
+        return None
+    f = pc.field("point_index")
+    tagged = ~pc.field("epoch_tt_s").is_null(nan_is_null=True)
+    return wh.read("reference_track", filter=(f <= 1) | ((f <= 200) & tagged))
+
+
+def grid_from_warehouse(wh, cfg: dict) -> ops_rgt.ReferenceGrid | None:
+    """The mission's control grid from the stored RGT set (None when no time-tagged set is stored)."""
+    return grid_from_table(read_grid_rows(wh), cfg)
