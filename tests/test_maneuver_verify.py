@@ -84,7 +84,9 @@ def test_stage_build_plan_products(scenario, tmp_path, mode):
                               "atmosphere.density_kgpm3=1e-12", "spacecraft.mass_kg=970.0",
                               "maneuver.horizon_days=10.0", f"maneuver.burn_mode=\"{mode}\""])
     # the grid as the nodes stage would hold it: rev 0 at the first node, 600 m west of it
-    grid = (t_node0, s["lon_ref"], s["dlong"], float(np.mean(np.diff(pv.nodes_from_events(pred.events)[0]))))
+    from ops.nodes import LinearGrid
+
+    grid = LinearGrid(t_node0, s["lon_ref"], s["dlong"], float(np.mean(np.diff(pv.nodes_from_events(pred.events)[0]))))
     b = build_plan(pred.t_tt_s, pred.r_m, pred.v_mps, cfg, "2018-12-25", "L74", grid)
     print(f"\nstage: {b.message}")
     nb = 2 if mode == "hohmann_pair" else 1
