@@ -95,8 +95,9 @@ def _inside(rel) -> bool:
     return isinstance(rel, str) and not rel.startswith("/") and all(_plain(p) for p in rel.split("/"))
 
 
-def verify_release(release_dir: Path) -> tuple[bool, list[str]]:
-    """Re-verify a release folder. Returns (all good, report lines)."""
+def verify_release(release_dir: Path, warehouse: str | Path | None = None) -> tuple[bool, list[str]]:
+    """Re-verify a release folder against ``warehouse`` (default: the folder holding ``release/``, i.e.
+    ``release_dir/../..``). Returns (all good, report lines)."""
     release_dir = Path(release_dir).resolve()
     lines: list[str] = []
     ok = True
@@ -105,7 +106,7 @@ def verify_release(release_dir: Path) -> tuple[bool, list[str]]:
         manifest = json.loads(manifest_path.read_text())
     except (OSError, ValueError) as exc:
         return False, [f"FAIL manifest: cannot read {manifest_path}: {exc}"]
-    wh = Warehouse(release_dir.parent.parent)
+    wh = Warehouse(Path(warehouse) if warehouse is not None else release_dir.parent.parent)
     date = manifest.get("date", release_dir.name)
     listed = {f["name"] for f in manifest.get("files", [])}
     for extra in sorted(p.name for p in release_dir.iterdir() if p.name != "manifest.json" and p.name not in listed):

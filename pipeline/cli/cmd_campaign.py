@@ -33,7 +33,7 @@ def register(sub, common) -> None:
                    help="local cluster worker processes (default: CPU count; 0 = serial in this process)")
     p.add_argument("--no-page", action="store_true", help="do not write the HTML summary page")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
-    add_format_option(p)
+    add_format_option(p, fallback="json")
     p.set_defaults(func=run)
 
 

@@ -36,7 +36,7 @@ def register(sub, common) -> None:
     p.add_argument("--lat-bands-deg", metavar="E0,E1,...", help="latitude band edges for band coverage "
                    "(json field bands; ops.coverage.band_coverage approximation)")
     add_mission_options(p)
-    add_format_option(p)
+    add_format_option(p, fallback="json")
     p.set_defaults(func=run)
 
 

@@ -38,7 +38,7 @@ def register(sub, common) -> None:
     r.add_argument("--sort", default="revs", choices=COLUMNS, help="sort key (default revs)")
     r.add_argument("--descending", action="store_true", help="sort descending")
     r.add_argument("--no-coverage", action="store_true", help="skip the ideal-coverage efficiency figure")
-    add_format_option(r)
+    add_format_option(r, fallback="json")
     r.set_defaults(func=run)
     p.set_defaults(func=lambda a: (p.print_help(), 2)[1])
 

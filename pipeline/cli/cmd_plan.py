@@ -35,7 +35,7 @@ def register(sub, common) -> None:
     a.add_argument("--decay-m-per-day", type=float, default=None, help="as for maintenance")
     for q in (b, m, a):
         add_mission_options(q)
-        add_format_option(q)
+        add_format_option(q, fallback="json")
     b.set_defaults(func=run_burns)
     m.set_defaults(func=run_maintenance)
     a.set_defaults(func=run_acquisition)

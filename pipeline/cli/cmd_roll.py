@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from ops import timescales as ts
-from pipeline.cli import UserError
+from pipeline.cli import UserError, output_file
 from pipeline.cli.output import add_format_option, emit_rows, resolve_format
 from pipeline.config import ConfigError, add_mission_options, load_mission
 
@@ -62,7 +62,7 @@ def register(sub, common) -> None:
     pf.add_argument("--load", metavar="OUT", help="write the ROLL_POLYNOMIAL_SET load here (verified)")
     pf.add_argument("--spacecraft", default=None, help="SPACECRAFT of the load (default [mission] satellite)")
     add_mission_options(pf)
-    add_format_option(pf)
+    add_format_option(pf, fallback="json")
     pf.set_defaults(func=run_fit)
 
     po = rs.add_parser("onboard", parents=[common], help="on-board sparse-track study (memo scenario)")
@@ -82,7 +82,7 @@ def register(sub, common) -> None:
 
 def _config(args) -> dict:
     try:
-        return load_mission(getattr(args, "mission", None), getattr(args, "set", None))
+        return load_mission(getattr(args, "mission", None), getattr(args, "sets", None))
     except ConfigError as exc:
         raise UserError(str(exc)) from None
 
@@ -218,12 +218,15 @@ def run_fit(args) -> int:
     method = args.method or pc["fit_method"]
     if tol <= 0 or seg_s <= 0 or not 0 <= order <= 31:
         raise UserError("--tolerance-arcsec and --segment-s must be > 0, --order in 0..31")
+    output_file(args.load, "--load")
     t, y = read_profile_csv(args.profile)
     step = float(np.median(np.diff(t)))
     t_end = float(t[-1] + step)
     try:
         if args.adaptive or pc["adaptive"] and args.segment_s is None and args.order is None:
             ok = np.isfinite(y)
+            print(f"rgtops roll fit: adaptive fit of {int(ok.sum())} samples under {tol:g} arcsec "
+                  "(orders 5..15; a day at 1 Hz takes about half a minute) ...", file=sys.stderr, flush=True)
             res = polyfit.fit_adaptive(t[ok], y[ok], tol, basis=basis, method=method, end_tt_s=t_end)
             segs = res.segments
             print(f"rgtops roll fit: adaptive order {res.order}, {len(segs)} segments, {res.n_coefficients} "

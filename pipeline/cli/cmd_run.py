@@ -1,10 +1,16 @@
-"""``rgtops run --date YYYY-MM-DD [--through YYYY-MM-DD] [--mission FILE]`` — the daily batch."""
+"""``rgtops run --date YYYY-MM-DD [--through YYYY-MM-DD] [--stage NAME ...] [--force] [--quiet]
+[--jobs N] [--create] [--mission FILE] [--set k=v] [--format table|csv|json]`` — the daily batch.
+
+``--warehouse`` must be an existing warehouse (made by ``rgtops ingest``/``rgtops demo``) unless
+``--create`` is given: a typo'd folder is an error, not a batch of ``no_input`` stages. ``--stage``
+names must be stages of :data:`pipeline.runner.STAGES`; ``--date``/``--through`` errors name the flag.
+"""
 from __future__ import annotations
 
 from pipeline import config as cfgmod
 from pipeline import runner
 from pipeline.warehouse import CorruptPartitionError
-from pipeline.cli import UserError
+from pipeline.cli import UserError, require_warehouse
 from pipeline.cli.output import add_format_option, emit_rows, resolve_format
 
 
@@ -13,23 +19,52 @@ def register(sub, common) -> None:
     p.add_argument("--date", required=True, help="first UTC day (YYYY-MM-DD)")
     p.add_argument("--through", help="last UTC day (inclusive)")
     p.add_argument("--force", action="store_true", help="re-run stages even when inputs are unchanged")
-    p.add_argument("--stage", action="append", dest="stages", help="run only this stage (repeatable)")
+    p.add_argument("--stage", action="append", dest="stages", metavar="NAME",
+                   help=f"run only this stage (repeatable): {', '.join(runner.STAGES)}")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.add_argument("--jobs", type=int, default=1, metavar="N",
                    help="satellites of a constellation run in parallel on N processes (dates stay in order "
                         "within each satellite; --warehouse must contain {satellite})")
+    p.add_argument("--create", action="store_true", help="make the --warehouse folder if it is not a "
+                   "warehouse yet (otherwise that is an error)")
     cfgmod.add_mission_options(p)
     add_format_option(p)
     p.set_defaults(func=run)
 
 
+def _day(text: str | None, flag: str) -> None:
+    import datetime as dt
+
+    if text is None:
+        return
+    try:
+        dt.date.fromisoformat(text)
+    except ValueError as exc:
+        raise UserError(f"{flag} {text!r}: {exc} (expected YYYY-MM-DD)") from None
+
+
 def run(args) -> int:
+    _day(args.date, "--date")
+    _day(args.through, "--through")
     try:
         cfg = cfgmod.load_mission(args.mission, args.sets)
         dates = runner.dates_between(args.date, args.through)
     except ValueError as exc:
         raise UserError(str(exc)) from None
+    if args.stages:
+        known = [m.NAME for m in runner.available_stages()]
+        bad = [s for s in args.stages if s not in known]
+        if bad:
+            raise UserError(f"--stage {bad[0]}: unknown stage; stages: {', '.join(known)}")
+    if args.jobs < 1:
+        raise UserError(f"--jobs {args.jobs}: expected a positive number of processes")
     sats = runner.mission_satellites(cfg)
+    if not args.create:
+        import argparse
+
+        for s in sats if "{satellite}" in str(args.warehouse) else [None]:
+            one = argparse.Namespace(warehouse=str(runner.satellite_warehouse(args.warehouse, s)) if s else args.warehouse)
+            require_warehouse(one, "run (give --create to start a new one)")
     try:
         if len(sats) > 1 or "{satellite}" in str(args.warehouse):
             by_sat = runner.run_backfill(args.warehouse, dates, cfg, jobs=args.jobs, force=args.force,

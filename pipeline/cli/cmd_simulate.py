@@ -186,7 +186,7 @@ def register(sub, common) -> None:
     c.add_argument("--monte-carlo", type=int, default=0, metavar="N", help="N runs over noise seeds")
     c.add_argument("--workers", type=int, default=1, help="processes for --monte-carlo (default 1)")
     c.add_argument("--maneuvers", action="store_true", help="include the maneuver list (json)")
-    add_format_option(c)
+    add_format_option(c, fallback="json")
     c.set_defaults(func=run)
     p.set_defaults(func=lambda a: (p.print_help(), 2)[1])
 

@@ -1,6 +1,8 @@
 """Printing results: ``--format table|csv|json`` (default ``table`` on a terminal, ``csv`` or ``json`` otherwise).
 
-Times are printed ISO 8601 UTC with ``Z``; floats with full precision (``repr``) in csv/json.
+Times are printed ISO 8601 UTC with ``Z``; floats with full precision (``repr``) in csv/json, 12
+significant figures in a table (``epoch_tt_s`` to the millisecond); a NaN or infinity is an empty
+cell / JSON ``null``.
 """
 from __future__ import annotations
 
@@ -15,9 +17,16 @@ import numpy as np
 import pyarrow as pa
 
 
-def add_format_option(p, choices=("table", "csv", "json"), default=None) -> None:
-    p.add_argument("--format", choices=choices, default=default,
-                   help=f"output format ({'|'.join(choices)}; default table on a terminal)")
+def add_format_option(p, choices=("table", "csv", "json"), default=None, fallback: str = "csv") -> None:
+    """``--format``; its help names the default the command really uses: ``default``, else ``table`` on a
+    terminal and ``fallback`` (what the command passes to :func:`resolve_format`) otherwise."""
+    if default is not None:
+        when = f"default {default}"
+    elif "table" in choices:
+        when = f"default table on a terminal, {fallback} otherwise"
+    else:
+        when = f"default {fallback}"
+    p.add_argument("--format", choices=choices, default=default, help=f"output format ({'|'.join(choices)}; {when})")
 
 
 def resolve_format(fmt: str | None, fallback: str = "csv") -> str:
@@ -55,15 +64,14 @@ def emit_rows(columns: list[str], rows: Iterable[Iterable[Any]], fmt: str, out=N
     out = out or sys.stdout
     rows = [[_cell(v) for v in r] for r in rows]
     if fmt == "json":
-        json.dump([dict(zip(columns, r)) for r in rows], out, indent=1, default=str)
-        out.write("\n")
+        out.write(json.dumps([dict(zip(columns, r)) for r in rows], indent=1, default=str, allow_nan=False) + "\n")
     elif fmt == "csv":
         w = csv.writer(out, lineterminator="\n")
         w.writerow(columns)
         for r in rows:
             w.writerow(["" if v is None else (repr(v) if isinstance(v, float) else v) for v in r])
     else:
-        text = [[("" if v is None else (f"{v:.6g}" if isinstance(v, float) else str(v))) for v in r] for r in rows]
+        text = [[("" if v is None else (f"{v:.12g}" if isinstance(v, float) else str(v))) for v in r] for r in rows]
         widths = [max([len(c)] + [len(r[i]) for r in text]) for i, c in enumerate(columns)]
         out.write("  ".join(c.ljust(w) for c, w in zip(columns, widths)) + "\n")
         out.write("  ".join("-" * w for w in widths) + "\n")
@@ -87,8 +95,22 @@ def emit_json(obj: Any, out=None) -> None:
             return str(o)
         return c
 
-    json.dump(obj, out, indent=1, default=default, allow_nan=False)
-    out.write("\n")
+    def clean(o):
+        if isinstance(o, float) and not math.isfinite(o):
+            return None
+        if isinstance(o, np.floating):
+            return clean(float(o))
+        if isinstance(o, dict):
+            return {k: clean(v) for k, v in o.items()}
+        if isinstance(o, (list, tuple)):
+            return [clean(v) for v in o]
+        if isinstance(o, np.ndarray):
+            return clean(o.tolist())
+        return o
+
+    # serialise first: an error must not leave truncated JSON on stdout
+    text = json.dumps(clean(obj), indent=1, default=default, allow_nan=False)
+    out.write(text + "\n")
 
 
 def utc_option_tt_s(text: str | None, what: str) -> float | None:

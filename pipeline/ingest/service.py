@@ -2,15 +2,19 @@
 
 For each path, :func:`ingest_files`
 
-1. reads the bytes and their sha256; if that sha256 is already ``accepted`` in ``ingest_log`` the file is a
-   no-op for every data table (status ``duplicate``, only a log row is added);
+1. reads the bytes and their sha256; if that sha256 was already ``accepted`` in ``ingest_log`` *with the same
+   selection* (what was taken from it: ``--satellite`` and ``--profile``, :func:`selection_key`, recorded in
+   ``ingest_log.selection``) the file is a no-op for every data table (status ``duplicate``, only a log row
+   is added); the same multi-object SP3 ingested with ``--satellite G01`` and then ``--satellite G02``
+   stores both;
 2. detects the format from the content (:func:`pipeline.ingest.registry.detect_format`);
 3. parses it (``parse`` never writes) and conforms every destination table to its schema — any failure so
    far, an :class:`~pipeline.ingest.base.IngestError` or any other exception (turned into a reason naming
    the file, and the line when known), rejects the file;
 4. on success writes the rows of each destination table, split by UTC date (the table's first timestamp/
-   date column, or ``ParseResult.meta["date_column"][table]``), one part file per source file named
-   ``src-<sha256[:16]>`` so that several files can share a date; then the ``ingest_log`` row;
+   date column, or ``ParseResult.meta["date_column"][table]``), one part file per source file and
+   selection named ``src-<sha256[:16]>`` (no selection) or ``src-<sha256[:16]>-<sha256(selection)[:8]>``
+   so that several files, and several selections of one file, can share a date; then the ``ingest_log`` row;
 5. on rejection copies the file to ``quarantine/`` (:meth:`Warehouse.quarantine`) and writes only the
    ``ingest_log`` row (``rejected``, reason, line): every other table stays byte-identical.
 
@@ -65,16 +69,28 @@ def ingest_log_table(warehouse) -> pa.Table:
     return warehouse.read("ingest_log", cache=True)
 
 
-def _accepted_shas(warehouse) -> dict[str, np.datetime64]:
-    """sha256 → latest ingested_at_utc of its accepted rows."""
+def selection_key(options: IngestOptions | None) -> str:
+    """What an ingest takes from a file besides its bytes: ``satellite=ID;profile=NAME`` (the parts
+    given, in that order; ``""`` when neither). Part of the dedupe key and of the part-file name."""
+    if options is None:
+        return ""
+    parts = [f"{k}={v}" for k, v in (("satellite", options.satellite), ("profile", options.profile)) if v]
+    return ";".join(parts)
+
+
+def _accepted_shas(warehouse, by_selection: bool = False) -> dict:
+    """sha256 → latest ingested_at_utc of its accepted rows; with ``by_selection`` keyed on
+    (sha256, selection) (rows logged before the selection was recorded count as selection "")."""
     t = ingest_log_table(warehouse)
-    out: dict[str, np.datetime64] = {}
-    for sha, st, at in zip(t.column("sha256").to_pylist(), t.column("status").to_pylist(),
-                           t.column("ingested_at_utc").to_numpy(zero_copy_only=False)):
+    out: dict = {}
+    sel = t.column("selection").to_pylist() if "selection" in t.column_names else [None] * t.num_rows
+    for sha, st, at, s in zip(t.column("sha256").to_pylist(), t.column("status").to_pylist(),
+                              t.column("ingested_at_utc").to_numpy(zero_copy_only=False), sel):
         if st == "accepted":
             at = np.datetime64(at, "ns")
-            if sha not in out or at > out[sha]:
-                out[sha] = at
+            key = (sha, s or "") if by_selection else sha
+            if key not in out or at > out[key]:
+                out[key] = at
     return out
 
 
@@ -116,7 +132,7 @@ def _split_by_date(spec, t: pa.Table, meta: dict) -> list[tuple[str | None, pa.T
     return [(str(d[a]), t.slice(int(a), int(b - a))) for a, b in zip(cuts[:-1], cuts[1:])]
 
 
-def _log_row(o: IngestOutcome, size: int | None, at: np.datetime64) -> pa.Table:
+def _log_row(o: IngestOutcome, size: int | None, at: np.datetime64, selection: str = "") -> pa.Table:
     ts = pa.timestamp("ns", tz="UTC")
 
     def tsv(x):
@@ -136,7 +152,7 @@ def _log_row(o: IngestOutcome, size: int | None, at: np.datetime64) -> pa.Table:
         "time_start_utc": tsv(o.time_start_utc), "time_end_utc": tsv(o.time_end_utc),
         "time_span_s": pa.array([span], pa.float64()),
         "warnings": [json.dumps(o.warnings)], "reason": [o.reason], "line": pa.array([o.line], pa.int64()),
-        "quarantine_path": [o.quarantine_path], "ingested_at_utc": tsv(at),
+        "quarantine_path": [o.quarantine_path], "ingested_at_utc": tsv(at), "selection": [selection or None],
     })
 
 
@@ -176,7 +192,8 @@ def parse_bytes(data: bytes, name: str, path: str, options: IngestOptions) -> tu
 def ingest_files(warehouse, paths, options: IngestOptions | None = None) -> list[IngestOutcome]:
     """Ingest each path (see module docstring); returns one outcome per path, in order."""
     options = options or IngestOptions()
-    accepted = _accepted_shas(warehouse)
+    selection = selection_key(options)
+    accepted = _accepted_shas(warehouse, by_selection=True)
     outcomes = []
     for p in paths:
         p = Path(p)
@@ -191,9 +208,10 @@ def ingest_files(warehouse, paths, options: IngestOptions | None = None) -> list
             continue
         sha = hashlib.sha256(data).hexdigest()
         o = IngestOutcome(str(p), p.name, sha, "accepted")
-        if sha in accepted:
+        if (sha, selection) in accepted:
             o.status = "duplicate"
-            o.reason = f"same sha256 already accepted at {accepted[sha]}Z; nothing written"
+            o.reason = (f"same sha256{' and ' + selection if selection else ''} already accepted at "
+                        f"{accepted[(sha, selection)]}Z; nothing written")
         else:
             written: list[tuple[str, str | None, str]] = []
             try:
@@ -216,7 +234,8 @@ def ingest_files(warehouse, paths, options: IngestOptions | None = None) -> list
                     o.object_ids = [res.object_id]
                 o.time_start_utc = _to_py_time(res.time_start_utc)
                 o.time_end_utc = _to_py_time(res.time_end_utc)
-                part = f"src-{sha[:16]}"
+                part = f"src-{sha[:16]}" + (f"-{hashlib.sha256(selection.encode()).hexdigest()[:8]}"
+                                             if selection else "")
                 try:
                     for tname, d, tab in plan:
                         warehouse.write(tname, tab, date=d, part=part, refresh=False)
@@ -233,9 +252,10 @@ def ingest_files(warehouse, paths, options: IngestOptions | None = None) -> list
                 o.reason, o.line = str(exc), exc.line
                 o.quarantine_path = str(warehouse.quarantine(p, o.reason, sha))
             else:
-                accepted[sha] = at
+                accepted[(sha, selection)] = at
         stamp = str(at).replace(":", "").replace("-", "").replace(".", "")
-        warehouse.write("ingest_log", _log_row(o, len(data), at), part=f"log-{stamp}-{sha[:12]}-{o.status}",
+        warehouse.write("ingest_log", _log_row(o, len(data), at, selection),
+                        part=f"log-{stamp}-{sha[:12]}-{o.status}",
                         refresh=False)
         outcomes.append(o)
     warehouse.refresh_catalog()
@@ -302,6 +322,16 @@ def load_ephemeris(warehouse, satellite: str, start_tt_s: float | None = None,
             if end_tt_s is not None else None
         dates = [d for d in have if (lo is None or d >= lo) and (hi is None or d <= hi)]
     t = warehouse.read("ephemeris", dates)
+    if dates is not None and satellite not in set(t.column("object_id").to_pylist()):
+        every = warehouse.read("ephemeris")
+        ids = sorted(set(every.column("object_id").to_pylist()))
+        if satellite in ids:  # the object is stored, only not in this window: say so, and where it is
+            span = every.filter(pc.equal(every.column("object_id"), satellite)).column("epoch_tt_s")
+            lo_s, hi_s = (timescales.format_iso_utc(timescales.tt_s_to_utc(np.array([x])), 0)[0]
+                          for x in (pc.min(span).as_py(), pc.max(span).as_py()))
+            raise ValueError(f"no stored ephemeris for {satellite!r} in the requested interval "
+                             f"(stored: {lo_s} to {hi_s})")
+        t = every
     t = _select_object(t, satellite, "warehouse")
     tt = t.column("epoch_tt_s").to_numpy(zero_copy_only=False)
     m = np.ones(tt.size, dtype=bool)
@@ -311,7 +341,11 @@ def load_ephemeris(warehouse, satellite: str, start_tt_s: float | None = None,
         m &= tt <= end_tt_s
     t = t.filter(pa.array(m))
     if t.num_rows == 0:
-        raise ValueError(f"no stored ephemeris for {satellite!r} in the requested interval")
+        t_all = tt
+        lo_s, hi_s = (timescales.format_iso_utc(timescales.tt_s_to_utc(np.array([x])), 0)[0]
+                      for x in (float(t_all.min()), float(t_all.max())))
+        raise ValueError(f"no stored ephemeris for {satellite!r} in the requested interval "
+                         f"(stored in those days: {lo_s} to {hi_s})")
     when = _accepted_shas(warehouse)
     shas = t.column("source_sha256").to_pylist()
     order = sorted(set(shas), key=lambda s: (when.get(s, np.datetime64(0, "ns")), s))
