@@ -3,8 +3,9 @@
 (TMLA section 5; ``ops.coverage``).
 
 ``--satellite``: the stored ``node_crossings`` rows of ID, or, when there are none, the nodes of its
-stored ephemeris (``ops.nodes.find_nodes``). ``--ephemeris``: any ephemeris file the ingest parsers
-read (``pipeline.ingest.service.read_ephemeris_file``). Counts the latest N crossings (``--first``: the
+stored ephemeris (``ops.nodes.find_nodes``); the warehouse must exist. ``--ephemeris``: any ephemeris
+file the ingest parsers read (``pipeline.ingest.service.read_ephemeris_file``); with it ``--satellite``
+picks the object of a multi-object file, as in ``rgtops nodes`` (``--object`` is the older spelling). Counts the latest N crossings (``--first``: the
 earliest), N = ``--n-crossings`` or ``coverage.n_crossings`` or the theoretical minimum
 2πRₑ/(swath − overlap), fewer if fewer exist.
 
@@ -19,17 +20,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from pipeline.cli import UserError
+from pipeline.cli import UserError, require_warehouse
 from pipeline.cli.output import add_format_option, emit_json, emit_table, resolve_format
 from pipeline.config import ConfigError, add_mission_options, load_mission
 
 
 def register(sub, common) -> None:
     p = sub.add_parser("coverage", parents=[common], help="equator coverage of node crossings (TMLA)")
-    g = p.add_mutually_exclusive_group(required=True)
-    g.add_argument("--satellite", metavar="ID", help="stored satellite (node_crossings or ephemeris)")
-    g.add_argument("--ephemeris", metavar="FILE", help="an ephemeris file (SP3, OEM, ...)")
-    p.add_argument("--object", metavar="ID", help="object in a multi-satellite --ephemeris file")
+    p.add_argument("--satellite", metavar="ID", help="stored satellite (node_crossings or ephemeris); with "
+                   "--ephemeris the object to take from a multi-object file")
+    p.add_argument("--ephemeris", metavar="FILE", help="an ephemeris file (SP3, OEM, ...)")
+    p.add_argument("--object", metavar="ID", help="same as --satellite with --ephemeris (older spelling)")
     p.add_argument("--n-crossings", type=int, default=0, metavar="N")
     p.add_argument("--first", action="store_true", help="count the earliest N crossings (default latest)")
     p.add_argument("--crossings", action="store_true", help="also list the sorted crossings")
@@ -75,6 +76,12 @@ def _iso(t):
 def run(args) -> int:
     from pipeline.stages.coverage import coverage_tables, read_node_crossings
 
+    if not args.ephemeris and not args.satellite:
+        raise UserError("give --satellite ID (stored crossings/ephemeris) or --ephemeris FILE")
+    if args.object and not args.ephemeris:
+        raise UserError("--object picks the object of an --ephemeris file; use --satellite for stored data")
+    if args.object and args.satellite and args.object != args.satellite:
+        raise UserError(f"--object {args.object} and --satellite {args.satellite} disagree")
     try:
         cfg = load_mission(args.mission, args.sets)
     except ConfigError as exc:
@@ -84,7 +91,7 @@ def run(args) -> int:
         from pipeline.ingest.service import read_ephemeris_file
 
         try:
-            arr = read_ephemeris_file(args.ephemeris, satellite=args.object)
+            arr = read_ephemeris_file(args.ephemeris, satellite=args.object or args.satellite)
         except (IngestError, ValueError, OSError) as exc:
             raise UserError(str(exc)) from None
         epoch, direc, lon = _nodes_from_ephemeris(arr)
@@ -94,7 +101,7 @@ def run(args) -> int:
 
         from pipeline.warehouse import Warehouse
 
-        wh = Warehouse(Path(args.warehouse))
+        wh = Warehouse(Path(require_warehouse(args, "coverage --satellite")))
         sat = args.satellite
         epoch = None
         if wh.dates("node_crossings"):

@@ -8,6 +8,10 @@
   ``bias_m, initial_sma_m, final_sma_m, cycle_revs, east_edge_km, west_turn_km, burn_mode`` and
   ``burns`` (section 4.2; decay by eq. 14 from ``atmosphere.density_kgpm3`` or ``--decay-m-per-day``).
 - ``plan acquisition``: the burn sequence (section 4.1), one object per burn.
+
+Sanity limits: ``plan burns`` refuses a plan whose fuel exceeds ``spacecraft.fuel_kg`` or whose burn
+arc exceeds :data:`MAX_BURN_ARC_DEG` (beyond half an orbit a burn no longer acts where eqs. 25/33
+size it); ``maintenance``/``acquisition`` print a ``rgtops: warning:`` line in those cases.
 """
 from __future__ import annotations
 
@@ -19,6 +23,29 @@ from ops import maneuvers as mv
 
 BURN_FIELDS = ["index", "delta_sma_m", "dv_mps", "fuel_kg", "burn_s", "mass_after_kg", "mass_before_kg",
                "sma_before_m", "burn_exact_s", "burn_arc_deg"]
+
+
+MAX_BURN_ARC_DEG = 180.0
+
+
+def _limits(burns, cfg: dict, refuse: bool) -> None:
+    import sys
+
+    fuel = sum(b.fuel_kg for b in burns)
+    budget = float(cfg["spacecraft"]["fuel_kg"])
+    arc = max((b.burn_arc_deg for b in burns if b.burn_arc_deg == b.burn_arc_deg), default=0.0)
+    problems = []
+    if fuel > budget:
+        problems.append(f"needs {fuel:.1f} kg of fuel, {budget:g} kg on board (spacecraft.fuel_kg)")
+    if arc > MAX_BURN_ARC_DEG:
+        problems.append(f"a burn arc of {arc:.0f} deg exceeds {MAX_BURN_ARC_DEG:.0f} deg (split the change "
+                        "into several burns)")
+    if not problems:
+        return
+    if refuse:
+        raise UserError("plan " + "; ".join(problems))
+    for p in problems:
+        print(f"rgtops: warning: plan {p}", file=sys.stderr)
 
 
 def register(sub, common) -> None:
@@ -68,6 +95,7 @@ def run_burns(args) -> int:
         raise UserError(str(exc)) from None
     a0 = args.sma_m if args.sma_m is not None else p.initial_sma_m
     burns = mv.size_burns(das, a0, p.mass_kg, p.thrust_n, p.isp_s, inc_rad=p.inc_rad)
+    _limits(burns, cfg, refuse=True)
     rows = [_burn_obj(b) for b in burns]
     fmt = resolve_format(args.format, "json")
     if fmt == "json":
@@ -87,6 +115,7 @@ def run_maintenance(args) -> int:
         plan = maintenance_from_config(cfg, _decay(args))
     except PlanInputError as exc:
         raise UserError(str(exc)) from None
+    _limits(plan.burns, cfg, refuse=False)
     extra = ("dv_t_mps", "arg_lat_deg", "t_offset_s", "ex_after", "ey_after", "note")
     obj = {"decay_m_per_day": plan.decay_m_per_day, "initial_drift_km_per_rev": plan.initial_drift_km_per_rev,
            "cycle_days": plan.cycle_days, "delta_sma_m": plan.delta_sma_m, "dv_mps": plan.dv_mps,
@@ -110,6 +139,7 @@ def run_acquisition(args) -> int:
         plan = acquisition_from_config(cfg, _decay(args))
     except PlanInputError as exc:
         raise UserError(str(exc)) from None
+    _limits(plan.burns, cfg, refuse=False)
     extra = ("dv_t_mps", "arg_lat_deg", "arg_lat_alt_deg", "t_offset_s", "ex_after", "ey_after", "offset_after_m", "note")
     rows = []
     for b in plan.burns:

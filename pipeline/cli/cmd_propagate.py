@@ -6,7 +6,12 @@ MODEL.json: ops.propagator.ForceModel.from_dict (DESIGN.md); without it the defa
 no drag, no third bodies). Output: states at epoch + k·step (k = 0..floor(N/S), plus the end epoch if N is
 not a multiple of S) in GCRF, csv columns ``epoch_utc,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps`` or a CCSDS OEM
 (GCRF, UTC). Drag ``nrlmsise00`` with ``space_weather: "warehouse"`` reads the warehouse's
-``space_weather`` table (the built-in CSSI history when the warehouse has none).
+``space_weather`` table (the built-in CSSI history when no ``--warehouse`` is given and ``./warehouse``
+is not a warehouse; a ``--warehouse`` given must be one).
+
+Reference data: epochs past the IERS EOP table (``finals2000A``) or the leap-second table's expiry are
+propagated with extrapolated Earth orientation and print ``rgtops: warning: EOP: ...`` lines
+(:func:`pipeline.refdata.assess`); epochs before 1960 (no UTC definition in ERFA) are refused.
 """
 from __future__ import annotations
 
@@ -16,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.cli import UserError
+from pipeline.cli import UserError, is_warehouse, output_file, require_warehouse
 from pipeline.cli.output import emit_rows
 
 STATE_KEYS = {"epoch_utc", "frame", "r_m", "v_mps", "mass_kg", "area_m2", "cd", "drag_scale", "isp_s"}
@@ -27,7 +32,8 @@ def register(sub, common) -> None:
     p.add_argument("--initial", required=True, metavar="STATE.json", help="initial state (JSON)")
     p.add_argument("--duration-s", type=float, required=True, help="span [s] (negative: backward)")
     p.add_argument("--step-s", type=float, required=True, help="output step [s]")
-    p.add_argument("--force-model", metavar="MODEL.json", help="force model (JSON, DESIGN.md keys)")
+    p.add_argument("--force-model", metavar="MODEL.json", help="force model (JSON: gravity, drag, third_body; "
+                   "the README's propagate section lists the keys; default EGM2008 20x20, no drag)")
     p.add_argument("--format", choices=("csv", "oem", "table", "json"), default="csv",
                    help="output format (default csv)")
     p.add_argument("--output", "-o", metavar="FILE", help="write to FILE instead of stdout")
@@ -58,8 +64,16 @@ def load_state(path: str):
     for k in ("epoch_utc", "r_m", "v_mps"):
         if k not in d:
             raise UserError(f"initial state {path}: missing key {k}")
+    for k, unit in (("r_m", "m"), ("v_mps", "m/s")):
+        x = d[k]
+        if not (isinstance(x, list) and len(x) == 3 and all(isinstance(c, (int, float)) and not isinstance(c, bool)
+                                                           for c in x)):
+            raise UserError(f"initial state {path}: {k} must be a list of 3 numbers [x, y, z] ({unit}), got {x!r}")
     try:
-        t0 = float(ts.utc_to_tt_s(ts.parse_iso(str(d["epoch_utc"])))[0])
+        lab = ts.parse_iso(str(d["epoch_utc"]))
+        if lab < np.datetime64("1960-01-01"):
+            raise ValueError(f"epoch_utc {d['epoch_utc']}: UTC before 1960 is not defined (ERFA); give a later epoch")
+        t0 = float(ts.utc_to_tt_s(lab)[0])
         r = np.asarray(d["r_m"], dtype=float).reshape(3)
         v = np.asarray(d["v_mps"], dtype=float).reshape(3)
         frame = frames.canonical_frame(str(d.get("frame", "GCRF")))
@@ -88,10 +102,24 @@ def output_epochs(t0: float, duration_s: float, step_s: float) -> np.ndarray:
     return t0 + off
 
 
+def _reference_data_warnings(t_tt_s: np.ndarray) -> None:
+    """EOP / leap-second warnings for the propagated span (one ``rgtops: warning:`` line each)."""
+    from ops import timescales as ts
+    from pipeline import refdata
+
+    lab = ts.tt_s_to_utc(np.array([float(np.min(t_tt_s)), float(np.max(t_tt_s))]))
+    first = str(lab[0].astype("datetime64[D]"))
+    span_days = float((lab[1] - lab[0]) / np.timedelta64(1, "D"))
+    a = refdata.assess(first, {"eop": {"allow_stale": True}}, span_days=max(span_days, 0.0))
+    for w in a.warnings:
+        print(f"rgtops: warning: {w}", file=sys.stderr)
+
+
 def run(args) -> int:
     from ops import timescales as ts
     from ops.propagator import ForceModel, propagate
 
+    output_file(args.output, "--output")
     t0, r0, v0, sc = load_state(args.initial)
     try:
         force = ForceModel.from_dict(_read_json(args.force_model, "force model")) if args.force_model else ForceModel()
@@ -102,9 +130,12 @@ def run(args) -> int:
         from pipeline import spaceweather_io
         from pipeline.warehouse import Warehouse
 
-        wh = Warehouse(args.warehouse) if Path(args.warehouse).exists() else None
+        if args.warehouse_given:
+            require_warehouse(args, "propagate with space_weather \"warehouse\"")
+        wh = Warehouse(args.warehouse) if is_warehouse(args.warehouse) else None
         sw = spaceweather_io.series_from_config({"space_weather": "warehouse"}, wh)
     t_out = output_epochs(t0, args.duration_s, args.step_s)
+    _reference_data_warnings(t_out)
     try:
         traj = propagate(t0, r0, v0, t_out, force, sc, space_weather=sw)
     except (ValueError, RuntimeError) as exc:

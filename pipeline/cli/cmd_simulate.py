@@ -73,7 +73,13 @@ def space_weather_series(cfg: dict, warehouse: str | None = None):
         from ops.spaceweather import SpaceWeatherSeries
         from pipeline.warehouse import Warehouse
 
-        wh = Warehouse(Path(warehouse or "./warehouse"))
+        from pipeline.cli import is_warehouse
+
+        root = warehouse or "./warehouse"
+        if not is_warehouse(root):
+            raise UserError(f"--warehouse {root}: not an rgtops warehouse; control.flux_source = warehouse "
+                            "reads its space_weather table (rgtops ingest makes one)")
+        wh = Warehouse(Path(root))
         try:
             return SpaceWeatherSeries.from_table(wh.read("space_weather"))
         except Exception as exc:  # noqa: BLE001 - reported as one line
@@ -212,6 +218,11 @@ def run(args) -> int:
             cols = list(rows[0].keys())
             emit_rows(cols, [[r[k] for k in cols] for r in rows], fmt)
         return 0
+    if cfg["control"]["fidelity"] == "numerical":
+        import sys
+
+        print("rgtops simulate control: numerical fidelity (the force-model propagation of every orbit "
+              "of the cycle takes about a minute) ...", file=sys.stderr, flush=True)
     res = run_config(cfg, args.warehouse)
     out = result_summary(cfg, res)
     if args.maneuvers:
