@@ -72,6 +72,22 @@ def require_warehouse(args, what: str = "this command") -> str:
     return root
 
 
+def warehouse_not_used(p: argparse.ArgumentParser) -> None:
+    """This command reads and writes no warehouse: ``--warehouse`` is still accepted (DESIGN.md: every
+    command takes it) but left out of its ``--help``, which lists only flags that change what it does."""
+    import copy
+
+    old = p._option_string_actions["--warehouse"]
+    new = copy.copy(old)
+    new.help = argparse.SUPPRESS
+    p._actions[p._actions.index(old)] = new
+    for s in old.option_strings:
+        p._option_string_actions[s] = new
+    for g in p._action_groups:
+        if old in g._group_actions:
+            g._group_actions[g._group_actions.index(old)] = new
+
+
 def output_file(path: str | None, flag: str) -> str | None:
     """An output path whose folder exists (else a one-line user error naming the flag); None passes."""
     if path is None:

@@ -20,7 +20,7 @@ import sys
 import numpy as np
 
 from ops import timescales as ts
-from pipeline.cli import UserError
+from pipeline.cli import UserError, warehouse_not_used
 from pipeline.cli.output import add_format_option, emit_json, emit_rows, resolve_format
 from pipeline.config import ConfigError, add_mission_options, load_mission
 
@@ -37,6 +37,7 @@ def register(sub, common) -> None:
     p.add_argument("--targets", metavar="FILE", help="target-of-opportunity request CSV")
     add_mission_options(p)
     add_format_option(p, choices=("csv", "aem", "json", "table"))
+    warehouse_not_used(p)
     p.set_defaults(func=run)
 
 

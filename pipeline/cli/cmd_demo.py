@@ -16,6 +16,12 @@ def run(args) -> int:
     from pipeline.demo import run_demo
 
     sets = list(args.sets)
+    from pathlib import Path
+
+    if Path(args.warehouse).exists() and not Path(args.warehouse).is_dir():
+        raise UserError(f"--warehouse {args.warehouse}: is a file, not a folder")
+    if args.days is not None and args.days < 1:
+        raise UserError(f"--days {args.days}: expected at least 1")
     if args.days:
         sets.append(f"mission.days={args.days}")
     try:

@@ -8,7 +8,7 @@ efficiency`` (efficiency = ideal equator coverage after N_min crossings / 100).
 """
 from __future__ import annotations
 
-from pipeline.cli import UserError
+from pipeline.cli import UserError, warehouse_not_used
 from pipeline.cli.output import add_format_option, emit_json, emit_rows, resolve_format
 
 COLUMNS = ["revs", "days", "direction", "dlong_deg", "spacing_km", "mean_sma_m", "altitude_km",
@@ -39,6 +39,7 @@ def register(sub, common) -> None:
     r.add_argument("--descending", action="store_true", help="sort descending")
     r.add_argument("--no-coverage", action="store_true", help="skip the ideal-coverage efficiency figure")
     add_format_option(r, fallback="json")
+    warehouse_not_used(r)
     r.set_defaults(func=run)
     p.set_defaults(func=lambda a: (p.print_help(), 2)[1])
 

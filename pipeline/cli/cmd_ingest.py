@@ -1,9 +1,14 @@
 """``rgtops ingest FILE... [--satellite ID] [--profile NAME]`` — detect, parse and store input files.
 
 Prints one line per file: ``status format rows file reason`` (``--format csv|json`` gives the columns
-``file,status,format,rows,object_ids,warnings,reason``). Exit status 1 if any file was rejected.
+``file,status,format,rows,object_ids,warnings,reason``). Exit status 1 if any file was rejected, with
+one ``rgtops: error: FILE: reason`` line per rejected file on stderr. The same file ingested again with
+the same ``--satellite``/``--profile`` is a duplicate (nothing written); with another selection (G02 after
+G01 from one SP3) it is ingested.
 """
 from __future__ import annotations
+
+import sys
 
 from pipeline.cli.output import add_format_option, emit_rows, resolve_format
 from pipeline.ingest.base import IngestOptions
@@ -37,4 +42,7 @@ def run(args) -> int:
         rows = [[o.path, o.status, o.format, o.rows, ",".join(o.object_ids), "; ".join(o.warnings), o.reason]
                 for o in outs]
         emit_rows(COLUMNS, rows, resolve_format(args.format))
+    for o in outs:  # the one-line error of each rejected file (the table above is the record)
+        if o.status == "rejected":
+            print(f"rgtops: error: {o.path}: {' '.join((o.reason or 'rejected').split())}", file=sys.stderr)
     return 1 if any(o.status == "rejected" for o in outs) else 0

@@ -15,7 +15,7 @@ size it); ``maintenance``/``acquisition`` print a ``rgtops: warning:`` line in t
 """
 from __future__ import annotations
 
-from pipeline.cli import UserError
+from pipeline.cli import UserError, warehouse_not_used
 from pipeline.cli.output import add_format_option, emit_json, emit_rows, resolve_format
 from pipeline.config import ConfigError, add_mission_options, load_mission
 from pipeline.maneuver_inputs import PlanInputError, acquisition_from_config, maintenance_from_config, plan_inputs
@@ -61,6 +61,7 @@ def register(sub, common) -> None:
     a = ps.add_parser("acquisition", parents=[common], help="acquisition burn sequence")
     a.add_argument("--decay-m-per-day", type=float, default=None, help="as for maintenance")
     for q in (b, m, a):
+        warehouse_not_used(q)
         add_mission_options(q)
         add_format_option(q, fallback="json")
     b.set_defaults(func=run_burns)

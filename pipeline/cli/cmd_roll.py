@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from ops import timescales as ts
-from pipeline.cli import UserError, output_file
+from pipeline.cli import UserError, warehouse_not_used, output_file
 from pipeline.cli.output import add_format_option, emit_rows, resolve_format
 from pipeline.config import ConfigError, add_mission_options, load_mission
 
@@ -73,10 +73,12 @@ def register(sub, common) -> None:
     po.add_argument("--satellite", default=None, help="object of a multi-object ephemeris file")
     po.add_argument("--spacing-s", default="10,60", help="comma-separated sparse spacings in s (10,60)")
     po.add_argument("--hours", type=float, default=24.0, help="span of the study (24)")
-    po.add_argument("--offset-west-m", type=float, default=1000.0, help="equatorial offset (1000)")
-    po.add_argument("--dinc-deg", type=float, default=-0.03, help="inclination change (-0.03)")
+    po.add_argument("--offset-west-m", type=float, default=None, help="memo scenario: equatorial offset (1000)")
+    po.add_argument("--dinc-deg", type=float, default=None, help="memo scenario: inclination change (-0.03)")
     add_format_option(po)
     po.set_defaults(func=run_onboard)
+    for q in (pp, pf, po):
+        warehouse_not_used(q)
     p.set_defaults(func=lambda a: (p.print_help(), 2)[1])
 
 
@@ -219,6 +221,8 @@ def run_fit(args) -> int:
     if tol <= 0 or seg_s <= 0 or not 0 <= order <= 31:
         raise UserError("--tolerance-arcsec and --segment-s must be > 0, --order in 0..31")
     output_file(args.load, "--load")
+    if args.spacecraft and not args.load:
+        raise UserError("--spacecraft names the SPACECRAFT of the load: give --load too")
     t, y = read_profile_csv(args.profile)
     step = float(np.median(np.diff(t)))
     t_end = float(t[-1] + step)
@@ -270,6 +274,13 @@ def run_onboard(args) -> int:
         raise UserError("--spacing-s values must be >= 1 s and --hours in [0.5, 48]")
     if bool(args.ephemeris) != bool(args.reference_ephemeris):
         raise UserError("--ephemeris and --reference-ephemeris go together")
+    if args.ephemeris and (args.offset_west_m is not None or args.dinc_deg is not None):
+        raise UserError("--offset-west-m/--dinc-deg shape the memo scenario; with --ephemeris files the "
+                        "offset is the files' own")
+    if args.satellite and not args.ephemeris:
+        raise UserError("--satellite picks the object of --ephemeris files; the memo scenario has one")
+    args.offset_west_m = 1000.0 if args.offset_west_m is None else args.offset_west_m
+    args.dinc_deg = -0.03 if args.dinc_deg is None else args.dinc_deg
     if args.ephemeris:
         t, r, v, track, u_ref, u_cur, m, what = _onboard_from_files(args)
     else:

@@ -202,6 +202,12 @@ def run(args) -> int:
         cfg = load_mission(args.mission, args.sets)
     except ConfigError as exc:
         raise UserError(str(exc)) from None
+    if args.monte_carlo < 0:
+        raise UserError(f"--monte-carlo {args.monte_carlo}: expected a number of runs >= 0")
+    if args.workers < 1:
+        raise UserError(f"--workers {args.workers}: expected at least 1 process")
+    if args.workers > 1 and not args.monte_carlo:
+        raise UserError("--workers runs --monte-carlo members in parallel: give --monte-carlo N")
     fmt = resolve_format(args.format, "json")
     if args.monte_carlo:
         from ops import montecarlo
