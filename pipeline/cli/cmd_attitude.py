@@ -44,9 +44,12 @@ def register(sub, common) -> None:
 def read_roll_csv(path: str) -> tuple[np.ndarray, np.ndarray]:
     """(TT s, roll arcsec with NaN where empty) from a `rgtops roll profile` CSV; UserError naming file:line."""
     try:
-        text = open(path, encoding="utf-8").read()
+        with open(path, encoding="utf-8") as fh:
+            text = fh.read()
     except OSError as exc:
         raise UserError(f"{path}: cannot read: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise UserError(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start}); expected a roll profile CSV") from None
     rows = list(csv.reader(io.StringIO(text)))
     if not rows or [c.strip() for c in rows[0]] != ROLL_COLUMNS:
         raise UserError(f"{path}:1: header must be {','.join(ROLL_COLUMNS)}")

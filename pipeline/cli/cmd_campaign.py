@@ -42,6 +42,8 @@ def run(args) -> int:
 
     if args.workers is not None and args.workers < 0:
         raise UserError("--workers: expected 0 (serial) or a positive number of processes")
+    if args.workers is not None and args.scheduler:
+        raise UserError("--workers sizes a local cluster (or 0: serial); --scheduler uses an existing one: give one of them")
     try:
         spec = campaign.load_spec(args.spec)
     except campaign.SpecError as exc:

@@ -47,6 +47,10 @@ def _read_json(path: str, what: str) -> dict:
         raise UserError(f"{what} {path}: file not found") from None
     except json.JSONDecodeError as exc:
         raise UserError(f"{what} {path}: line {exc.lineno}: invalid JSON ({exc.msg})") from None
+    except UnicodeDecodeError as exc:
+        raise UserError(f"{what} {path}: not UTF-8 text ({exc.reason} at byte {exc.start}); expected JSON") from None
+    except OSError as exc:
+        raise UserError(f"{what} {path}: cannot read: {exc.strerror}") from None
     if not isinstance(d, dict):
         raise UserError(f"{what} {path}: expected a JSON object")
     return d

@@ -59,6 +59,9 @@ def run(args) -> int:
     if args.jobs < 1:
         raise UserError(f"--jobs {args.jobs}: expected a positive number of processes")
     sats = runner.mission_satellites(cfg)
+    if args.jobs > 1 and len(sats) == 1 and "{satellite}" not in str(args.warehouse):
+        raise UserError(f"--jobs {args.jobs}: runs the satellites of a constellation in parallel; this mission "
+                        "has one (mission.satellites) and dates run in order")
     if not args.create:
         import argparse
 
