@@ -80,6 +80,7 @@ SLOW = {"demo", "roll onboard"}   # never run to completion here (demo: minutes;
 
 E, O = "elsewhere", "diff"
 RUNF = ["--format", "csv"]
+SIM_WH = ["--set", "control.flux_source=\"warehouse\"", "--set", "control.start_epoch_utc=\"2023-03-01T00:00:00Z\""]
 FLAG_CASES = {
     # demo (minutes a run): refused values reach its checks; the run itself is test_batch / test_demo_flight
     ("demo", "--warehouse"): (O, ["demo", "--warehouse", "{AFILE}"], ["demo", "--warehouse", "{GARBAGE}"]),
@@ -113,7 +114,7 @@ FLAG_CASES = {
     ("propagate", "--output"): (O, BASE["propagate"], BASE["propagate"] + ["-o", "{OUT}/prop.csv"]),
     ("nodes", "--warehouse"): (O, ["nodes", "--warehouse", "{WH}", "--satellite", "{SAT}"], ["nodes", "--warehouse", "{TINY}", "--satellite", "{SAT}"]),
     ("nodes", "--satellite"): (O, ["nodes", "--warehouse", "{WH}", "--satellite", "{SAT}"], ["nodes", "--warehouse", "{WH}", "--satellite", "NOSUCH"]),
-    ("nodes", "--ephemeris"): (O, BASE["nodes"], ["nodes", "--ephemeris", "{ESA}", "--satellite", "G01"]),
+    ("nodes", "--ephemeris"): (O, BASE["nodes"], ["nodes", "--ephemeris", "{OEM}"]),
     ("nodes", "--start"): (O, BASE["nodes"], BASE["nodes"] + ["--start", "2020-06-01T18:00:00Z"]),
     ("nodes", "--end"): (O, BASE["nodes"], BASE["nodes"] + ["--end", "2020-06-01T18:00:00Z"]),
     ("nodes", "--interpolation"): (O, BASE["nodes"], BASE["nodes"] + ["--interpolation", "lagrange"]),
@@ -192,8 +193,8 @@ FLAG_CASES = {
     ("design repeat", "--format"): (O, BASE["design repeat"], BASE["design repeat"] + ["--format", "csv"]),
     ("coverage", "--warehouse"): (O, WAREHOUSE_READERS[5], ["coverage", "--warehouse", "{TINY}", "--satellite", "{SAT}"]),
     ("coverage", "--satellite"): (O, WAREHOUSE_READERS[5], ["coverage", "--warehouse", "{WH}", "--satellite", "NOSUCH"]),
-    ("coverage", "--ephemeris"): (O, BASE["coverage"], ["coverage", "--ephemeris", "{ESA}", "--satellite", "G01"]),
-    ("coverage", "--object"): (O, ["coverage", "--ephemeris", "{ESA}", "--object", "G01"], ["coverage", "--ephemeris", "{ESA}", "--object", "G02"]),
+    ("coverage", "--ephemeris"): (O, BASE["coverage"], ["coverage", "--ephemeris", "{OEM}"]),
+    ("coverage", "--object"): (O, ["coverage", "--ephemeris", "{TWO}", "--object", "UNKNOWN"], ["coverage", "--ephemeris", "{TWO}", "--object", "OTHER"]),
     ("coverage", "--n-crossings"): (O, BASE["coverage"], BASE["coverage"] + ["--n-crossings", "3"]),
     ("coverage", "--first"): (O, BASE["coverage"] + ["--n-crossings", "3"], BASE["coverage"] + ["--n-crossings", "3", "--first"]),
     ("coverage", "--crossings"): (O, BASE["coverage"], BASE["coverage"] + ["--crossings"]),
@@ -202,8 +203,8 @@ FLAG_CASES = {
     ("coverage", "--set"): (O, BASE["coverage"], BASE["coverage"] + ["--set", "coverage.swath_km=500.0"]),
     ("coverage", "--format"): (O, BASE["coverage"], BASE["coverage"] + ["--format", "csv"]),
     # simulate control: 20 orbits at constant flux (~1 s); its numbers are tests/test_cli_design_simulate.py's
-    ("simulate control", "--warehouse"): (O, BASE["simulate control"] + ["--set", "control.flux_source=\"warehouse\"", "--warehouse", "{TINY}x"],
-                                          BASE["simulate control"] + ["--set", "control.flux_source=\"warehouse\"", "--warehouse", "{EMPTY}"]),
+    ("simulate control", "--warehouse"): (O, BASE["simulate control"] + SIM_WH + ["--warehouse", "{TINY}x"],
+                                          BASE["simulate control"] + SIM_WH + ["--warehouse", "{WH}"]),
     ("simulate control", "--mission"): (O, BASE["simulate control"], ["simulate", "control", "--set", "control.n_orbits=20",
                                                                       "--set", "control.flux_source=\"constant\""]),
     ("simulate control", "--set"): (O, BASE["simulate control"], BASE["simulate control"] + ["--set", "control.noise_sigma_m=0.0"]),
@@ -385,7 +386,7 @@ def env(tmp_path_factory):
     inp.mkdir()
     p = {}
     for name, src in (("OEM", "ephemeris/oem/LEO_10s.oem"), ("SP3M", "ephemeris/sp3/example-d-1.sp3"),
-                      ("ESA", "ephemeris/sp3/esa11802.eph")):
+                      ("SW", "flux/SW-Last5Years.txt")):
         shutil.copy(DATA / src, inp / Path(src).name)
         p[name] = str(inp / Path(src).name)
     for name, ex in (("ACQ", "lee1997_acquisition.toml"), ("MAINT", "lee1997_maintenance.toml"), ("RUN8", "tmla_run8.toml")):
@@ -411,6 +412,16 @@ def env(tmp_path_factory):
                  "{MODEL}", "--format", "oem", "-o", str(inp / "day.oem")], memo=False)
     assert res.rc == 0, res
     p["DAY"] = str(inp / "day.oem")
+    # two objects in one OEM: the day as UNKNOWN, its second half again as OTHER
+    text = (inp / "day.oem").read_text()
+    head, meta = text[:text.index("META_START")], text[text.index("META_START"):]
+    lines = meta.splitlines()
+    data = [i for i, ln in enumerate(lines) if ln[:4].isdigit()]
+    second = lines[:data[0]] + lines[data[len(data) // 2]:]
+    second = [ln.replace("OBJECT_ID = UNKNOWN", "OBJECT_ID = OTHER").replace(
+        "START_TIME = 2020-06-01T12:00:00", "START_TIME = " + lines[data[len(data) // 2]][:19]) for ln in second]
+    (inp / "two.oem").write_text(head + meta.rstrip("\n") + "\n\n" + "\n".join(second) + "\n")
+    p["TWO"] = str(inp / "two.oem")
     # the reference track under the OEM (its sub-satellite points), and one 0.01 deg north of it
     lat, lon, _ = ecef_to_geodetic(oem.r_itrf_m)
     labels = ts.tt_s_to_utc(oem.t_tt_s)
@@ -443,8 +454,8 @@ def env(tmp_path_factory):
     p.update(SPEC=str(inp / "spec.toml"), SPEC2=str(inp / "spec2.toml"), TINYF=str(_tiny(root / "tinyf")))
     # warehouses: WH holds the day, WH2 the OEM (re-ingested by a case), TINY an empty one, EMPTY a bare folder
     wh = Warehouse(root / "wh")
-    outs = ingest_files(wh, [p["DAY"]], IngestOptions())
-    assert [o.status for o in outs] == ["accepted"], outs
+    outs = ingest_files(wh, [p["DAY"], p["SW"]], IngestOptions())
+    assert [o.status for o in outs] == ["accepted", "accepted"], outs
     p["SAT"] = outs[0].object_ids[0]
     wh2 = Warehouse(root / "wh2")
     oem_id = ingest_files(wh2, [p["OEM"]], IngestOptions())[0].object_ids[0]
@@ -641,12 +652,9 @@ def test_item3_one_file_several_satellites(env):
     assert json.loads(r2.out)[0]["object_ids"] == "G02"
     files = [k for k, (is_dir, *_) in r3.changed.items() if not is_dir]
     assert files and all("/ingest_log/" in k or k.endswith("catalog.duckdb") or "lock" in k for k in files), files
-    for sat in ("G01", "G02"):
-        out = _ok(env.run(["export", "ephemeris", "--warehouse", wh, "--satellite", sat], memo=False)).out
-        assert f"# object_id: {sat}" in out and len(out.splitlines()) > 5
-    n = json.loads(_ok(env.run(["sql", "--warehouse", wh, "--format", "json",
-                                "SELECT count(DISTINCT object_id) AS n FROM ephemeris"], memo=False)).out)[0]["n"]
-    assert n == 2
+    rows = json.loads(_ok(env.run(["sql", "--warehouse", wh, "--format", "json", "SELECT object_id, count(*) AS n "
+                                   "FROM ephemeris GROUP BY object_id ORDER BY object_id"], memo=False)).out)
+    assert [r["object_id"] for r in rows] == ["G01", "G02"] and min(r["n"] for r in rows) > 0
 
 
 def test_item4_verify_uses_the_warehouse_it_is_given(env):

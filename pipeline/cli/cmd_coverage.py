@@ -46,7 +46,7 @@ def _nodes_from_ephemeris(arr):
     from ops.nodes import find_nodes
 
     if len(arr) < 4:
-        raise UserError("ephemeris too short to find node crossings")
+        raise UserError(f"ephemeris of {arr.object_id}: {len(arr)} states, too few to find node crossings")
     nc = find_nodes(arr.t_tt_s, arr.r_gcrf_m, arr.v_gcrf_mps)
     return timescales.tt_s_to_utc(nc.t_tt_s), nc.direction, nc.lon_deg
 

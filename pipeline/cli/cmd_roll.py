@@ -270,8 +270,10 @@ def run_onboard(args) -> int:
         spacings = [float(x) for x in args.spacing_s.split(",") if x.strip()]
     except ValueError:
         raise UserError(f"--spacing-s {args.spacing_s!r}: comma-separated seconds") from None
-    if not spacings or any(s < 1 for s in spacings) or not 0.5 <= args.hours <= 48:
-        raise UserError("--spacing-s values must be >= 1 s and --hours in [0.5, 48]")
+    if not spacings or any(s < 1 for s in spacings):
+        raise UserError(f"--spacing-s {args.spacing_s}: values must be >= 1 s")
+    if not 0.5 <= args.hours <= 48:
+        raise UserError(f"--hours {args.hours:g}: expected a span in [0.5, 48] h")
     if bool(args.ephemeris) != bool(args.reference_ephemeris):
         raise UserError("--ephemeris and --reference-ephemeris go together")
     if args.ephemeris and (args.offset_west_m is not None or args.dinc_deg is not None):
