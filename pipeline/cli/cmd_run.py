@@ -62,6 +62,9 @@ def run(args) -> int:
     if args.jobs > 1 and len(sats) == 1 and "{satellite}" not in str(args.warehouse):
         raise UserError(f"--jobs {args.jobs}: runs the satellites of a constellation in parallel; this mission "
                         "has one (mission.satellites) and dates run in order")
+    if len(sats) > 1 and "{satellite}" not in str(args.warehouse):
+        raise UserError(f"--warehouse {args.warehouse}: a constellation ({', '.join(sats)}) needs one warehouse per "
+                        "satellite: put {satellite} in the path, e.g. --warehouse 'wh-{satellite}'")
     if not args.create:
         import argparse
 

@@ -46,7 +46,8 @@ def _cell(v: Any) -> Any:
     if isinstance(v, dt.date):
         return v.isoformat()
     if isinstance(v, (np.floating,)):
-        return float(v)
+        v = float(v)
+        return v if math.isfinite(v) else None
     if isinstance(v, (np.integer,)):
         return int(v)
     if isinstance(v, float) and not math.isfinite(v):
