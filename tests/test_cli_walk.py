@@ -103,7 +103,7 @@ FLAG_CASES = {
     ("sql", "--warehouse"): (O, BASE["sql"], ["sql", "--warehouse", "{TINY}", "SELECT count(*) AS n FROM ephemeris"]),
     ("sql", "--format"): (O, BASE["sql"] + ["--format", "csv"], BASE["sql"] + ["--format", "json"]),
     ("propagate", "--warehouse"): (O, ["propagate", "--initial", "{STATE}", "--duration-s", "60", "--step-s", "60",
-                                       "--force-model", "{MODEL_NRL}", "--warehouse", "{WH}"],
+                                       "--force-model", "{MODEL_NRL}", "--warehouse", "{WH2}"],
                                    ["propagate", "--initial", "{STATE}", "--duration-s", "60", "--step-s", "60",
                                     "--force-model", "{MODEL_NRL}", "--warehouse", "{TINY}x"]),
     ("propagate", "--initial"): (O, BASE["propagate"], ["propagate", "--initial", "{STATE2}", "--duration-s", "120", "--step-s", "60", "--force-model", "{MODEL}"]),

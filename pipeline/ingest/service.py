@@ -323,15 +323,10 @@ def load_ephemeris(warehouse, satellite: str, start_tt_s: float | None = None,
         dates = [d for d in have if (lo is None or d >= lo) and (hi is None or d <= hi)]
     t = warehouse.read("ephemeris", dates)
     if dates is not None and satellite not in set(t.column("object_id").to_pylist()):
-        every = warehouse.read("ephemeris")
-        ids = sorted(set(every.column("object_id").to_pylist()))
-        if satellite in ids:  # the object is stored, only not in this window: say so, and where it is
-            span = every.filter(pc.equal(every.column("object_id"), satellite)).column("epoch_tt_s")
-            lo_s, hi_s = (timescales.format_iso_utc(timescales.tt_s_to_utc(np.array([x])), 0)[0]
-                          for x in (pc.min(span).as_py(), pc.max(span).as_py()))
-            raise ValueError(f"no stored ephemeris for {satellite!r} in the requested interval "
-                             f"(stored: {lo_s} to {hi_s})")
-        t = every
+        # not in this window: say where the stored ephemeris is (partition names only, nothing more is read)
+        held = f"the warehouse's ephemeris covers {have[0]} to {have[-1]}" if have else "the warehouse holds no ephemeris"
+        raise ValueError(f"no stored ephemeris for {satellite!r} in the requested interval "
+                         f"{lo or '…'} to {hi or '…'} ({held})")
     t = _select_object(t, satellite, "warehouse")
     tt = t.column("epoch_tt_s").to_numpy(zero_copy_only=False)
     m = np.ones(tt.size, dtype=bool)
