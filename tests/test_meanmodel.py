@@ -1,36 +1,105 @@
 """The analytical mean-element model (ops.meanmodel) against the seed papers' published numbers.
 
-- TMLA (seed 000) Table 5 runs 6-9 (DLONG 23.0775680 deg, i 97.0116 deg, e ~ 0) with Figure 14's mean
+- TMLA (seed 000) Table 5 runs 3-4 (DLONG 23.0762551 deg, i 97.0116 deg, e ~ 0) with Figure 14's mean
   SMA of 6759.62 km (../shared/reference/seed_tables.md, "The mean SMA paired with runs 3-4 is
-  6759.62 km (Figure 14)"): our mean SMA for that DLONG within 0.5 km (issue 3 done-when).
+  6759.62 km (Figure 14)"): our mean SMA for that DLONG within metres, checked against a first-order
+  J2 formula written in this file; ``ops.repeat``'s design path is the same computation at equal
+  inclination, and its 92 m lower SMA is entirely its Sun-synchronous inclination (96.962 deg).
 - Lee et al. (seed 001) Table 4, all three density rows: decay -5.5 / -20.8 / -56.0 m/day from eq. 14
   with Table 3's spacecraft (mean SMA 7063.270 km, 8.25 m^2, 400 kg, Cd 2.2).
 - Secular J2 rates of the model against Orekit's Eckstein-Hechler propagator (J2 only) over 1 day.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
+from scipy.optimize import brentq
 
 from ops.elements import J2_EARTH, MU_EARTH_M3PS2, RE_EARTH_M, Nonsingular
 from ops.meanmodel import (dlong_deg, drag_decay_rate_mps, node_longitude_drift_deg, propagate_mean,
                            sma_for_dlong_m)
 
 
-def test_tmla_table5_dlong_pairs_with_figure14_mean_sma():
-    i = np.radians(97.0116)                    # Table 5, runs 6-9
-    a = sma_for_dlong_m(23.0775680, i, 1e-5)   # Table 5 run 6: DLONG, e 0.00001
-    print(f"mean SMA for DLONG 23.0775680 deg: {a / 1e3:.3f} km (TMLA Figure 14: 6759.62 km), "
-          f"difference {(a / 1e3 - 6759.62) * 1e3:.0f} m")
-    # done-when: within 0.5 km. The remaining ~250 m is the paper's unstated constants (Re 6378.14 km,
-    # J2, mean vs osculating i) — first-order theories differ by tens of m in mean a.
-    assert abs(a / 1e3 - 6759.62) < 0.5
-    assert abs(dlong_deg(a, i, 1e-5) - 23.0775680) < 1e-9
-    # runs 3-4 DLONG 23.0762551 (5.8 km spacing) must pair with a lower orbit: dS/da = 3S/(2a)
-    a34 = sma_for_dlong_m(23.0762551, i)
-    assert np.isclose(a - a34, (23.0775680 - 23.0762551) / (1.5 * 23.0775680 / a), rtol=0.02)
+MU_M3PS2, RE_M, OMEGA_E_RADPS = 3.986004418e14, 6378137.0, 7.292115146706979e-5   # EGM2008 GM, Re; IERS ωe
+
+
+def _dlong_first_order_deg(a_m, i_rad, e, re_m=RE_M, we_radps=OMEGA_E_RADPS):
+    """DLONG = (ωe − Ω̇)·P_nodal [deg], P_nodal = 2π/(Ṁ + ω̇), first-order J2 secular rates (Vallado 4th
+    ed. eq. 9-41): Ω̇ = −3/2 n J2 (Re/p)² cos i, ω̇ = 3/4 n J2 (Re/p)² (4 − 5 sin²i),
+    Ṁ = n + 3/4 n J2 (Re/p)² √(1−e²)(2 − 3 sin²i). Written here, independent of ops/."""
+    n = math.sqrt(MU_M3PS2 / a_m ** 3)
+    k = 0.75 * n * J2_EARTH * (re_m / (a_m * (1 - e * e))) ** 2
+    s2 = math.sin(i_rad) ** 2
+    node, argp, mdot = -2 * k * math.cos(i_rad), k * (4 - 5 * s2), n + k * math.sqrt(1 - e * e) * (2 - 3 * s2)
+    return math.degrees((we_radps - node) * 2 * math.pi / (argp + mdot))
+
+
+def _sma_first_order_m(dlong, i_rad, e, **kw):
+    return brentq(lambda a: _dlong_first_order_deg(a, i_rad, e, **kw) - dlong, 6.6e6, 6.9e6, xtol=1e-6)
+
+
+def test_tmla_table5_runs34_dlong_pairs_with_figure14_mean_sma():
+    """TMLA Table 5 runs 3-4 (DLONG 23.0762551 deg, i 97.0116 deg, e 0.000001 / 0.001398): Figure 14's
+    mean SMA 6759.62 km. Truth: the paper, and the first-order formula above (not ops/)."""
+    i = math.radians(97.0116)                        # Table 5, runs 3-9
+    a = sma_for_dlong_m(23.0762551, i, 1e-5)
+    a_ref = _sma_first_order_m(23.0762551, i, 1e-5)
+    print(f"mean SMA for DLONG 23.0762551 deg: {a / 1e3:.4f} km (TMLA Figure 14: 6759.62 km, printed to "
+          f"10 m), difference {a - 6759.62e3:.1f} m; independent formula {a_ref / 1e3:.4f} km")
+    # measured 3.8 m below the paper: Figure 14 prints 6759.62 km (±5 m of rounding); the remainder is
+    # TMLA's unstated Re/J2. 8 m = 2x the measured difference.
+    assert abs(a - 6759.62e3) < 8.0
+    assert abs(a - a_ref) < 1e-3                       # same theory, same constants: measured 2e-9 m
+    assert abs(dlong_deg(a, i, 1e-5) - 23.0762551) < 1e-9
+    # Figure 14 pairs with runs 3-4, not runs 6-9 (DLONG 23.0775680): that orbit is 256 m higher,
+    # dS/da = 3S/(2a) gives the same 256 m within 2 %.
+    a69 = sma_for_dlong_m(23.0775680, i, 1e-5)
+    assert np.isclose(a69 - a, (23.0775680 - 23.0762551) / (1.5 * 23.0762551 / a), rtol=0.02)
+    assert abs(a69 - 6759.62e3) > 200.0
     # a 100 m lower orbit drifts east relative to the grid
-    assert node_longitude_drift_deg(a - 100.0, i, 0.0, 23.0775680) > 0
+    assert node_longitude_drift_deg(a - 100.0, i, 0.0, 23.0762551) > 0
+
+
+def test_repeat_design_path_is_meanmodel_at_equal_inclination():
+    """``ops.repeat`` (the design path: R = 78, k = 5, 5.8 km spacing → DLONG 23.0762551) and
+    ``ops.meanmodel.sma_for_dlong_m`` are one computation: at the design's own inclination they agree
+    to < 1 m (measured 9 cm, from ops.repeat's constants: Re 6378136.3 m vs 6378137 m, ωe rounded to
+    7.292115e-5). The design gives 6759.524 km, 92 m below Table 5's i = 97.0116 deg, because it solves
+    the Sun-synchronous inclination (96.962 deg): at fixed DLONG, Δa = −(∂DL/∂i)/(∂DL/∂a)·Δi, computed
+    here with the independent first-order formula, reproduces the 92 m to < 1 m."""
+    from ops import repeat as rp
+
+    cand = [c for c in rp.design_repeat(6000.0, 200.0, (300e3, 400e3), (78, 78))
+            if c.days == 5 and c.direction == "eastward"]
+    assert len(cand) == 1
+    c = cand[0]
+    assert abs(c.dlong_deg - 23.0762551) < 1e-7        # Table 5 prints 1e-7 deg
+    i_sso = math.radians(c.inclination_deg)
+    # the design's inclination is Sun-synchronous: independent Ω̇ = 2π / tropical year (365.2421897 d)
+    n = math.sqrt(rp.MU_M3PS2 / c.mean_sma_m ** 3)
+    node = -1.5 * n * J2_EARTH * (rp.RE_GRAV_M / c.mean_sma_m) ** 2 * math.cos(i_sso)
+    assert abs(node / (2 * math.pi / (365.2421897 * 86400.0)) - 1.0) < 1e-9
+    # one computation: meanmodel at the design's inclination and constants gives the design's SMA
+    a_mm_same = sma_for_dlong_m(c.dlong_deg, i_sso, 0.0, re_m=rp.RE_GRAV_M, omega_earth_radps=rp.OMEGA_EARTH_RADPS)
+    assert abs(a_mm_same - c.mean_sma_m) < 1e-3        # measured 8e-9 m
+    a_mm = sma_for_dlong_m(c.dlong_deg, i_sso, 0.0)   # meanmodel's own constants
+    print(f"design {c.mean_sma_m / 1e3:.4f} km at i {c.inclination_deg:.5f} deg; meanmodel at that i "
+          f"{a_mm / 1e3:.4f} km ({a_mm - c.mean_sma_m:+.3f} m)")
+    assert abs(a_mm - c.mean_sma_m) < 1.0
+    assert abs(_sma_first_order_m(c.dlong_deg, i_sso, 0.0, re_m=rp.RE_GRAV_M, we_radps=rp.OMEGA_EARTH_RADPS)
+               - c.mean_sma_m) < 1e-3
+    # the 92 m: Table 5's inclination vs the Sun-synchronous one, at the same DLONG
+    i5 = math.radians(97.0116)
+    gap = sma_for_dlong_m(c.dlong_deg, i5, 0.0) - a_mm
+    h = 1e-6
+    d_di = (_dlong_first_order_deg(a_mm, i_sso + h, 0.0) - _dlong_first_order_deg(a_mm, i_sso - h, 0.0)) / (2 * h)
+    d_da = (_dlong_first_order_deg(a_mm + 1.0, i_sso, 0.0) - _dlong_first_order_deg(a_mm - 1.0, i_sso, 0.0)) / 2.0
+    predicted = -d_di / d_da * (i5 - i_sso)
+    print(f"SMA at i 97.0116 deg minus design: {gap:.2f} m; linearised -dDL/di / dDL/da * di: {predicted:.2f} m")
+    assert 85.0 < gap < 100.0                           # measured 91.8 m
+    assert abs(gap - predicted) < 1.0                   # measured 0.02 m (linearisation)
 
 
 @pytest.mark.parametrize("rho, decay_mpd", [(2.63e-14, -5.5), (1.00e-13, -20.8), (2.69e-13, -56.0)])
