@@ -15,10 +15,15 @@ UV := $(PY) -m uv
 demo: .venv/.synced
 	.venv/bin/rgtops demo
 
+# Under CI=true (true/1/yes, as tests/ci.py) a Chromium that cannot be installed stops the run: the
+# browser checks must not vanish from a CI run (locally they skip, and say so).
 browser:
 	@command -v chromium >/dev/null 2>&1 || { command -v apt-get >/dev/null 2>&1 && \
 	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null) \
-	  || echo "chromium not installed: the browser checks will be skipped"; }
+	  || { case "$${CI,,}" in true|1|yes) \
+	         echo "rgtops: error: CI=true and chromium could not be installed: the browser checks cannot run" >&2; \
+	         exit 1;; esac; \
+	       echo "chromium not installed: the browser checks will be skipped"; }; }
 
 test: .venv/.synced browser
 	.venv/bin/python -m pytest -n 2 --dist loadgroup -q

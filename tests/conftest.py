@@ -15,7 +15,9 @@ ARTIFACTS = ROOT / "artifacts"
 @pytest.fixture(scope="session")
 def data_dir() -> Path:
     if not DATA.exists():
-        pytest.skip(f"shared data folder not found at {DATA}")
+        from ci import missing
+
+        missing(f"shared data folder not found at {DATA}")  # fails under CI=true
     return DATA
 
 

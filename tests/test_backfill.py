@@ -58,7 +58,9 @@ def test_constellation_needs_one_warehouse_per_satellite(tmp_path, capsys):
 
 
 def _airflow_env(tmp_path, **extra):
-    pytest.importorskip("airflow", reason="apache-airflow is not installed (dependency group 'airflow')")
+    from ci import require_module
+
+    require_module("airflow", "apache-airflow is not installed (dependency group 'airflow')")
     import os
 
     env = dict(os.environ)

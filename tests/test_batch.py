@@ -57,12 +57,15 @@ def test_sigkill_then_resume_matches_uninterrupted(demo_ingested, tmp_path):
         if runs_dir.exists() and len(list(runs_dir.glob("stage-*.parquet"))) >= 2:
             break
         time.sleep(0.05)
-    killed_mid_run = proc.poll() is None
-    if killed_mid_run:
-        os.kill(proc.pid, signal.SIGKILL)
-    proc.wait()
-    print(f"SIGKILL sent mid-run: {killed_mid_run}; stages recorded before the kill: "
-          f"{sorted(p.stem for p in runs_dir.glob('stage-*.parquet'))}")
+    # the kill must land on a running child: a batch that finished first would make this test a plain
+    # re-run (issue 19)
+    assert proc.poll() is None, f"the batch finished (exit {proc.returncode}) before the SIGKILL"
+    os.kill(proc.pid, signal.SIGKILL)
+    assert proc.wait() == -signal.SIGKILL, proc.returncode
+    recorded = sorted(p.stem for p in runs_dir.glob("stage-*.parquet"))
+    complete = sorted(p.stem for p in (ref / "runs" / f"date={dates[0]}").glob("stage-*.parquet"))
+    print(f"SIGKILL mid-run; stages recorded before the kill: {recorded} of {len(complete)}")
+    assert 2 <= len(recorded) < len(complete), (recorded, complete)
     resumed = runner.run_batch(victim, dates[:1], cfg)
     assert all(o.status != "failed" for o in resumed), [(o.stage, o.message) for o in resumed]
     a, b = snapshot(ref), snapshot(victim)

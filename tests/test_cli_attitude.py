@@ -171,8 +171,6 @@ def test_stage_history_continues_regime_across_days():
 def test_stage_run_writes_table_and_verified_products(warehouse, oem):
     from schemas import base as schemas
 
-    if "predicted_ephemeris" not in schemas.all_tables():
-        pytest.skip("predicted_ephemeris schema not registered yet (prediction stage)")
     from pipeline.config import load_mission
     from pipeline.ingest.service import read_ephemeris_file
     from pipeline.stages import attitude as stage

@@ -129,10 +129,7 @@ def test_coverage_tables_schema():
 
 def test_stage_writes_tables(warehouse):
     from schemas import base as schemas
-    try:
-        spec = schemas.get("node_crossings")
-    except KeyError:
-        pytest.skip("node_crossings schema not in the tree yet (nodes stage)")
+    spec = schemas.get("node_crossings")
     import pyarrow as pa
     from pipeline.config import demo_defaults
     from pipeline.stages import coverage as stage

@@ -19,7 +19,9 @@ pytestmark = pytest.mark.xdist_group("airflow")
 
 
 def _airflow_env(tmp_path: Path, warehouse: Path | None = None) -> dict:
-    pytest.importorskip("airflow", reason="apache-airflow is not installed (dependency group 'airflow')")
+    from ci import require_module
+
+    require_module("airflow", "apache-airflow is not installed (dependency group 'airflow')")
     env = dict(os.environ)
     env.update(AIRFLOW_HOME=str(tmp_path / "airflow"), AIRFLOW__CORE__LOAD_EXAMPLES="False",
                AIRFLOW__CORE__DAGS_FOLDER=str(ROOT / "dags"), AIRFLOW__CORE__UNIT_TEST_MODE="False",

@@ -6,6 +6,7 @@ from pathlib import Path
 import pytest
 
 from browser import chromium, distinct_byte_values, load_page
+from ci import missing
 from conftest import ARTIFACTS
 from products.html import render, svg
 
@@ -35,7 +36,7 @@ def test_check_html_flags_network_and_scripts():
 @pytest.mark.browser
 def test_page_renders_in_headless_chromium(tmp_path):
     if not chromium():
-        pytest.skip("headless Chromium not installed (apt-get install chromium): browser check not run")
+        missing("headless Chromium not installed (apt-get install chromium): browser check not run")
     page = tmp_path / "summary.html"
     page.write_text(render.render_daily(_context("DEMO <b>bold</b>")), encoding="utf-8")
     ARTIFACTS.mkdir(exist_ok=True)
@@ -65,7 +66,7 @@ def test_demo_day_page_in_browser(demo_ingested, tmp_path):
         assert title in html
     assert "<svg" in html
     if not chromium():
-        pytest.skip("headless Chromium not installed (apt-get install chromium): browser check not run")
+        missing("headless Chromium not installed (apt-get install chromium): browser check not run")
     ARTIFACTS.mkdir(exist_ok=True)
     png = ARTIFACTS / f"demo_day_{dates[0]}.png"
     assert load_page(page, png) == []

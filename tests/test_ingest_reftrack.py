@@ -219,7 +219,6 @@ def test_reftrack_csv_values():
 
 
 def test_ingest_service_stores_tracks_and_sql_counts_them(data_dir, warehouse):
-    pytest.importorskip("pipeline.ingest.service")
     from pipeline.ingest.service import ingest_files
     from pipeline.sql import run_readonly_query
 

@@ -9,7 +9,6 @@ from __future__ import annotations
 import datetime as dt
 import functools
 import hashlib
-import importlib.util
 import io
 import contextlib
 import json
@@ -322,8 +321,6 @@ def test_gfz_bad_day_count_is_refused(data_dir):
 
 
 # ---- through the ingest service and rgtops sql ---------------------------------------------------------
-@pytest.mark.skipif(importlib.util.find_spec("pipeline.ingest.service") is None,
-                    reason="pipeline/ingest/service.py not built yet")
 def test_f107_observed_vs_predicted_for_2025_03_with_rgtops_sql(data_dir, warehouse):
     from pipeline.cli import main
     from pipeline.ingest.service import ingest_files
@@ -352,8 +349,6 @@ def test_f107_observed_vs_predicted_for_2025_03_with_rgtops_sql(data_dir, wareho
     assert abs(by["observed"]["mean_f107_obs_sfu"] - round(mean_obs, 2)) < 1e-9
 
 
-@pytest.mark.skipif(importlib.util.find_spec("pipeline.ingest.service") is None,
-                    reason="pipeline/ingest/service.py not built yet")
 def test_corrupted_flux_file_is_quarantined_and_the_others_go_in(data_dir, warehouse, tmp_path):
     from pipeline.ingest.service import ingest_files
 

@@ -24,10 +24,7 @@ def test_lee_eqs_1_2_vs_orekit_j2():
     from oracle import orekit
     from orekit_prop import orekit_propagator, run
 
-    try:
-        ok = orekit()
-    except Exception as exc:  # pragma: no cover - environment without Java / orekit
-        pytest.skip(f"Orekit not available: {exc}")
+    ok = orekit()   # an Orekit or Java error fails the test: Orekit is a locked test dependency
     a, e, inc, w = 7063.270e3, 0.0010486, math.radians(98.127), math.radians(90.0)   # Lee Table 3
     mean = elements.Nonsingular(np.array([a]), np.array([e * math.cos(w)]), np.array([e * math.sin(w)]),
                                 np.array([inc]), np.array([0.3]), np.array([-0.2]))

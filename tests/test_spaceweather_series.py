@@ -62,9 +62,7 @@ def test_nrlmsise_inputs_at_a_known_epoch_equal_the_file_values(sw_all):
 
 
 def test_agrees_with_pymsis_get_f107_ap_on_the_same_file(data_dir, sw_all):
-    pu = pytest.importorskip("pymsis.utils")
-    if not hasattr(pu, "use_space_weather_file"):
-        pytest.skip("pymsis without use_space_weather_file")
+    import pymsis.utils as pu   # pymsis is locked (uv.lock) and has use_space_weather_file
     s = SpaceWeatherSeries.from_table(sw_all)
     path = data_dir / "flux" / "SW-All.csv"
     rng = np.random.default_rng(7)

@@ -57,7 +57,9 @@ def test_sun_direction_vs_skyfield_de430():
 
     bsp = Path(skyfield.__file__).parent / "tests" / "data" / "de430-2015-03-02.bsp"
     if not bsp.exists():
-        pytest.skip(f"skyfield's DE430 excerpt not found at {bsp}")
+        from ci import missing
+
+        missing(f"skyfield's DE430 excerpt not found at {bsp}")
     eph = load_file(str(bsp))
     tsc = skyfield.api.load.timescale(builtin=True)
     t_tt = ts.utc_to_tt_s(np.array([np.datetime64("2015-02-27T00:00", "ns") + np.timedelta64(h, "h")

@@ -55,7 +55,7 @@ def _hits(t, r, q, target_itrf, h_m):
 
 @pytest.mark.slow
 def test_nominal_day_boresight_hits_roll_profile_target():
-    roll_mod = pytest.importorskip("ops.roll")
+    from ops import roll as roll_mod
     t = T0 + np.arange(0.0, 86400.0, ATT["step_s"])
     r, v = kepler_states(t)
     # reference track: the sub-satellite points of an orbit whose node is 0.01 deg (~1.1 km) west,
