@@ -33,10 +33,11 @@ def test_plan_burns_lee_table2(capsys):
     assert len(rows) == 5
     for r, (dv, dm, bt) in zip(rows, want):
         assert set(["delta_sma_m", "dv_mps", "fuel_kg", "burn_s", "mass_after_kg"]) <= set(r)
-        assert r["dv_mps"] == pytest.approx(dv, abs=0.002)
-        assert r["fuel_kg"] == pytest.approx(dm, abs=0.002)
-        assert r["burn_s"] == pytest.approx(bt, abs=0.2)
-    assert rows[-1]["mass_after_kg"] == pytest.approx(498.889, abs=0.002)   # Table 1 final mass
+        # Lee Table 2 prints 3 decimals / 0.1 s; measured worst 0.00062 m/s, 0.00040 kg, 0.043 s: 2x
+        assert r["dv_mps"] == pytest.approx(dv, abs=0.0012)
+        assert r["fuel_kg"] == pytest.approx(dm, abs=0.0008)
+        assert r["burn_s"] == pytest.approx(bt, abs=0.08)
+    assert rows[-1]["mass_after_kg"] == pytest.approx(498.889, abs=0.0008)   # Table 1 final mass (0.00037)
 
 
 @pytest.mark.parametrize("rho,decay,cycle,dv", [(2.63e-14, -5.5, 41, 0.116), (1.0e-13, -20.8, 21, 0.221),
@@ -49,9 +50,10 @@ def test_plan_maintenance_lee_table4(capsys, rho, decay, cycle, dv):
     o = json.loads(out)
     for k in ("decay_m_per_day", "initial_drift_km_per_rev", "cycle_days", "delta_sma_m", "dv_mps", "burns"):
         assert k in o
-    assert o["decay_m_per_day"] == pytest.approx(decay, rel=0.02)
-    assert o["cycle_days"] == pytest.approx(cycle, rel=0.10)
-    assert o["dv_mps"] == pytest.approx(dv, rel=0.10)
+    # measured worst 0.53 % / 2.5 % / 5.6 % (test_maneuvers_lee.test_lee_table4_maintenance says why 1/5/8 %)
+    assert o["decay_m_per_day"] == pytest.approx(decay, rel=0.01)
+    assert o["cycle_days"] == pytest.approx(cycle, rel=0.05)
+    assert o["dv_mps"] == pytest.approx(dv, rel=0.08)
     assert o["initial_drift_km_per_rev"] < 0          # westward first (east positive convention)
     assert len(o["burns"]) == 1 and o["burns"][0]["note"] in ("perigee", "apogee")
 

@@ -32,37 +32,40 @@ TMLA_T6 = [(1, 83.57, 7.71, 3.24), (2, 83.28, 7.68, 3.23), (3, 39.42, 3.67, 1.54
 
 def test_lee_table2_burn_sizing():
     """Lee Table 2, rows 1-5 and the Total row, from the Table 1 inputs and each burn's ΔSMA.
-    Tolerances (issue 6): ΔV 0.002 m/s, Δm 0.002 kg, burn 0.2 s — the table prints 3 decimals / 0.1 s."""
+    The table prints 3 decimals / 0.1 s; measured worst rows: ΔV 0.00062 m/s, Δm 0.00040 kg, burn 0.043 s
+    (totals 0.00067 m/s, 0.00037 kg, 0.094 s) — tolerances 2x those (issue 19)."""
     burns = mv.size_burns([r[0] * 1e3 for r in LEE_T2], 7055.76e3, 500.0, 16.7, 180.0,
                           inc_rad=math.radians(98.127))
     for (dsma, dv, dm, bt), b in zip(LEE_T2, burns):
         print(f"Lee T2 burn {b.index}: dV {b.dv_t_mps:.4f} ({dv}) dm {b.fuel_kg:.4f} ({dm}) "
               f"t {b.burn_s:.2f} ({bt}) finite-exact {b.burn_exact_s:.2f} s")
-        assert b.dv_t_mps == pytest.approx(dv, abs=0.002)
-        assert b.fuel_kg == pytest.approx(dm, abs=0.002)
-        assert b.burn_s == pytest.approx(bt, abs=0.2)
+        assert b.dv_t_mps == pytest.approx(dv, abs=0.0012)
+        assert b.fuel_kg == pytest.approx(dm, abs=0.0008)
+        assert b.burn_s == pytest.approx(bt, abs=0.08)
         # the exact constant-thrust duration differs from eq. 34's mean-mass one by O(Δm²): < 1 ms here
         assert abs(b.burn_exact_s - b.burn_s) < 1e-3
     # Total row: 3.926 m/s, 1.111 kg, 117.3 s; Table 1 final mass 498.889 kg
-    assert sum(b.dv_t_mps for b in burns) == pytest.approx(3.926, abs=0.005)
-    assert sum(b.fuel_kg for b in burns) == pytest.approx(1.111, abs=0.003)
-    assert sum(b.burn_s for b in burns) == pytest.approx(117.3, abs=0.5)
-    assert burns[-1].mass_after_kg == pytest.approx(498.889, abs=0.002)
+    assert sum(b.dv_t_mps for b in burns) == pytest.approx(3.926, abs=0.0014)
+    assert sum(b.fuel_kg for b in burns) == pytest.approx(1.111, abs=0.0008)
+    assert sum(b.burn_s for b in burns) == pytest.approx(117.3, abs=0.2)
+    assert burns[-1].mass_after_kg == pytest.approx(498.889, abs=0.0008)
 
 
 @pytest.mark.parametrize("row,rho,decay,cycle,dv", LEE_T4, ids=[r[0] for r in LEE_T4])
 def test_lee_table4_maintenance(row, rho, decay, cycle, dv):
-    """Lee Table 4, column `row`: decay within 2 %, cycle within 10 %, ΔV within 10 % (issue 6); the
-    cycle/ΔV model is the section 4.2 parabola between the 4.8 km east restart point and 4.8 km west."""
+    """Lee Table 4, column `row`; the cycle/ΔV model is the section 4.2 parabola between the 4.8 km east
+    restart point and 4.8 km west. Measured worst columns: decay 0.53 % (minimum; the table prints
+    0.1 m/day), cycle 2.5 % (maximum; printed to whole days, ±3.8 % at 13 d), ΔV 5.6 % (maximum) —
+    tolerances 1 % / 5 % / 8 % (2x, 2x, 1.4x: 2x of 5.6 % would be looser than the 10 % it replaces)."""
     inc = math.radians(T3["inc_deg"])
     d = float(mv.decay_rate_mps(T3["sma_m"], T3["area_m2"], T3["mass_kg"], T3["cd"], rho))
     plan = mv.plan_maintenance(T3["sma_m"], T3["ecc"], inc, math.radians(T3["argp_deg"]), d, 5000.0, 4800.0,
                                T3["mass_kg"], T3["thrust_n"], T3["isp_s"], mode="apsis")
     print(f"Lee T4 {row}: decay {plan.decay_m_per_day:.3f} ({decay}) m/day, cycle {plan.cycle_days:.2f} ({cycle}) d, "
           f"dV {plan.dv_mps:.4f} ({dv}) m/s, da {plan.delta_sma_m:.1f} m, drift {plan.initial_drift_km_per_rev:.4f} km/rev")
-    assert plan.decay_m_per_day == pytest.approx(decay, rel=0.02)
-    assert plan.cycle_days == pytest.approx(cycle, rel=0.10)
-    assert plan.dv_mps == pytest.approx(dv, rel=0.10)
+    assert plan.decay_m_per_day == pytest.approx(decay, rel=0.01)
+    assert plan.cycle_days == pytest.approx(cycle, rel=0.05)
+    assert plan.dv_mps == pytest.approx(dv, rel=0.08)
     # the parabola returns to the restart point after one cycle and turns at the west point
     assert plan.offset_m(plan.cycle_s) == pytest.approx(4800.0, abs=1.0)
     assert plan.offset_m(0.5 * plan.cycle_s) == pytest.approx(-4800.0, abs=1.0)
