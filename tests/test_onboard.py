@@ -27,8 +27,9 @@ def study():
 def test_argument_of_latitude_60s_within_a_few_arcsec(study):
     _, _, tab = study
     r = tab[(60.0, "argument_of_latitude")]
-    # issue 4: "within a few arcsec" (memo: ~1 arcsec with 1-minute points); 3 arcsec ~ 9 m on the ground
-    assert r.max_error_arcsec < 3.0 and r.n_epochs > 86000
+    # issue 4: "within a few arcsec" (memo: ~1 arcsec with 1-minute points). Measured 0.314 arcsec (the
+    # README's 0.31); limit 0.63 arcsec = 2x (about 2 m on the ground)
+    assert r.max_error_arcsec < 0.63 and r.n_epochs > 86000
 
 
 def test_methods_order_and_memo_findings(study):

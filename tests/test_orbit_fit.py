@@ -72,8 +72,9 @@ def test_failures_raise_orbit_fit_error(synthetic):
         fit_orbit(t, y, T0, r0 + 2000.0, v0 + 2.0, force, sc, max_iterations=2)
 
 
-@pytest.mark.slow
-def test_sentinel3a_fit_one_day_predict_next(data_dir):
+def _sentinel3a_fit_and_predict(data_dir, degree):
+    """Fit 2018-12-25 (2-minute DORIS points) with a degree x degree EGM2008 field + Harris-Priester +
+    Sun/Moon, predict 2018-12-26; returns (fit, RTN difference truth − prediction [m], (N,3))."""
     from pipeline.ingest.service import read_ephemeris_file
 
     e = read_ephemeris_file(data_dir / "ephemeris/sp3/ssas3a20.b18358.e19003.DG_.sp3")
@@ -83,24 +84,45 @@ def test_sentinel3a_fit_one_day_predict_next(data_dir):
     ep, r0, v0 = initial_state_from_ephemeris(e.t_tt_s[fit_sel], e.r_gcrf_m[fit_sel],
                                               e.v_gcrf_mps[fit_sel], float(t[-1]))
     force = prop.ForceModel(gravity_model="field", gravity_file=str(data_dir / "gravity/EGM2008_120.gfc"),
-                            degree=40, order=40, drag_model="harris_priester", third_body=("sun", "moon"))
+                            degree=degree, order=degree, drag_model="harris_priester", third_body=("sun", "moon"))
     sc = prop.Spacecraft(1150.0, 10.0, 2.2)          # Sentinel-3A: ~1150 kg; area a round guess
     f = fit_orbit(t, r, ep, r0 + 30.0, v0 + 0.03, force, sc, partials_force=prop.ForceModel(gravity_model="j2"))
     pred_sel = (e.t_tt_s >= d0) & (e.t_tt_s < d0 + 86400.0)
     tp = prop.propagate(ep, f.r_gcrf_m, f.v_gcrf_mps, e.t_tt_s[pred_sel], force,
                         prop.Spacecraft(1150.0, 10.0, 2.2, drag_scale=f.drag_scale))
     d = to_rtn(e.r_gcrf_m[pred_sel] - tp.r_m, tp.r_m, tp.v_mps)
-    print(f"Sentinel-3A fit 2018-12-25: {f.iterations} iterations, RMS {f.rms_m:.2f} m "
+    print(f"Sentinel-3A {degree}x{degree} fit 2018-12-25: {f.iterations} iterations, RMS {f.rms_m:.2f} m "
           f"(R/T/N {f.rms_rtn_m.round(2)}), drag scale {f.drag_scale:.3f}, rejected {f.n_rejected}; "
           f"prediction after 24 h: along-track {d[-1, 1]:.1f} m, radial {d[-1, 0]:.1f} m, "
-          f"cross {d[-1, 2]:.1f} m; max |along| over the day {np.abs(d[:, 1]).max():.1f} m")
-    # Our model lacks solar radiation pressure, Earth/ocean tides and gravity beyond 40x40, which the
-    # DORIS orbit includes: a few metres of fit RMS and tens of metres after a day are the expected
-    # level (measured ~3 m and ~14-22 m; agencies: tens of m to ~1 km). 100 m bounds it with margin
-    # while failing on any frame or time-scale slip (1 ms of time = 7.5 m, growing).
-    assert f.rms_m < 10.0
-    assert np.abs(d[:, 1]).max() < 100.0
-    assert np.abs(d[:, 0]).max() < 30.0
+          f"cross {d[-1, 2]:.1f} m; max over the day |along| {np.abs(d[:, 1]).max():.1f} m, "
+          f"|radial| {np.abs(d[:, 0]).max():.1f} m")
+    return f, d
+
+
+@pytest.mark.slow
+def test_sentinel3a_fit_one_day_predict_next(data_dir):
+    """Truth: the DORIS precise orbit (SP3) of the next day. Our model lacks solar radiation pressure,
+    Earth/ocean tides and gravity beyond 40x40, which the DORIS orbit includes; measured fit RMS 3.06 m,
+    24 h along-track -13.6 m (max 22.3 m over the day), radial max 9.9 m. Limits 2x those (issue 19):
+    any frame or time-scale slip (1 ms of time = 7.5 m, growing) fails."""
+    f, d = _sentinel3a_fit_and_predict(data_dir, 40)
+    assert f.rms_m < 6.0
+    assert np.abs(d[:, 1]).max() < 45.0
+    assert abs(d[-1, 1]) < 27.0
+    assert np.abs(d[:, 0]).max() < 20.0
+
+
+@pytest.mark.slow
+def test_sentinel3a_20x20_field_predicts_192m_along_track(data_dir):
+    """The README's "20×20: 192 m": the same fit and prediction with a 20x20 field, against the same
+    DORIS truth. The fit absorbs the missing degrees 21-40 into the drag scale (measured -0.73: not a
+    physical value) and the state, fits to 4.55 m RMS, and the prediction is 191.9 m along-track after
+    24 h (max 212.9 m over the day), 14x the 40x40 figure. Limits: 150-240 m at 24 h (±25 %: the figure
+    the README quotes, not a bound chosen to pass), fit RMS < 9 m (2x)."""
+    f, d = _sentinel3a_fit_and_predict(data_dir, 20)
+    assert f.rms_m < 9.0
+    assert 150.0 < abs(d[-1, 1]) < 240.0
+    assert np.abs(d[:, 1]).max() < 2 * 212.9
 
 
 @pytest.mark.slow

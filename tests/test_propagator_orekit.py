@@ -202,16 +202,21 @@ def test_event_kinds_geometry():
     for e in tr.events:
         kinds.setdefault(e.kind, []).append(e)
     assert len(kinds["periapsis"]) == 2 and len(kinds["apoapsis"]) == 3   # 2.6 revolutions from periapsis
+    # Kepler: periapsis at whole periods from T0, apoapsis at half periods, r = a(1 ∓ e). Measured: times
+    # within 0.095 µs (one float64 step of t_tt_s near 8e8 s is 0.12 µs, so 0.25 µs = 2 steps), radii
+    # within 4.6 µm (integration at rtol 1e-11; limit 10 µm)
     for e in kinds["periapsis"]:
-        assert abs(np.linalg.norm(e.r_m) - rp) < 1e-3          # r = a(1-e); integration error ~0.4 mm
-        assert abs((e.t_tt_s - T0) / period - round((e.t_tt_s - T0) / period)) * period < 1e-4
+        assert abs(np.linalg.norm(e.r_m) - rp) < 1e-5
+        assert abs((e.t_tt_s - T0) / period - round((e.t_tt_s - T0) / period)) * period < 2.5e-7
     for e in kinds["apoapsis"]:
-        assert abs(np.linalg.norm(e.r_m) - a0 * (1 + e0)) < 1e-3
+        assert abs(np.linalg.norm(e.r_m) - a0 * (1 + e0)) < 1e-5
+        assert abs((e.t_tt_s - T0) / period - 0.5 - round((e.t_tt_s - T0) / period - 0.5)) * period < 2.5e-7
     for e in kinds["argument_of_latitude_90"]:
         # u = 90°: the point of the orbit farthest from the equator (z maximal, r̂·ẑ = sin i)
         assert abs(e.r_m[2] / np.linalg.norm(e.r_m) - math.sin(i0)) < 1e-12
     assert len(kinds["ascending_node"]) == 2
-    # root tolerance 1e-7 s (the float64 resolution of t_tt_s in 2025) × |v_z| ≤ 7 km/s → < 1 mm
+    # root tolerance 1e-7 s (the float64 resolution of t_tt_s in 2025: 0.12 µs) × |v_z| ≤ 7 km/s → < 1 mm
+    # (measured 0.89 mm at a node, |v_z| 6.6 km/s: one time step; 0.32 mm at z = 1000 km)
     for e in kinds["ascending_node"]:
         assert abs(e.r_m[2]) < 1e-3
     for e in kinds["z_at_1000km"]:

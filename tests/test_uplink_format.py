@@ -77,6 +77,8 @@ def test_every_single_character_change_is_refused():
                 parse_load(bad)
             n_checked += 1
     print(f"{n_checked} single-character corruptions of a {len(data)}-byte load: all refused")
+    # the README's figure: 752 positions x the 10 substitutes, less the positions already holding one
+    assert (len(data), n_checked) == (752, 7288)
 
 
 def _recrc(body: str) -> str:
