@@ -88,10 +88,10 @@ def test_one_day_full_model_and_nodes_vs_orekit():
         worst_moon = max(worst_moon, np.linalg.norm(thirdbody.moon_position_gcrf_m(t)[0] - ms))
         worst_sun = max(worst_sun, np.linalg.norm(thirdbody.sun_position_gcrf_m(t)[0] - ss))
     print(f"  ERFA vs DE440: Moon {worst_moon/1e3:.1f} km, Sun {worst_sun/1e3:.1f} km")
-    # issue: < 5 m. Measured ~1 cm; the H-P height definition (test_atmosphere) and ERFA Sun/Moon
+    # Measured 1.1 cm (2.5 cm = ~2x); the H-P height definition (test_atmosphere) and ERFA Sun/Moon
     # (~1 mm here) are the known model differences
-    assert d.max() < 0.5
-    assert d_like.max() < 0.01   # like with like: ERFA Sun/Moon and integration only
+    assert d.max() < 0.025
+    assert d_like.max() < 0.003   # like with like: ERFA Sun/Moon and integration only (measured 1.41 mm)
     # nodes: Orekit NodeDetector on the ITRF equator
     ok_ev = [(e.getState().getDate().durationFrom(ok.date(0.0)), bool(e.isIncreasing()),
               ok.vec(e.getState().getPVCoordinates(ok.itrf_simple).getPosition()))
@@ -105,8 +105,10 @@ def test_one_day_full_model_and_nodes_vs_orekit():
         lon_ok = math.degrees(math.atan2(p_ok[1], p_ok[0]))
         dlon_max = max(dlon_max, abs(((_lon_deg(e.t_tt_s, e.r_m)[0] - lon_ok) + 180) % 360 - 180))
     print(f"  {len(ours)} nodes: max |Δt| = {dt_max*1e6:.2f} µs, max |Δlon| = {dlon_max:.2e} deg")
-    assert dt_max < 1e-3        # issue: < 1 ms
-    assert dlon_max < 1e-6      # issue: < 1e-6 deg (0.11 m at the equator)
+    # measured 1.43 µs and 1.11e-8 deg (1.2 mm at the equator); limits ~2x: the two root finders'
+    # tolerances (ours 1e-7 s, Orekit's 1e-7 s) and 1.1 cm of trajectory difference at 7.6 km/s
+    assert dt_max < 3e-6
+    assert dlon_max < 2.5e-8
 
 
 def test_numba_integrator_matches_scipy_dop853():
