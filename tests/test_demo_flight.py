@@ -36,7 +36,8 @@ def test_burns_are_spaced_maintenance_pairs(flown):
     cfg, f = flown
     t = np.array([b[0] for b in f.burns])
     dv_t = np.array([b[1][1] for b in f.burns])
-    assert t.size >= 4 and t.size % 2 == 0, t.size
+    # the README's figure: 4 maneuvers (8 burns) in 40 days, one a cycle of ~11 days (measured 4)
+    assert t.size == 8, t.size
     pair_gap = np.diff(t)[::2]
     assert np.all(np.abs(pair_gap - 2840.0) < 200.0), pair_gap      # half a nodal period (~95 min / 2)
     assert np.all(dv_t > 0) and np.all(dv_t < 0.1), dv_t                # raises of a few cm/s
@@ -51,9 +52,10 @@ def test_burns_are_spaced_maintenance_pairs(flown):
 def test_flown_ground_track_stays_near_the_band(flown):
     """Ground-track error of the flown orbit at every ascending node of the 40 days, on the nodes stage's
     grid (rev 0 = first ascending node of the data, DLONG from the repeat orbit). Bound: the ±1 km band
-    (the planner keeps the periodic node-longitude variations of the 20×20 field inside it with its
-    margin) plus 100 m for the 1 % burn execution errors: 1.1 km (measured −914 .. +785 m). Without the
-    maneuvers the offset leaves the band in about two weeks (~20 m/day of decay at 590 km)."""
+    the README claims (the planner keeps the periodic node-longitude variations of the 20×20 field
+    inside it with its margin; measured −914 .. +785 m, so the 1 % burn execution errors fit inside
+    it). Without the maneuvers the offset leaves the band in about two weeks (~20 m/day of decay at
+    590 km)."""
     cfg, f = flown
     from ops.nodes import ground_track_error
 
@@ -66,5 +68,5 @@ def test_flown_ground_track_stays_near_the_band(flown):
     err = ground_track_error(lon, rev, float(lon[0]), dlong).error_m
     print(f"flown ground-track error over {DAYS} days: {err.min():.0f} .. {err.max():.0f} m, "
           f"{len(f.burns) // 2} maneuvers")
-    assert np.abs(err).max() < 1100.0, (err.min(), err.max())
+    assert np.abs(err).max() < 1000.0, (err.min(), err.max())
     assert ts.tt_s_to_utc(np.array([tn[-1]]))[0] > ts.tt_s_to_utc(np.array([tn[0] + 39 * 86400.0]))[0]
