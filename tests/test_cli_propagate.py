@@ -68,21 +68,32 @@ def test_csv_two_body_matches_kepler(tmp_path, capsys):
     assert worst < 1e-3   # rtol 1e-11 integration, ~50 steps
 
 
+@pytest.mark.xdist_group("orekit")
 def test_itrf_input_and_oem_round_trip(tmp_path, capsys):
-    from ops import frames, timescales as ts
+    """An ITRF initial state: the ITRF state is made by Orekit (GCRF -> ITRF, IERS 2010 with the tidal
+    EOP terms; tests/oracle.py), not ops.frames, so the CLI's ITRF -> GCRF is checked against an
+    independent transform: epoch 0 comes back as the original GCRF state within the frames' measured
+    agreement with Orekit (measured 12.9 mm, 9.2 µm/s; README frames row 1.4 cm)."""
+    from oracle import orekit
+
+    from ops import timescales as ts
     from pipeline.ingest import oem as oem_reader
     from pipeline.ingest.base import IngestOptions, SourceFile
 
+    ok = orekit()
     t0 = float(ts.utc_to_tt_s(np.datetime64("2025-10-01T00:00:00"))[0])
-    r_i, v_i = frames.transform_state(np.array([t0]), np.array([STATE["r_m"]]), np.array([STATE["v_mps"]]),
-                                      "GCRF", "ITRF")
-    st = _write(tmp_path, "state_itrf.json", {**STATE, "frame": "ITRF", "r_m": r_i[0].tolist(),
-                                               "v_mps": v_i[0].tolist()})
+    r_i, v_i = ok.pv(ok.gcrf, ok.itrf, t0, STATE["r_m"], STATE["v_mps"])
+    st = _write(tmp_path, "state_itrf.json", {**STATE, "frame": "ITRF", "r_m": r_i.tolist(),
+                                               "v_mps": v_i.tolist()})
     rc, out_csv, err = _run(capsys, ["propagate", "--initial", st, "--duration-s", "1200", "--step-s", "300"])
     assert rc == 0, err
     rows = list(csv.reader(io.StringIO(out_csv)))[1:]
-    # epoch 0 in GCRF is the original GCRF state (ITRF → GCRF round trip through ops.frames)
-    assert np.allclose(np.array(rows[0][1:4], float), STATE["r_m"], atol=1e-6)
+    # epoch 0 in GCRF is the original GCRF state (Orekit GCRF -> ITRF, rgtops ITRF -> GCRF)
+    dr = np.linalg.norm(np.array(rows[0][1:4], float) - STATE["r_m"])
+    dv = np.linalg.norm(np.array(rows[0][4:7], float) - STATE["v_mps"])
+    with capsys.disabled():
+        print(f"\nITRF input (Orekit) back to GCRF: {dr * 1e3:.2f} mm, {dv * 1e6:.2f} µm/s")
+    assert dr < 0.026 and dv < 2e-5     # measured 12.9 mm, 9.2 µm/s: 2x
     oem_path = tmp_path / "out.oem"
     rc, _, err = _run(capsys, ["propagate", "--initial", st, "--duration-s", "1200", "--step-s", "300",
                                "--format", "oem", "--output", str(oem_path)])

@@ -37,6 +37,9 @@ def test_vallado_example_2_5():
 
 
 def test_round_trips_vectorized_including_circular():
+    """Round trips of ops.elements, and the forward conversion against an independent one written here
+    (perifocal position/velocity rotated by R3(-Ω) R1(-i) R3(-ω), Vallado 4th ed. algorithm 10) with the
+    elements recovered by vis-viva and the eccentricity vector, so a shared sign error cannot cancel."""
     rng = np.random.default_rng(7)
     N = 500
     a = rng.uniform(6.7e6, 4.2e7, N)
@@ -44,12 +47,30 @@ def test_round_trips_vectorized_including_circular():
     i = rng.uniform(0.05, np.pi - 0.05, N)
     O, w, nu = (rng.uniform(0, 2 * np.pi, N) for _ in range(3))
     r, v = keplerian_to_cartesian(a, e, i, O, w, nu)
+    # independent forward conversion
+    mu = MU_EARTH_M3PS2
+    p = a * (1 - e * e)
+    rr = p / (1 + e * np.cos(nu))
+    r_pqw = np.stack([rr * np.cos(nu), rr * np.sin(nu), 0 * nu], -1)
+    v_pqw = np.sqrt(mu / p)[:, None] * np.stack([-np.sin(nu), e + np.cos(nu), 0 * nu], -1)
+    cO, sO, ci, si, cw, sw = np.cos(O), np.sin(O), np.cos(i), np.sin(i), np.cos(w), np.sin(w)
+    rot = np.stack([np.stack([cO * cw - sO * sw * ci, -cO * sw - sO * cw * ci, sO * si], -1),
+                    np.stack([sO * cw + cO * sw * ci, -sO * sw + cO * cw * ci, -cO * si], -1),
+                    np.stack([sw * si, cw * si, ci], -1)], -2)
+    r_ind, v_ind = np.einsum("nij,nj->ni", rot, r_pqw), np.einsum("nij,nj->ni", rot, v_pqw)
+    # measured 3.3e-8 m / 6.6e-12 m/s up to GEO radius (float64 round-off of 4e7 m is 7e-9 m): ~3x
+    print(f"keplerian_to_cartesian vs the independent conversion: {np.abs(r - r_ind).max():.1e} m, "
+          f"{np.abs(v - v_ind).max():.1e} m/s")
+    assert np.abs(r - r_ind).max() < 1e-7 and np.abs(v - v_ind).max() < 2e-11
+    a_vv = 1.0 / (2.0 / np.linalg.norm(r_ind, axis=1) - np.sum(v_ind ** 2, 1) / mu)        # vis-viva
+    e_vec = (np.cross(v_ind, np.cross(r_ind, v_ind)) / mu - r_ind / np.linalg.norm(r_ind, axis=1)[:, None])
     ns = cartesian_to_nonsingular(r, v)
     r2, v2 = nonsingular_to_cartesian(ns)
     # round-off at GEO radius: 1e-6 m and 1e-9 m/s are ~1e-13 relative, a few ulps
     assert np.abs(r2 - r).max() < 1e-5 and np.abs(v2 - v).max() < 1e-8
     k = cartesian_to_keplerian(r[50:], v[50:])
     assert np.allclose(k.a_m, a[50:], rtol=1e-11) and np.allclose(k.e, e[50:], atol=1e-11)
+    assert np.allclose(k.a_m, a_vv[50:], rtol=1e-11) and np.allclose(k.e, np.linalg.norm(e_vec, axis=1)[50:], atol=1e-11)
     assert np.allclose(ns.e, e, atol=1e-11)
     lam = u_true_to_mean(ns.u_rad, ns.ex, ns.ey)
     assert np.abs(np.angle(np.exp(1j * (u_mean_to_true(lam, ns.ex, ns.ey) - ns.u_rad)))).max() < 1e-10

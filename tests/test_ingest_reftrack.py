@@ -207,6 +207,11 @@ def test_reftrack_csv_errors_name_the_line(text, line, match):
 
 
 def test_reftrack_csv_values():
+    """CSV v1 values; the ITRF position's truth is astropy's ``EarthLocation.from_geodetic`` (WGS84),
+    not ops.geodesy."""
+    import astropy.units as u
+    from astropy.coordinates import EarthLocation
+
     data = (b"# rgtops reference track v1\n# comment\ntrack_id,epoch_utc,lat_deg,lon_deg,h_m\n"
             b"3,2026-255T21:40:01Z,10.5,350.0,\n3,,11.0,-179.0,12.5\n")
     t = reftrack_csv.parse(data, _src("ok.csv", data)).tables["reference_track"]
@@ -214,8 +219,10 @@ def test_reftrack_csv_values():
     assert r0["lon_deg"] == -10.0 and r0["h_m"] == 0.0 and r0["point_index"] == 0    # wrapped; empty h = 0
     assert str(np.datetime64(r0["epoch_utc"].replace(tzinfo=None), "s")) == "2026-09-12T21:40:01"  # DOY 255
     assert r1["epoch_utc"] is None and r1["epoch_tt_s"] is None and r1["h_m"] == 12.5
-    x = geodesy.geodetic_to_ecef(np.deg2rad(11.0), np.deg2rad(-179.0), 12.5).ravel()
-    assert np.allclose([r1["x_itrf_m"], r1["y_itrf_m"], r1["z_itrf_m"]], x, rtol=0, atol=1e-9)
+    x = EarthLocation.from_geodetic(-179.0 * u.deg, 11.0 * u.deg, 12.5 * u.m, ellipsoid="WGS84")
+    x = np.array([x.x.to_value(u.m), x.y.to_value(u.m), x.z.to_value(u.m)])
+    # both are the closed-form geodetic -> ECEF (ERFA gd2gc underneath astropy): agreement to ~1e-9 m
+    assert np.allclose([r1["x_itrf_m"], r1["y_itrf_m"], r1["z_itrf_m"]], x, rtol=0, atol=1e-8)
 
 
 def test_ingest_service_stores_tracks_and_sql_counts_them(data_dir, warehouse):

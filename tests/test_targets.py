@@ -9,6 +9,13 @@ The check rotates the configured body boresight ([pointing] boresight_body) by t
 (M(q)ᵀ b, DESIGN.md) and intersects that ray with the WGS84 ellipsoid raised to the target's height,
 written here: a start on the scaled ellipsoid (semi-axes a+h, b+h) and Newton steps on the geodetic
 height computed by ERFA ``gc2gd`` (SOFA), independent of ops.geodesy's use of it only in name.
+
+The GCRF→ITRF rotation of the truth is astropy's (GCRS→ITRS of the three basis vectors, astropy's own
+IAU 2006/2000A chain with the finals2000A.all EOP of astropy-iers-data), not ops.frames: every
+quaternion is checked with the product's matrices (the quaternion against its own roll-profile target)
+and every 30th (nominal day; every one in target mode) with astropy's. The two rotations differ by
+1.4 cm at the satellite (astropy has no sub-daily tidal EOP terms; README frames row), so the astropy
+misses are 12-18 mm (measured), limit 3 cm.
 """
 from __future__ import annotations
 
@@ -45,8 +52,32 @@ def intersect(rho_itrf, u_itrf, h_m):
     return rho_itrf + s[:, None] * u_itrf
 
 
-def _hits(t, r, q, target_itrf, h_m):
-    g = A.gcrf_to_itrf_matrices(t)
+def gcrf_to_itrf_astropy(t_tt_s) -> np.ndarray:
+    """(N,3,3) M with r_ITRS = M r_GCRS from astropy (independent of ops.frames; no sub-daily EOP)."""
+    from pathlib import Path
+
+    import astropy.units as u
+    import astropy_iers_data
+    from astropy.coordinates import GCRS, ITRS, CartesianRepresentation
+    from astropy.time import Time
+    from astropy.utils import iers
+
+    iers.conf.auto_download = False
+    iers.earth_orientation_table.set(iers.IERS_A.open(str(Path(astropy_iers_data.__file__).parent / "data"
+                                                          / "finals2000A.all")))
+    t = np.asarray(t_tt_s, float)
+    at = Time(np.full(t.size, 2451545.0), t / 86400.0, format="jd", scale="tt")
+    m = np.empty((t.size, 3, 3))
+    for j in range(3):
+        e = np.zeros((3, t.size))
+        e[j] = 1.0
+        c = GCRS(CartesianRepresentation(e * u.m), obstime=at).transform_to(ITRS(obstime=at))
+        m[:, :, j] = c.cartesian.xyz.to_value(u.m).T
+    return m
+
+
+def _hits(t, r, q, target_itrf, h_m, g=None):
+    g = A.gcrf_to_itrf_matrices(t) if g is None else g
     bore_gcrf = A.boresight_gcrf(q, BORE)
     rho = np.einsum("nij,nj->ni", g, r)
     u = np.einsum("nij,nj->ni", g, bore_gcrf)
@@ -79,6 +110,10 @@ def test_nominal_day_boresight_hits_roll_profile_target():
           f"roll {np.abs(prof.roll_arcsec[ok]).max():.1f} arcsec max, beta' {tab.beta_prime_deg.min():.1f}.."
           f"{tab.beta_prime_deg.max():.1f} deg, regimes {sorted(set(tab.regime))}")
     assert miss.max() < 1.0  # issue 5 acceptance: within 1 m
+    k = np.flatnonzero(ok)[::30]
+    miss_ap = _hits(t[k], r[k], tab.q[k], prof.target_itrf_m[k], prof.target_h_m[k], gcrf_to_itrf_astropy(t[k]))
+    print(f"  with astropy's GCRS->ITRS at {k.size} epochs: max {miss_ap.max() * 1e3:.1f} mm")
+    assert miss_ap.max() < 0.03
 
 
 def _target_near_track(t, r, k, cross_km, h_m, name="T1"):
@@ -109,6 +144,10 @@ def test_target_mode_quaternions_hit_the_target_and_respect_rates():
     assert sel.sum() == pytest.approx(ATT["target_track_s"] + 1, abs=1)
     assert abs(t[sel].mean() - acc[0].tca_tt_s) < 1.0
     miss = _hits(t[sel], r[sel], tab.q[sel], tg.itrf_m[None, :], np.full(sel.sum(), tg.h_m))
+    miss_ap = _hits(t[sel], r[sel], tab.q[sel], tg.itrf_m[None, :], np.full(sel.sum(), tg.h_m),
+                    gcrf_to_itrf_astropy(t[sel]))
+    print(f"target mode with astropy's GCRS->ITRS: max miss {miss_ap.max() * 1e3:.1f} mm")
+    assert miss_ap.max() < 0.03      # 1.4 cm frame difference (module docstring), limit 2x
     nominal = A.command_quaternions(t, r, v, np.zeros(t.size), np.deg2rad(tab.yaw_deg))
     inertial = np.degrees(A.quat_angle_rad(tab.q[1:], tab.q[:-1]))  # deg per 1 s step
     rel = np.abs(np.diff(np.degrees(A.quat_angle_rad(tab.q, nominal))))  # departure from nominal, deg/s

@@ -168,3 +168,72 @@ def test_numerical_run8_computed_gains_hold_the_track(daily_flux):
     # few big ones (> 50 m mean)
     assert abs(sf["mean_delta_a_m"] - 18.26) / 18.26 < 0.5
     assert sr["mean_delta_a_m"] > 50.0
+
+
+# ---- the README's numerical-fidelity closed loop, on a shortened run ---------------------------------
+# The README's configuration (examples/tmla_run8.toml with control.fidelity=numerical: 8x8 EGM2008,
+# NRLMSISE-00 from the CSSI flux history, Sun/Moon, both loop corrections) for 1000 orbits (64 days) of
+# the 3579-orbit cycle, noise seed 0 — a full cycle of each run costs ~40 s, two would break the suite's
+# budget. Equator coverage after 1000 of the cycle's orbits is ~28 % by construction, so the figure
+# checked is the coverage of the part of the equator the run's tracks span, written here (not
+# ops.coverage): sort the 1999 crossing longitudes, keep the spacings d < 2 x 5.6 km (neighbouring tracks;
+# the larger ones are the not-yet-filled bands), coverage = 1 - sum(max(0, d - swath)) / sum(d). For a
+# full cycle every spacing is a neighbour spacing and this is TMLA's coverage.
+N_ORBITS_SHORT = 1000
+
+
+def _spanned_coverage_percent(crossing_lon_deg, spacing_km=5.6, swath_km=6.0, radius_m=6378140.0):
+    lon = np.sort((np.asarray(crossing_lon_deg, float) + 180.0) % 360.0 - 180.0)
+    d_km = np.radians(np.diff(np.r_[lon, lon[:1] + 360.0])) * radius_m / 1e3
+    inner = d_km < 2.0 * spacing_km
+    gaps = np.clip(d_km[inner] - swath_km, 0.0, None)
+    return 100.0 * (1.0 - gaps.sum() / d_km[inner].sum()), float(gaps.max()), int(inner.sum())
+
+
+def _short_numerical_run(eccentricity):
+    from pipeline import config as cfgmod
+    from pipeline.cli.cmd_simulate import result_summary, run_config
+
+    n = N_ORBITS_SHORT
+    cfg = cfgmod.load_mission(str(Path(__file__).resolve().parents[1] / "examples" / "tmla_run8.toml"),
+                              ["control.fidelity=numerical", f"control.n_orbits={n}",
+                               f"coverage.n_crossings={2 * n - 1}", f"orbit.eccentricity={eccentricity}"])
+    res = run_config(cfg, seed=0)
+    s = result_summary(cfg, res)
+    cov, gap_max_km, n_inner = _spanned_coverage_percent(res.crossing_lon_deg[: 2 * n - 1])
+    print(f"\nnumerical, e {eccentricity}, {n} orbits, seed 0: spanned coverage {cov:.4f} % ({n_inner} neighbour "
+          f"spacings, largest gap {gap_max_km * 1e3:.0f} m), dV {s['dv_total_mps']:.2f} m/s, "
+          f"{s['maneuver_orbit_fraction'] * 100:.1f} % orbits with a raise, error {s['error_min_m']:.0f}.."
+          f"{s['error_max_m']:.0f} m")
+    return s, cov, gap_max_km, n_inner
+
+
+@pytest.mark.slow
+def test_numerical_run8_short_run_coverage():
+    """Table 5 run 8 (e 0.00001, not frozen), 1000 orbits. Measured: spanned coverage 99.855 % (largest
+    gap 337 m), dV 6.48 m/s, 65.6 % of orbits with a raise, error -390..361 m. Limits: uncovered at most
+    2x the measured 0.145 % (99.71 %); |error| < 550 m (TMLA Figure 10's ±400 m with all perturbations,
+    +150 m for a different noise draw and flux, as the 400-orbit test above); dV ±10 % (seeded and
+    deterministic; a density model change moves it by a few %). The full cycle's 98.9-99.1 % is lower:
+    the descending crossings' ±1.9 km swing over the ~95-day eccentricity cycle (README) is only
+    two-thirds sampled in 64 days."""
+    s, cov, gap_max_km, n_inner = _short_numerical_run(0.00001)
+    assert s["n_orbits"] == N_ORBITS_SHORT and n_inner > 1800
+    assert cov > 100.0 - 2 * 0.145
+    assert s["max_abs_error_m"] < 550.0
+    assert abs(s["dv_total_mps"] - 6.48) / 6.48 < 0.10
+    assert abs(s["maneuver_orbit_fraction"] - 0.656) < 0.10
+
+
+@pytest.mark.slow
+def test_numerical_run9_frozen_short_run_coverage():
+    """Table 5 run 9 (frozen, e 0.001398), 1000 orbits. Measured: spanned coverage 99.9992 % (largest
+    gap 22 m), dV 6.36 m/s, error -367..377 m. Limits: largest gap < 50 m and uncovered < 0.002 %
+    (2x); the frozen orbit has no descending-node swing, so the gaps stay tens of metres where run 8's
+    reach 337 m — the reason run 9 holds 99.54 % over the full cycle (paper 99.610 %)."""
+    s, cov, gap_max_km, n_inner = _short_numerical_run(0.001398)
+    assert s["n_orbits"] == N_ORBITS_SHORT and n_inner > 1800
+    assert gap_max_km < 0.050
+    assert cov > 100.0 - 0.002
+    assert s["max_abs_error_m"] < 550.0
+    assert abs(s["dv_total_mps"] - 6.36) / 6.36 < 0.10

@@ -57,8 +57,12 @@ def test_run8_delta_v_and_fuel_loose(run8):
     # differs by tens of percent between such histories: +-25 % around 23.78 m/s.
     s = run8.summary()
     assert abs(s["dv_total_mps"] - 23.78) / 23.78 < 0.25
-    # fuel: rocket equation with g0 = 9.80665 (Table 6 check), exact for the total dV
-    assert s["fuel_kg"] == pytest.approx(230.0 * (1 - math.exp(-s["dv_total_mps"] / (250.0 * 9.80665))), rel=1e-9)
+    # fuel: the rocket equation m0 (1 - exp(-dV / (Isp g0))), g0 = 9.80665 m/s^2, written here; it is the
+    # paper's own relation: TMLA Table 6 run 8 prints 2.22 kg for 23.78 m/s at Isp 250 s, 230 kg
+    def rocket_kg(dv):
+        return 230.0 * (1 - math.exp(-dv / (250.0 * 9.80665)))
+    assert abs(rocket_kg(23.78) - 2.22) < 0.005           # Table 6 prints 0.01 kg
+    assert s["fuel_kg"] == pytest.approx(rocket_kg(s["dv_total_mps"]), rel=1e-9)
     # maneuver statistics of run 8 (TMLA section 5: 64.2 % of nodes, mean da 18.26 m, 1-79 m): the
     # control-law behaviour, loose because the noise draws and flux differ: +-15 points, +-40 %
     assert abs(s["maneuver_orbit_fraction"] - 0.642) < 0.15
