@@ -54,9 +54,9 @@ def test_run8_delta_v_and_fuel_loose(run8):
     # Loose reference: the paper's DAILY1 was an older solar cycle's daily flux "approximating" the
     # Schatten prediction (not given), the GMAS density was Harris-Priester; ours is the observed
     # 1999-2000 flux with the eq. 12-13 fits. The decay (and so the dV) scales with the density, which
-    # differs by tens of percent between such histories: +-25 % around 23.78 m/s.
+    # differs by tens of percent between such histories. Measured 25.56 m/s, 7.5 % above 23.78: limit 15 %.
     s = run8.summary()
-    assert abs(s["dv_total_mps"] - 23.78) / 23.78 < 0.25
+    assert abs(s["dv_total_mps"] - 23.78) / 23.78 < 0.15
     # fuel: the rocket equation m0 (1 - exp(-dV / (Isp g0))), g0 = 9.80665 m/s^2, written here; it is the
     # paper's own relation: TMLA Table 6 run 8 prints 2.22 kg for 23.78 m/s at Isp 250 s, 230 kg
     def rocket_kg(dv):
@@ -64,8 +64,9 @@ def test_run8_delta_v_and_fuel_loose(run8):
     assert abs(rocket_kg(23.78) - 2.22) < 0.005           # Table 6 prints 0.01 kg
     assert s["fuel_kg"] == pytest.approx(rocket_kg(s["dv_total_mps"]), rel=1e-9)
     # maneuver statistics of run 8 (TMLA section 5: 64.2 % of nodes, mean da 18.26 m, 1-79 m): the
-    # control-law behaviour, loose because the noise draws and flux differ: +-15 points, +-40 %
-    assert abs(s["maneuver_orbit_fraction"] - 0.642) < 0.15
+    # control-law behaviour, loose because the noise draws and flux differ. Measured 57.3 % (6.9 points
+    # off) and 21.95 m (20 % off): limits 14 points, 40 % (2x)
+    assert abs(s["maneuver_orbit_fraction"] - 0.642) < 0.14
     assert abs(s["mean_delta_a_m"] - 18.26) / 18.26 < 0.4
     dv_sum = sum(m["dv_mps"] for m in run8.maneuvers)
     assert dv_sum == pytest.approx(s["dv_total_mps"], rel=1e-12)
@@ -78,9 +79,10 @@ def test_run11_dlong_off_collapses(daily_flux, run8):
     s = r11.summary()
     print(f"\nrun 11: coverage {s['coverage_percent']:.3f} % (paper 52.173 %), {s['n_gaps']} gaps averaging "
           f"{s['gap_mean_km']:.1f} km (paper 155, 123.6 km); run 8: {run8.summary()['coverage_percent']:.3f} %")
-    assert 45.0 < s["coverage_percent"] < 56.0
-    assert 140 <= s["n_gaps"] <= 170             # paper 155
-    assert abs(s["gap_mean_km"] - 123.6) < 12.0  # paper 123.6 km
+    # measured 51.268 % (0.905 points below the paper), 156 gaps, 125.2 km: limits 2x those differences
+    assert abs(s["coverage_percent"] - 52.173) < 1.8
+    assert abs(s["n_gaps"] - 155) <= 3           # paper 155
+    assert abs(s["gap_mean_km"] - 123.6) < 3.5   # paper 123.6 km
 
 
 def test_mode1_then_fixed_grid(run8):
