@@ -219,9 +219,10 @@ def test_tmla_dlong_sensitivity_table5(tmp_path):
     # Table 5 row 8 (99.051 %): the nominal DLONG keeps the 5.6 km grid, coverage above 98.5 %
     assert cov[23.077568] > 98.5
     # rows 11 (52.173 %) and 12 (50.987 %): holding a DLONG off by 1e-3 / 3.2e-4 deg halves the coverage;
-    # +-6 points because our flux history and noise draws are not the paper's (test_tmla_sim: run 11)
-    assert abs(cov[23.0766006] - 52.173) < 6.0
-    assert abs(cov[23.0772455] - 50.987) < 6.0
+    # our flux history and noise draws are not the paper's (test_tmla_sim: run 11): measured 51.264 %
+    # (0.91 points off) and 51.219 % (0.23 points off); limit 1.8 points = 2x the larger difference
+    assert abs(cov[23.0766006] - 52.173) < 1.8
+    assert abs(cov[23.0772455] - 50.987) < 1.8
     # the curve peaks at the nominal DLONG (a sensitivity curve, not a single point)
     assert cov[23.077568] > cov[round(23.0775680 - 0.0006, 7)] and cov[23.077568] > cov[round(23.0775680 + 0.0006, 7)]
     html = Path(out.page).read_text()

@@ -46,12 +46,13 @@ def test_n_min(candidates_56, candidates_58):
 
 def test_mean_sma_vs_tmla_figure14(candidates_58):
     # TMLA Figure 14: the mean SMA paired with runs 3-4 (5.8 km, DLONG 23.0762551) is 6759.62 km.
-    # The paper's period model is not stated (eq. 2 is Keplerian); ours is the J2 nodal period, so
-    # a few hundred metres of difference are expected: 0.3 km tolerance (a 0.3 km change in SMA moves
-    # DLONG by 1.5e-3 deg, far more than the table's digits, so this checks the model, not the digits).
+    # The design solves the Sun-synchronous inclination (96.962 deg) where Table 5 flies 97.0116 deg:
+    # measured 6759.524 km, 96 m below the figure, of which 92 m is that inclination difference
+    # (test_meanmodel.test_repeat_design_path_is_meanmodel_at_equal_inclination) and 4 m the model.
+    # Limit 0.2 km (2x).
     c = _find(candidates_58, 78, "eastward")
     print(f"mean SMA {c.mean_sma_m / 1e3:.3f} km vs Figure 14 6759.62 km")
-    assert abs(c.mean_sma_m / 1e3 - 6759.62) < 0.3
+    assert abs(c.mean_sma_m / 1e3 - 6759.62) < 0.2
 
 
 def test_sentinel3a_repeat_sma(data_dir):
