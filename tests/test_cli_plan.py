@@ -83,11 +83,13 @@ def test_plan_errors_are_one_line(capsys):
 def test_console_script_runs():
     exe = Path(sys.executable).with_name("rgtops")
     if not exe.exists():
-        pytest.skip("console script not installed in this environment")
+        from ci import missing
+
+        missing("console script not installed in this environment")   # fails under CI=true
     p = subprocess.run([str(exe), "plan", "maintenance", "--mission", MNT, "--format", "json"],
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr
-    assert json.loads(p.stdout)["cycle_days"] == pytest.approx(21, rel=0.10)
+    assert json.loads(p.stdout)["cycle_days"] == pytest.approx(21, rel=0.05)   # measured 20.78 (Lee Table 4)
 
 
 def test_plan_maintenance_demo_orbit_averaged_density(capsys):
