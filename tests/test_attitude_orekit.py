@@ -55,6 +55,7 @@ def test_orbit_frame_quaternion_vs_orekit():
     print(f"\nq_O_GCRF vs Orekit (geodetic nadir, IERS 2010 ITRF): max {err.max():.2e} arcsec "
           f"(direct), {err_dense.max():.2e} arcsec (gridded EOP path, {dense_t.size} epochs); "
           f"|q·q_ref| - 1 max {same_numbers:.1e}")
-    assert err.max() < 0.01  # issue 5 acceptance
-    assert err_dense.max() < 0.01
+    # issue 5 acceptance was 0.01 arcsec; measured 2.16e-6 arcsec on both paths: limit 5e-6 (~2x)
+    assert err.max() < 5e-6
+    assert err_dense.max() < 5e-6
     assert same_numbers < 1e-12  # the same quaternion numbers (Orekit scalar first)
