@@ -38,7 +38,7 @@ def test_sun_position_vs_orekit_de440():
                                        / np.linalg.norm(ref, axis=1), -1, 1))) * 3600
     print(f"\nSun vs Orekit DE440, 2019-2027: max position {d.max() / 1e3:.3f} km, max direction {ang.max():.5f} arcsec")
     assert d.max() < 20e3  # epv00 fit accuracy (a few km) plus DE405/DE440 differences
-    assert ang.max() < 0.03
+    assert ang.max() < 0.025   # README 0.012 arcsec (8.7 km at 1 au, inside the 20 km above): 2x
 
 
 def test_grid_interpolation_matches_exact_epv00():
@@ -47,7 +47,7 @@ def test_grid_interpolation_matches_exact_epv00():
     exact = sun._epv00_sun(t)[0]
     err = np.linalg.norm(fast - exact, axis=1).max()
     print(f"\n600 s grid + cubic Hermite vs exact epv00: max {err:.3e} m")
-    assert err < 1.0  # module doc claim: < 1 m (1e-11 rad of direction)
+    assert err < 0.012  # module doc claim < 1 m (1e-11 rad of direction); measured 5.8 mm: 2x
 
 
 def test_sun_direction_vs_skyfield_de430():
@@ -70,12 +70,13 @@ def test_sun_direction_vs_skyfield_de430():
     ours = sun.sun_position_gcrf(t_tt)
     d = np.linalg.norm(ours - ref, axis=1)
     print(f"\nSun vs skyfield DE430 (2015-02-27..03-05): max position {d.max() / 1e3:.3f} km")
-    assert d.max() < 20e3  # as above
+    assert d.max() < 4.5e3  # measured 2.21 km over this week of DE430 (epv00 fit accuracy): 2x
 
 
 @pytest.mark.xdist_group("orekit")
 def test_beta_prime_vs_orekit_sun_over_a_year():
-    """β′ = asin(ĥ·ŝ) with our Sun vs Orekit's DE440 Sun, < 0.01 deg (issue 5 acceptance)."""
+    """β′ = asin(ĥ·ŝ) with our Sun vs Orekit's DE440 Sun (issue 5 acceptance 0.01 deg; measured
+    1.56e-6 deg over the year, limit 3e-6 deg)."""
     from oracle import orekit
 
     ok = orekit()
@@ -92,5 +93,5 @@ def test_beta_prime_vs_orekit_sun_over_a_year():
     ref = np.degrees(np.arcsin(np.einsum("ij,ij->i", h, s_ref)))
     err = np.abs(ours - ref).max()
     print(f"\nbeta' vs Orekit DE440 Sun over a year: max {err:.2e} deg, range {ours.min():.1f}..{ours.max():.1f} deg")
-    assert err < 0.01
+    assert err < 3e-6
     assert ours.min() < -32 and ours.max() > 32  # the history crosses every yaw boundary
