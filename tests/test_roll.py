@@ -124,8 +124,9 @@ def test_roll_matches_independent_ray_intersection_full_day(scenario):
           f"max |diff| {np.max(np.abs(d)):.2e} arcsec (crossover windows {np.max(np.abs(d[near])):.2e}), "
           f"roll range {np.nanmin(r):.1f}..{np.nanmax(r):.1f} arcsec, {zc.size} crossovers, "
           f"target h up to {np.nanmax(rp.target_h_m):.0f} m, propagation {sc.force}")
-    # issue 4 acceptance: < 0.05 arcsec (0.15 m on the ground from 590 km) everywhere incl. crossovers
-    assert np.max(np.abs(d)) < 0.05
+    # issue 4 acceptance was 0.05 arcsec (0.15 m on the ground from 590 km); measured 4.44e-7 arcsec
+    # everywhere incl. the crossovers (two intersection solvers converged to float64): limit 1e-6 arcsec
+    assert np.max(np.abs(d)) < 1e-6
     # the topography matters: ignoring it would shift the roll by far more than the tolerance
     assert np.nanmax(rp.target_h_m) > 2500.0
 
