@@ -98,8 +98,10 @@ def test_itrf_xyz_against_astropy_and_round_trip(data_dir):
     dlon_m = np.max(np.abs(dlon) * np.pi / 180 * geodesy.WGS84_A_M * np.cos(np.deg2rad(lat)))
     print(f"reftrack XYZ vs astropy: {d_astropy * 1e3:.3g} mm; round trip lat {dlat_m * 1e3:.3g} mm, "
           f"lon {dlon_m * 1e3:.3g} mm, h {np.abs(h2 - h).max() * 1e3:.3g} mm")
-    assert d_astropy < 1e-4          # same WGS84 ellipsoid: only rounding differences
-    assert dlat_m < 1e-4 and dlon_m < 1e-4 and np.abs(h2 - h).max() < 1e-4
+    # same WGS84 ellipsoid: only rounding differences. Measured 6.7e-9 m (astropy), round trip 2.4e-9 /
+    # 6.3e-9 / 3.0e-9 m — a few float64 steps at 6.4e6 m (9e-10 m); limits 2x
+    assert d_astropy < 1.5e-8
+    assert dlat_m < 1.5e-8 and dlon_m < 1.5e-8 and np.abs(h2 - h).max() < 1.5e-8
 
 
 def test_time_tags_in_tt_against_astropy(data_dir):
