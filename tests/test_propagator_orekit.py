@@ -46,8 +46,8 @@ def test_one_day_j2_vs_orekit():
     d = np.linalg.norm(tr.r_m - ro, axis=1)
     dv = np.linalg.norm(tr.v_mps - vo, axis=1)
     print(f"1 day, J2 only (EGM2008 C̄20, same μ, Re): max |Δr| = {d.max():.2e} m, max |Δv| = {dv.max():.2e} m/s")
-    # issue: < 1 m. Measured ~5e-5 m; the limit leaves room for integrator-tolerance choices only
-    assert d.max() < 0.01
+    # issue: < 1 m. Measured 3.09e-5 m (both integrators at their set tolerances): limit 7e-5 m (~2x)
+    assert d.max() < 7e-5
 
 
 @pytest.mark.oracle
