@@ -59,9 +59,10 @@ def test_maintenance_plan_verified_by_propagation(scenario, mode):
     for pb, t in zip(plan.burns, ver.burn_epochs_tt_s):
         assert abs(t - pb.t_tt_s) < 60.0
     assert ver.passed, ver.message
-    # the simulated west turn lies within 10 % of the band width of the predicted one (the parabola);
-    # κ comes from the fitted decay and the eq. 12 slope, so this checks section 4.2's model too
-    assert abs(ver.sim_offset_min_m - plan.pred_offset_min_m) < 0.1 * 2 * BAND_M
+    # the simulated west turn lies near the predicted one (the parabola); κ comes from the fitted decay
+    # and the eq. 12 slope, so this checks section 4.2's model too. Measured 41.2 m (Hohmann pair) and
+    # 18.5 m (apsis) of a 2000 m band: limit 85 m (2x the larger)
+    assert abs(ver.sim_offset_min_m - plan.pred_offset_min_m) < 85.0
     # the track returns east at the end of the planned cycle (last node within 25 % of W of restart)
     assert abs(ver.node_offset_m[-1] - RESTART_M) < 0.25 * 1600.0
 
