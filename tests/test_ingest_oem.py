@@ -187,5 +187,7 @@ def test_parser_against_orekit_oem_parser(oemdir, tmp_path, name):
           f"position {worst_r * 1e6:.3f} µm, velocity {worst_v * 1e9:.3f} nm/s")
     assert len(seen) == ours.num_rows
     assert worst_t < 1e-6    # float64 TT seconds near 2e8-7e8 s resolve ~0.1 µs
-    assert worst_r < 1e-5    # same numbers, EME2000 bias applied by both (float rounding only)
-    assert worst_v < 1e-8
+    # same numbers, EME2000 bias applied by both (float rounding only): measured at most 0.003 µm and
+    # 0.003 nm/s over the four files, limits 2x
+    assert worst_r < 6e-9
+    assert worst_v < 6e-12
