@@ -56,7 +56,7 @@ def test_hohmann_pair_lag_fraction_vs_propagator():
     frac = d[0] / d[1]
     print(f"\nHohmann pair of {da:.0f} m: node intervals longer by {d[0]:.4f} s and {d[1]:.4f} s; "
           f"first-orbit fraction {frac:.4f} (Kepler 0.75)")
-    assert frac == pytest.approx(1.0 - HOHMANN_LAG_FRACTION, abs=0.01)
+    assert frac == pytest.approx(1.0 - HOHMANN_LAG_FRACTION, abs=0.001)   # measured 0.7497: 3e-4 off
     # the full change is the period change of da: dP/da = 3P/(2a)
     assert d[1] == pytest.approx(1.5 * pn / a * da, rel=0.01)
 
@@ -110,8 +110,10 @@ def test_lag_compensation_restores_pc_loop_roots():
     growth = np.abs(x[300:] - x[300:].mean()).max() / np.abs(x[50:150] - x[50:150].mean()).max()
     print(f"\nloop root modulus per orbit: closed form {z_pc:.5f}, PC plant {pc:.5f}, Hohmann plant with "
           f"compensation {comp:.5f}; without: amplitude x{growth:.2f} over 250 orbits")
-    assert pc == pytest.approx(z_pc, abs=5e-4)
-    assert comp == pytest.approx(z_pc, abs=5e-4)
+    # measured: the PC plant equals the closed form to the 5 printed digits, the compensated Hohmann
+    # plant is 5e-5 below it: limit 1e-4 (2x)
+    assert pc == pytest.approx(z_pc, abs=1e-4)
+    assert comp == pytest.approx(z_pc, abs=1e-4)
     assert growth > 2.0            # 1.0074**250 = 6.3: the uncompensated loop diverges
 
 
