@@ -106,9 +106,10 @@ def test_lagrange_velocity_against_sp3_velocities(data_dir):
     inner = e[5:-5]
     print(f"Lagrange-10 at 240 s vs SP3 velocity: median {np.median(inner) * 1e3:.2f} mm/s, "
           f"max interior {inner.max() * 1e3:.2f} mm/s, ends {e[0] * 1e3:.1f} / {e[-1] * 1e3:.1f} mm/s")
+    # measured median 0.93 mm/s, max interior 4.04 mm/s, ends 78.9 / 37.1 mm/s: limits ~2x
     assert np.median(inner) < 2e-3
-    assert inner.max() < 2e-2
-    assert e.max() < 0.2
+    assert inner.max() < 8e-3
+    assert e.max() < 0.16
 
 
 def test_cpf_truncated_refused(data_dir):
