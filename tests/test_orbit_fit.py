@@ -59,8 +59,9 @@ def test_synthetic_truth_recovered_within_noise(synthetic):
                    partials_force=prop.ForceModel(gravity_model="j2"))
     print(f"J2-only partials: {f2.iterations} iterations, state difference "
           f"{np.linalg.norm(f2.r_gcrf_m - f.r_gcrf_m) * 1e3:.2f} mm")
-    # converged to 1 mm RMS change: solutions agree to well under the 0.1 m formal sigma
-    assert np.linalg.norm(f2.r_gcrf_m - f.r_gcrf_m) < 0.01 and abs(f2.drag_scale - f.drag_scale) < sig[6]
+    # converged to 1 mm RMS change: measured 0.06 mm apart; the limit is that convergence threshold
+    # (README "same solution to < 1 mm"), wider than 2x because either fit may stop anywhere within it
+    assert np.linalg.norm(f2.r_gcrf_m - f.r_gcrf_m) < 1e-3 and abs(f2.drag_scale - f.drag_scale) < sig[6]
 
 
 def test_failures_raise_orbit_fit_error(synthetic):
