@@ -37,8 +37,10 @@ def test_sun_position_vs_orekit_de440():
     ang = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", ours, ref) / np.linalg.norm(ours, axis=1)
                                        / np.linalg.norm(ref, axis=1), -1, 1))) * 3600
     print(f"\nSun vs Orekit DE440, 2019-2027: max position {d.max() / 1e3:.3f} km, max direction {ang.max():.5f} arcsec")
-    assert d.max() < 20e3  # epv00 fit accuracy (a few km) plus DE405/DE440 differences
-    assert ang.max() < 0.025   # README 0.012 arcsec (8.7 km at 1 au, inside the 20 km above): 2x
+    # epv00 fit accuracy (a few km) plus DE405/DE440 differences: measured 8.72 km and 0.0119 arcsec
+    # over 2019-2027, limits ~2x
+    assert d.max() < 18e3
+    assert ang.max() < 0.025
 
 
 def test_grid_interpolation_matches_exact_epv00():
