@@ -98,8 +98,10 @@ def test_itrf_xyz_against_astropy_and_round_trip(data_dir):
     dlon_m = np.max(np.abs(dlon) * np.pi / 180 * geodesy.WGS84_A_M * np.cos(np.deg2rad(lat)))
     print(f"reftrack XYZ vs astropy: {d_astropy * 1e3:.3g} mm; round trip lat {dlat_m * 1e3:.3g} mm, "
           f"lon {dlon_m * 1e3:.3g} mm, h {np.abs(h2 - h).max() * 1e3:.3g} mm")
-    assert d_astropy < 1e-4          # same WGS84 ellipsoid: only rounding differences
-    assert dlat_m < 1e-4 and dlon_m < 1e-4 and np.abs(h2 - h).max() < 1e-4
+    # same WGS84 ellipsoid: only rounding differences. Measured 6.7e-9 m (astropy), round trip 2.4e-9 /
+    # 6.3e-9 / 3.0e-9 m — a few float64 steps at 6.4e6 m (9e-10 m); limits 2x
+    assert d_astropy < 1.5e-8
+    assert dlat_m < 1.5e-8 and dlon_m < 1.5e-8 and np.abs(h2 - h).max() < 1.5e-8
 
 
 def test_time_tags_in_tt_against_astropy(data_dir):
@@ -207,6 +209,11 @@ def test_reftrack_csv_errors_name_the_line(text, line, match):
 
 
 def test_reftrack_csv_values():
+    """CSV v1 values; the ITRF position's truth is astropy's ``EarthLocation.from_geodetic`` (WGS84),
+    not ops.geodesy."""
+    import astropy.units as u
+    from astropy.coordinates import EarthLocation
+
     data = (b"# rgtops reference track v1\n# comment\ntrack_id,epoch_utc,lat_deg,lon_deg,h_m\n"
             b"3,2026-255T21:40:01Z,10.5,350.0,\n3,,11.0,-179.0,12.5\n")
     t = reftrack_csv.parse(data, _src("ok.csv", data)).tables["reference_track"]
@@ -214,12 +221,13 @@ def test_reftrack_csv_values():
     assert r0["lon_deg"] == -10.0 and r0["h_m"] == 0.0 and r0["point_index"] == 0    # wrapped; empty h = 0
     assert str(np.datetime64(r0["epoch_utc"].replace(tzinfo=None), "s")) == "2026-09-12T21:40:01"  # DOY 255
     assert r1["epoch_utc"] is None and r1["epoch_tt_s"] is None and r1["h_m"] == 12.5
-    x = geodesy.geodetic_to_ecef(np.deg2rad(11.0), np.deg2rad(-179.0), 12.5).ravel()
-    assert np.allclose([r1["x_itrf_m"], r1["y_itrf_m"], r1["z_itrf_m"]], x, rtol=0, atol=1e-9)
+    x = EarthLocation.from_geodetic(-179.0 * u.deg, 11.0 * u.deg, 12.5 * u.m, ellipsoid="WGS84")
+    x = np.array([x.x.to_value(u.m), x.y.to_value(u.m), x.z.to_value(u.m)])
+    # both are the closed-form geodetic -> ECEF (ERFA gd2gc underneath astropy): agreement to ~1e-9 m
+    assert np.allclose([r1["x_itrf_m"], r1["y_itrf_m"], r1["z_itrf_m"]], x, rtol=0, atol=1e-8)
 
 
 def test_ingest_service_stores_tracks_and_sql_counts_them(data_dir, warehouse):
-    pytest.importorskip("pipeline.ingest.service")
     from pipeline.ingest.service import ingest_files
     from pipeline.sql import run_readonly_query
 

@@ -46,8 +46,8 @@ def test_one_day_j2_vs_orekit():
     d = np.linalg.norm(tr.r_m - ro, axis=1)
     dv = np.linalg.norm(tr.v_mps - vo, axis=1)
     print(f"1 day, J2 only (EGM2008 C̄20, same μ, Re): max |Δr| = {d.max():.2e} m, max |Δv| = {dv.max():.2e} m/s")
-    # issue: < 1 m. Measured ~5e-5 m; the limit leaves room for integrator-tolerance choices only
-    assert d.max() < 0.01
+    # issue: < 1 m. Measured 3.09e-5 m (both integrators at their set tolerances): limit 7e-5 m (~2x)
+    assert d.max() < 7e-5
 
 
 @pytest.mark.oracle
@@ -88,10 +88,10 @@ def test_one_day_full_model_and_nodes_vs_orekit():
         worst_moon = max(worst_moon, np.linalg.norm(thirdbody.moon_position_gcrf_m(t)[0] - ms))
         worst_sun = max(worst_sun, np.linalg.norm(thirdbody.sun_position_gcrf_m(t)[0] - ss))
     print(f"  ERFA vs DE440: Moon {worst_moon/1e3:.1f} km, Sun {worst_sun/1e3:.1f} km")
-    # issue: < 5 m. Measured ~1 cm; the H-P height definition (test_atmosphere) and ERFA Sun/Moon
+    # Measured 1.1 cm (2.5 cm = ~2x); the H-P height definition (test_atmosphere) and ERFA Sun/Moon
     # (~1 mm here) are the known model differences
-    assert d.max() < 0.5
-    assert d_like.max() < 0.01   # like with like: ERFA Sun/Moon and integration only
+    assert d.max() < 0.025
+    assert d_like.max() < 0.003   # like with like: ERFA Sun/Moon and integration only (measured 1.41 mm)
     # nodes: Orekit NodeDetector on the ITRF equator
     ok_ev = [(e.getState().getDate().durationFrom(ok.date(0.0)), bool(e.isIncreasing()),
               ok.vec(e.getState().getPVCoordinates(ok.itrf_simple).getPosition()))
@@ -105,8 +105,10 @@ def test_one_day_full_model_and_nodes_vs_orekit():
         lon_ok = math.degrees(math.atan2(p_ok[1], p_ok[0]))
         dlon_max = max(dlon_max, abs(((_lon_deg(e.t_tt_s, e.r_m)[0] - lon_ok) + 180) % 360 - 180))
     print(f"  {len(ours)} nodes: max |Δt| = {dt_max*1e6:.2f} µs, max |Δlon| = {dlon_max:.2e} deg")
-    assert dt_max < 1e-3        # issue: < 1 ms
-    assert dlon_max < 1e-6      # issue: < 1e-6 deg (0.11 m at the equator)
+    # measured 1.43 µs and 1.11e-8 deg (1.2 mm at the equator); limits ~2x: the two root finders'
+    # tolerances (ours 1e-7 s, Orekit's 1e-7 s) and 1.1 cm of trajectory difference at 7.6 km/s
+    assert dt_max < 3e-6
+    assert dlon_max < 2.5e-8
 
 
 def test_numba_integrator_matches_scipy_dop853():
@@ -116,7 +118,9 @@ def test_numba_integrator_matches_scipy_dop853():
     b = P.propagate(T0, r0, v0, tq, FULL, SC, integrator="scipy")
     d = np.linalg.norm(a.r_m - b.r_m, axis=1)
     print(f"6 h full model, numba DOP853 vs scipy DOP853 (both with the 7th-order dense output): {d.max()*1e3:.3f} mm")
-    assert d.max() < 1e-3    # same method, tolerances and max step; different step-size sequences (error norms)
+    # same method, tolerances and max step; different step-size sequences (error norms): measured
+    # 0.007 mm (README 0.008 mm), limit 0.015 mm (2x)
+    assert d.max() < 1.5e-5
 
 
 def test_backward_propagation_returns_to_start():
@@ -202,16 +206,21 @@ def test_event_kinds_geometry():
     for e in tr.events:
         kinds.setdefault(e.kind, []).append(e)
     assert len(kinds["periapsis"]) == 2 and len(kinds["apoapsis"]) == 3   # 2.6 revolutions from periapsis
+    # Kepler: periapsis at whole periods from T0, apoapsis at half periods, r = a(1 ∓ e). Measured: times
+    # within 0.095 µs (one float64 step of t_tt_s near 8e8 s is 0.12 µs, so 0.25 µs = 2 steps), radii
+    # within 4.6 µm (integration at rtol 1e-11; limit 10 µm)
     for e in kinds["periapsis"]:
-        assert abs(np.linalg.norm(e.r_m) - rp) < 1e-3          # r = a(1-e); integration error ~0.4 mm
-        assert abs((e.t_tt_s - T0) / period - round((e.t_tt_s - T0) / period)) * period < 1e-4
+        assert abs(np.linalg.norm(e.r_m) - rp) < 1e-5
+        assert abs((e.t_tt_s - T0) / period - round((e.t_tt_s - T0) / period)) * period < 2.5e-7
     for e in kinds["apoapsis"]:
-        assert abs(np.linalg.norm(e.r_m) - a0 * (1 + e0)) < 1e-3
+        assert abs(np.linalg.norm(e.r_m) - a0 * (1 + e0)) < 1e-5
+        assert abs((e.t_tt_s - T0) / period - 0.5 - round((e.t_tt_s - T0) / period - 0.5)) * period < 2.5e-7
     for e in kinds["argument_of_latitude_90"]:
         # u = 90°: the point of the orbit farthest from the equator (z maximal, r̂·ẑ = sin i)
         assert abs(e.r_m[2] / np.linalg.norm(e.r_m) - math.sin(i0)) < 1e-12
     assert len(kinds["ascending_node"]) == 2
-    # root tolerance 1e-7 s (the float64 resolution of t_tt_s in 2025) × |v_z| ≤ 7 km/s → < 1 mm
+    # root tolerance 1e-7 s (the float64 resolution of t_tt_s in 2025: 0.12 µs) × |v_z| ≤ 7 km/s → < 1 mm
+    # (measured 0.89 mm at a node, |v_z| 6.6 km/s: one time step; 0.32 mm at z = 1000 km)
     for e in kinds["ascending_node"]:
         assert abs(e.r_m[2]) < 1e-3
     for e in kinds["z_at_1000km"]:

@@ -20,7 +20,7 @@ import sys
 import numpy as np
 
 from ops import timescales as ts
-from pipeline.cli import UserError
+from pipeline.cli import UserError, warehouse_not_used
 from pipeline.cli.output import add_format_option, emit_json, emit_rows, resolve_format
 from pipeline.config import ConfigError, add_mission_options, load_mission
 
@@ -37,15 +37,19 @@ def register(sub, common) -> None:
     p.add_argument("--targets", metavar="FILE", help="target-of-opportunity request CSV")
     add_mission_options(p)
     add_format_option(p, choices=("csv", "aem", "json", "table"))
+    warehouse_not_used(p)
     p.set_defaults(func=run)
 
 
 def read_roll_csv(path: str) -> tuple[np.ndarray, np.ndarray]:
     """(TT s, roll arcsec with NaN where empty) from a `rgtops roll profile` CSV; UserError naming file:line."""
     try:
-        text = open(path, encoding="utf-8").read()
+        with open(path, encoding="utf-8") as fh:
+            text = fh.read()
     except OSError as exc:
         raise UserError(f"{path}: cannot read: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise UserError(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start}); expected a roll profile CSV") from None
     rows = list(csv.reader(io.StringIO(text)))
     if not rows or [c.strip() for c in rows[0]] != ROLL_COLUMNS:
         raise UserError(f"{path}:1: header must be {','.join(ROLL_COLUMNS)}")

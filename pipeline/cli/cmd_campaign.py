@@ -33,7 +33,7 @@ def register(sub, common) -> None:
                    help="local cluster worker processes (default: CPU count; 0 = serial in this process)")
     p.add_argument("--no-page", action="store_true", help="do not write the HTML summary page")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
-    add_format_option(p)
+    add_format_option(p, fallback="json")
     p.set_defaults(func=run)
 
 
@@ -42,6 +42,8 @@ def run(args) -> int:
 
     if args.workers is not None and args.workers < 0:
         raise UserError("--workers: expected 0 (serial) or a positive number of processes")
+    if args.workers is not None and args.scheduler:
+        raise UserError("--workers sizes a local cluster (or 0: serial); --scheduler uses an existing one: give one of them")
     try:
         spec = campaign.load_spec(args.spec)
     except campaign.SpecError as exc:

@@ -8,7 +8,7 @@ efficiency`` (efficiency = ideal equator coverage after N_min crossings / 100).
 """
 from __future__ import annotations
 
-from pipeline.cli import UserError
+from pipeline.cli import UserError, warehouse_not_used
 from pipeline.cli.output import add_format_option, emit_json, emit_rows, resolve_format
 
 COLUMNS = ["revs", "days", "direction", "dlong_deg", "spacing_km", "mean_sma_m", "altitude_km",
@@ -38,7 +38,8 @@ def register(sub, common) -> None:
     r.add_argument("--sort", default="revs", choices=COLUMNS, help="sort key (default revs)")
     r.add_argument("--descending", action="store_true", help="sort descending")
     r.add_argument("--no-coverage", action="store_true", help="skip the ideal-coverage efficiency figure")
-    add_format_option(r)
+    add_format_option(r, fallback="json")
+    warehouse_not_used(r)
     r.set_defaults(func=run)
     g = ss.add_parser("rgt", parents=[common], help="the mission's reference ground track set (one exact-repeat cycle)")
     from pipeline import config as cfgmod

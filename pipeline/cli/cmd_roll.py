@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from ops import timescales as ts
-from pipeline.cli import UserError
+from pipeline.cli import UserError, warehouse_not_used, output_file
 from pipeline.cli.output import add_format_option, emit_rows, resolve_format
 from pipeline.config import ConfigError, add_mission_options, load_mission
 
@@ -62,7 +62,7 @@ def register(sub, common) -> None:
     pf.add_argument("--load", metavar="OUT", help="write the ROLL_POLYNOMIAL_SET load here (verified)")
     pf.add_argument("--spacecraft", default=None, help="SPACECRAFT of the load (default [mission] satellite)")
     add_mission_options(pf)
-    add_format_option(pf)
+    add_format_option(pf, fallback="json")
     pf.set_defaults(func=run_fit)
 
     po = rs.add_parser("onboard", parents=[common], help="on-board sparse-track study (memo scenario)")
@@ -73,16 +73,18 @@ def register(sub, common) -> None:
     po.add_argument("--satellite", default=None, help="object of a multi-object ephemeris file")
     po.add_argument("--spacing-s", default="10,60", help="comma-separated sparse spacings in s (10,60)")
     po.add_argument("--hours", type=float, default=24.0, help="span of the study (24)")
-    po.add_argument("--offset-west-m", type=float, default=1000.0, help="equatorial offset (1000)")
-    po.add_argument("--dinc-deg", type=float, default=-0.03, help="inclination change (-0.03)")
+    po.add_argument("--offset-west-m", type=float, default=None, help="memo scenario: equatorial offset (1000)")
+    po.add_argument("--dinc-deg", type=float, default=None, help="memo scenario: inclination change (-0.03)")
     add_format_option(po)
     po.set_defaults(func=run_onboard)
+    for q in (pp, pf, po):
+        warehouse_not_used(q)
     p.set_defaults(func=lambda a: (p.print_help(), 2)[1])
 
 
 def _config(args) -> dict:
     try:
-        return load_mission(getattr(args, "mission", None), getattr(args, "set", None))
+        return load_mission(getattr(args, "mission", None), getattr(args, "sets", None))
     except ConfigError as exc:
         raise UserError(str(exc)) from None
 
@@ -218,12 +220,17 @@ def run_fit(args) -> int:
     method = args.method or pc["fit_method"]
     if tol <= 0 or seg_s <= 0 or not 0 <= order <= 31:
         raise UserError("--tolerance-arcsec and --segment-s must be > 0, --order in 0..31")
+    output_file(args.load, "--load")
+    if args.spacecraft and not args.load:
+        raise UserError("--spacecraft names the SPACECRAFT of the load: give --load too")
     t, y = read_profile_csv(args.profile)
     step = float(np.median(np.diff(t)))
     t_end = float(t[-1] + step)
     try:
         if args.adaptive or pc["adaptive"] and args.segment_s is None and args.order is None:
             ok = np.isfinite(y)
+            print(f"rgtops roll fit: adaptive fit of {int(ok.sum())} samples under {tol:g} arcsec "
+                  "(orders 5..15; a day at 1 Hz takes about half a minute) ...", file=sys.stderr, flush=True)
             res = polyfit.fit_adaptive(t[ok], y[ok], tol, basis=basis, method=method, end_tt_s=t_end)
             segs = res.segments
             print(f"rgtops roll fit: adaptive order {res.order}, {len(segs)} segments, {res.n_coefficients} "
@@ -263,10 +270,19 @@ def run_onboard(args) -> int:
         spacings = [float(x) for x in args.spacing_s.split(",") if x.strip()]
     except ValueError:
         raise UserError(f"--spacing-s {args.spacing_s!r}: comma-separated seconds") from None
-    if not spacings or any(s < 1 for s in spacings) or not 0.5 <= args.hours <= 48:
-        raise UserError("--spacing-s values must be >= 1 s and --hours in [0.5, 48]")
+    if not spacings or any(s < 1 for s in spacings):
+        raise UserError(f"--spacing-s {args.spacing_s}: values must be >= 1 s")
+    if not 0.5 <= args.hours <= 48:
+        raise UserError(f"--hours {args.hours:g}: expected a span in [0.5, 48] h")
     if bool(args.ephemeris) != bool(args.reference_ephemeris):
         raise UserError("--ephemeris and --reference-ephemeris go together")
+    if args.ephemeris and (args.offset_west_m is not None or args.dinc_deg is not None):
+        raise UserError("--offset-west-m/--dinc-deg shape the memo scenario; with --ephemeris files the "
+                        "offset is the files' own")
+    if args.satellite and not args.ephemeris:
+        raise UserError("--satellite picks the object of --ephemeris files; the memo scenario has one")
+    args.offset_west_m = 1000.0 if args.offset_west_m is None else args.offset_west_m
+    args.dinc_deg = -0.03 if args.dinc_deg is None else args.dinc_deg
     if args.ephemeris:
         t, r, v, track, u_ref, u_cur, m, what = _onboard_from_files(args)
     else:

@@ -73,7 +73,13 @@ def space_weather_series(cfg: dict, warehouse: str | None = None):
         from ops.spaceweather import SpaceWeatherSeries
         from pipeline.warehouse import Warehouse
 
-        wh = Warehouse(Path(warehouse or "./warehouse"))
+        from pipeline.cli import is_warehouse
+
+        root = warehouse or "./warehouse"
+        if not is_warehouse(root):
+            raise UserError(f"--warehouse {root}: not an rgtops warehouse; control.flux_source = warehouse "
+                            "reads its space_weather table (rgtops ingest makes one)")
+        wh = Warehouse(Path(root))
         try:
             return SpaceWeatherSeries.from_table(wh.read("space_weather"))
         except Exception as exc:  # noqa: BLE001 - reported as one line
@@ -186,7 +192,7 @@ def register(sub, common) -> None:
     c.add_argument("--monte-carlo", type=int, default=0, metavar="N", help="N runs over noise seeds")
     c.add_argument("--workers", type=int, default=1, help="processes for --monte-carlo (default 1)")
     c.add_argument("--maneuvers", action="store_true", help="include the maneuver list (json)")
-    add_format_option(c)
+    add_format_option(c, fallback="json")
     c.set_defaults(func=run)
     p.set_defaults(func=lambda a: (p.print_help(), 2)[1])
 
@@ -196,6 +202,12 @@ def run(args) -> int:
         cfg = load_mission(args.mission, args.sets)
     except ConfigError as exc:
         raise UserError(str(exc)) from None
+    if args.monte_carlo < 0:
+        raise UserError(f"--monte-carlo {args.monte_carlo}: expected a number of runs >= 0")
+    if args.workers < 1:
+        raise UserError(f"--workers {args.workers}: expected at least 1 process")
+    if args.workers > 1 and not args.monte_carlo:
+        raise UserError("--workers runs --monte-carlo members in parallel: give --monte-carlo N")
     fmt = resolve_format(args.format, "json")
     if args.monte_carlo:
         from ops import montecarlo
@@ -212,6 +224,11 @@ def run(args) -> int:
             cols = list(rows[0].keys())
             emit_rows(cols, [[r[k] for k in cols] for r in rows], fmt)
         return 0
+    if cfg["control"]["fidelity"] == "numerical":
+        import sys
+
+        print("rgtops simulate control: numerical fidelity (the force-model propagation of every orbit "
+              "of the cycle takes about a minute) ...", file=sys.stderr, flush=True)
     res = run_config(cfg, args.warehouse)
     out = result_summary(cfg, res)
     if args.maneuvers:
