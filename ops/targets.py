@@ -2,7 +2,7 @@
 
 Method: GLAS memo (seed 002) "Pointing at Targets of Opportunity": when "a simple roll about the local
 geodetic horizontal direction vector may not be adequate", command quaternions are uploaded. With the
-orbit frame and body frame of :mod:`ops.attitude`:
+orbit frame and body frame of :mod:`ops.attitude` (their code in :mod:`ops.pointing`):
 
 1. Target g (ITRF, from geodetic lat/lon/h, WGS84). Satellite ρ, velocity V (GCRF, in ITRF axes as in
    ops.roll) and the orbit frame at each epoch of the attitude grid.
@@ -37,7 +37,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ops import attitude as A
+from ops import pointing as A
 from ops import geodesy as G
 
 ARCSEC_PER_RAD = 180.0 * 3600.0 / np.pi

@@ -92,15 +92,18 @@ def referenced_paths(con, query: str) -> list[str]:
 
 
 def check_paths(wh: Warehouse, patterns) -> None:
-    """Raise :class:`CorruptTableError` if a file matched by ``patterns`` (paths or globs, relative to the
-    current directory as DuckDB reads them) is a warehouse partition failing its checksum."""
+    """Raise :class:`CorruptTableError` if a file matched by ``patterns`` (paths or globs; a relative one
+    is looked up from the current directory and from the warehouse, as DuckDB's ``file_search_path``) is a warehouse partition failing its checksum."""
     import glob
     from pathlib import Path
 
     root = wh.root.resolve()
     tables = set(schemas.all_tables())
     for pat in patterns:
-        for m in glob.glob(pat, recursive=True):
+        found = glob.glob(pat, recursive=True)
+        if not Path(pat).is_absolute():     # DuckDB also resolves it from the warehouse (file_search_path)
+            found += glob.glob(str(root / pat), recursive=True)
+        for m in found:
             rp = Path(m).resolve()
             if not rp.is_file() or root not in rp.parents:
                 continue

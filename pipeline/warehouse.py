@@ -4,7 +4,8 @@ Layout under the warehouse root::
 
     <table>/date=YYYY-MM-DD/<part>.parquet    tables partitioned by UTC date
     <table>/<part>.parquet                    tables with partition "none" (ingest_log, runs, ...)
-    catalog.duckdb                            one view per table, rebuilt after every write
+    catalog.duckdb                            one view per table (paths relative to the root), rebuilt
+                                              after every write
     quarantine/                               rejected input files with their reasons
 
 Writes go to a temporary file in the destination folder, are flushed and fsynced, then renamed over
@@ -36,6 +37,11 @@ _READ_CACHE: dict = {}   # (table, path, size, mtime_ns, inode, recorded sha256)
 CATALOG = "catalog.duckdb"
 _PART_RE = re.compile(r"^[A-Za-z0-9_.=-]+$")
 _DATE_RE = re.compile(r"^\d{4}-\d{2}-\d{2}$")
+
+
+def _sql_str(text: str) -> str:
+    """``text`` as a single-quoted SQL string literal."""
+    return "'" + text.replace("'", "''") + "'"
 
 
 class CorruptPartitionError(RuntimeError):
@@ -261,10 +267,11 @@ class Warehouse:
             os.unlink(tmp)
             try:
                 con = duckdb.connect(tmp)
+                con.execute(f"SET file_search_path={_sql_str(str(self.root))}")   # views bind relative paths
                 for name, spec in schemas.all_tables().items():
                     files = self.files(name)
                     if files:
-                        lst = ", ".join("'" + str(f).replace("'", "''") + "'" for f in files)
+                        lst = ", ".join(_sql_str(str(f.relative_to(self.root))) for f in files)
                         hive = "true" if spec.partition == "date" else "false"
                         con.execute(f'CREATE VIEW "{name}" AS SELECT * FROM read_parquet([{lst}], '
                                     f"hive_partitioning={hive}, union_by_name=true)")
@@ -283,20 +290,24 @@ class Warehouse:
         return target
 
     def connect_readonly(self) -> duckdb.DuckDBPyConnection:
+        """The catalog opened read-only where it lies. Its views name the partition files by paths
+        relative to the warehouse folder, so a copied or moved warehouse answers queries as long as
+        DuckDB resolves them from there: this sets ``file_search_path`` to the folder (the one-line
+        re-attach for plain DuckDB: ``SET file_search_path='DIR'``, or start DuckDB inside DIR)."""
         cat = self.root / CATALOG
         if not cat.exists():
             self.refresh_catalog()
         con = duckdb.connect(str(cat), read_only=True)
-        # a warehouse copied or moved keeps a catalog whose views name the old folder's files: rebuild it
-        # (else queries would read the other warehouse's data, or be refused by allowed_directories)
+        # a catalog written before the views were relative names the old folder's absolute files: rebuild
+        # it (else queries would read another warehouse's data, or be refused by allowed_directories)
         stale = con.execute("SELECT count(*) FROM duckdb_views() WHERE NOT internal AND "
-                            "strpos(sql, 'read_parquet') > 0 AND strpos(sql, ?) = 0",
-                            [str(self.root) + "/"]).fetchone()[0]
+                            "strpos(sql, 'read_parquet([''/') > 0").fetchone()[0]
         if stale:
             con.close()
             with contextlib.suppress(OSError):  # read-only copy: keep the old views (queries then fail clearly)
                 self.refresh_catalog()
             con = duckdb.connect(str(cat), read_only=True)
+        con.execute(f"SET file_search_path={_sql_str(str(self.root))}")
         return con
 
     def quarantine(self, src: Path, reason: str, sha256: str) -> Path:

@@ -27,6 +27,9 @@ from products.uplink.format import LoadHeader, parse_load, write_load
 from schemas.uplink import QUATERNION_TABLE
 
 ARCSEC_PER_RAD = 180.0 * 3600.0 / np.pi
+# [attitude] load_tolerance_arcsec's default (pipeline/missions/demo.toml; tests/test_layers.py holds them
+# equal), used when a caller gives no mission config: this layer does not read configs (no pipeline import).
+DEFAULT_LOAD_TOLERANCE_ARCSEC = 5.0
 
 
 def select_records(t_tt_s, mode, yaw_deg, regime_yaw_deg, load_step_s: float) -> np.ndarray:
@@ -133,14 +136,14 @@ def verify_quaternion_load(text: str | bytes, t_truth_tt_s, q_truth, *, toleranc
 
 
 def verify_product(path: Path, warehouse, date: str, config: dict | None = None) -> tuple[bool, str]:
-    """products.verify hook: re-parse ``path`` and verify it against ``attitude_quaternions`` of ``date``."""
-    from pipeline.config import load_mission
+    """products.verify hook: re-parse ``path`` and verify it against ``attitude_quaternions`` of ``date``
+    with the run's [attitude] load_tolerance_arcsec, else :data:`DEFAULT_LOAD_TOLERANCE_ARCSEC`."""
 
     path = Path(path)
     tab = warehouse.read("attitude_quaternions", [date])
     t = tab.column("epoch_tt_s").to_numpy()
     order = np.argsort(t)
     q = np.stack([tab.column(c).to_numpy() for c in ("q_x", "q_y", "q_z", "q_w")], axis=1)[order]
-    tol = (config or load_mission())["attitude"]["load_tolerance_arcsec"]
+    tol = float(config["attitude"]["load_tolerance_arcsec"]) if config else DEFAULT_LOAD_TOLERANCE_ARCSEC
     ok, msg, _ = verify_quaternion_load(path.read_bytes(), t[order], q, tolerance_arcsec=tol, file=path.name)
     return ok, msg

@@ -26,6 +26,9 @@ from products.uplink.format import LoadFormatError, LoadHeader, ParsedLoad, pars
 from schemas.uplink import ROLL_POLYNOMIAL_SET
 
 LOAD_TYPE = "ROLL_POLYNOMIAL_SET"
+# [pointing] tolerance_arcsec's default (pipeline/missions/demo.toml; tests/test_layers.py holds them equal),
+# used when a caller gives no mission config: this layer does not read configs (no pipeline import).
+DEFAULT_TOLERANCE_ARCSEC = 5.0
 _CONTIGUITY_S = 2e-6      # start_utc and duration_s carry microseconds
 
 
@@ -150,8 +153,8 @@ def verify_roll_load(text: str | bytes, t_tt_s, roll_arcsec, tolerance_arcsec: f
 
 def verify_product(path, warehouse, date: str, config: dict | None = None) -> tuple[bool, str]:
     """``products.verify`` hook: re-parse ``roll_<date>.load`` and verify it against the stored 1 Hz
-    truth (``roll_profile`` of ``date``) with the run's (else the default mission's) [pointing] tolerance_arcsec
-    (5 arcsec; the hook's signature carries no mission file)."""
+    truth (``roll_profile`` of ``date``) with the run's [pointing] tolerance_arcsec, else
+    :data:`DEFAULT_TOLERANCE_ARCSEC` (5 arcsec, the default mission's)."""
     from pathlib import Path
 
     p = Path(path)
@@ -160,8 +163,6 @@ def verify_product(path, warehouse, date: str, config: dict | None = None) -> tu
     tab = warehouse.read("roll_profile", [date])
     t = tab.column("epoch_tt_s").to_numpy()
     y = np.asarray(tab.column("roll_arcsec").to_pylist(), dtype=float)
-    from pipeline.config import load_mission
-
-    tol = float((config or load_mission())["pointing"]["tolerance_arcsec"])
+    tol = float(config["pointing"]["tolerance_arcsec"]) if config else DEFAULT_TOLERANCE_ARCSEC
     v = verify_roll_load(p.read_bytes(), t, y, tol, file=p.name)
     return v.released, v.message()
