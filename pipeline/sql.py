@@ -39,7 +39,7 @@ def referenced_tables(con, query: str) -> set[str]:
 
 def _parse_nodes(con, query: str):
     """Every object (dict) of DuckDB's parse tree of ``query`` (``json_serialize_sql``), depth first."""
-    stack = [json.loads(con.execute("SELECT json_serialize_sql(?)", [query]).fetchone()[0])]
+    stack = [json.loads(con.execute("SELECT json_serialize_sql(?)", [query]).fetchall()[0][0])]  # result consumed
     while stack:
         o = stack.pop()
         if isinstance(o, dict):
@@ -127,23 +127,41 @@ def check_tables(wh: Warehouse, tables) -> None:
                                         "stage that writes it, or restore the file)") from None
 
 
+def check_query(con, wh: Warehouse, query: str) -> None:
+    """Refuse ``query`` (``ValueError``, :class:`CorruptTableError`) unless it is exactly one SELECT-class
+    statement whose tables and literal file paths all pass their checksums. Nothing runs."""
+    try:
+        stmts = con.extract_statements(query)
+    except duckdb.Error as exc:
+        raise ValueError(f"SQL parse error: {exc}") from None
+    if len(stmts) != 1:
+        raise ValueError(f"exactly one statement expected, got {len(stmts)}")
+    if stmts[0].type not in _ALLOWED:
+        raise ValueError(f"only SELECT queries are allowed (got {stmts[0].type.name})")
+    check_tables(wh, referenced_tables(con, query))
+    check_paths(wh, referenced_paths(con, query))
+
+
+def lock_down(con, wh: Warehouse) -> None:
+    """File access limited to the warehouse folder, external access off, configuration locked. The
+    catalog's views name their files relative to the warehouse (resolved through ``file_search_path``,
+    :meth:`Warehouse.connect_readonly`), so the table folders are allowed by their relative names too
+    (DuckDB refuses ``..`` out of an allowed folder)."""
+    def q(text: str) -> str:
+        return "'" + text.replace("'", "''") + "'"
+
+    allowed = [q(str(wh.root) + "/")] + [q(name + "/") for name in sorted(schemas.all_tables())]
+    con.execute(f"SET allowed_directories=[{', '.join(allowed)}]")
+    con.execute("SET enable_external_access=false")
+    con.execute("SET lock_configuration=true")
+
+
 def run_readonly_query(warehouse_dir: str, query: str) -> pa.Table:
     wh = Warehouse(warehouse_dir)
     con = wh.connect_readonly()
     try:
-        try:
-            stmts = con.extract_statements(query)
-        except duckdb.Error as exc:
-            raise ValueError(f"SQL parse error: {exc}") from None
-        if len(stmts) != 1:
-            raise ValueError(f"exactly one statement expected, got {len(stmts)}")
-        if stmts[0].type not in _ALLOWED:
-            raise ValueError(f"only SELECT queries are allowed (got {stmts[0].type.name})")
-        check_tables(wh, referenced_tables(con, query))
-        check_paths(wh, referenced_paths(con, query))
-        con.execute(f"SET allowed_directories=['{str(wh.root).replace(chr(39), chr(39) * 2)}/']")
-        con.execute("SET enable_external_access=false")
-        con.execute("SET lock_configuration=true")
+        check_query(con, wh, query)
+        lock_down(con, wh)
         try:
             return con.sql(query).to_arrow_table()
         except duckdb.Error as exc:

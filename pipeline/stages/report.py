@@ -3,7 +3,15 @@
 Sections: batch status and warnings; inputs received and gaps; orbit-fit residuals; ground-track error
 history and predicted drift against the control band; next maneuver; roll profile and fit error per
 segment; yaw-regime timeline with β′; coverage to date; products released and their verification (a
-failed product in red). Everything comes from warehouse tables; the page is self-contained.
+failed product in red). Everything comes from warehouse tables; the page is self-contained. Also a ground-track map (the
+day's predicted sub-satellite track and the reference track the laser points at, equirectangular).
+
+``reports/index.html`` lists every day with every stage of the graph that is not ok (failed, partial,
+no input, or with no run record: "did not run"). ``reports/mission.html`` is the overview over all days
+(:func:`mission_context`): it reads the small history tables (``ground_track_error``, ``products``,
+cached per partition) and the per-day digests ``reports/<date>/day.json`` that each day's report writes
+from the rows its page already read (β′ range and yaw regimes, worst roll-fit error, planned burns), so
+its cost per day stays O(days) small files, never the 1 Hz tables of other days.
 """
 from __future__ import annotations
 
@@ -38,6 +46,11 @@ INPUTS = _known(_WANTED)
 
 
 HISTORY_TABLES = {"runs", "products", "ground_track_error"}      # small, read for every day: cached reads
+DIGEST = "day.json"                     # reports/<date>/day.json: the day's aggregates for mission.html
+OK_STATUSES = ("ok", "skipped")
+# the stage graph of pipeline.runner.STAGES (the runner imports the stages, so not imported from there)
+STAGE_NAMES = ["nodes", "orbit_fit", "prediction", "roll_profile", "roll_polynomials", "attitude",
+               "maneuver_plan", "coverage", "products", "report"]
 
 
 def _rows(wh, table: str, dates=None) -> list[dict]:
@@ -237,6 +250,7 @@ def build_context(ctx: StageContext) -> dict:
             title="polynomial fit error per segment", xlabel="hours (UTC), segment centre",
             ylabel="error [arcsec]", hbands=[(0.0, tol)]))
     sections.append(sec)
+    sections.append(ground_track_map_section(ctx, roll))
 
     # attitude
     att = _rows(wh, "attitude_quaternions", [date])
@@ -261,7 +275,8 @@ def build_context(ctx: StageContext) -> dict:
                                    ["kind", "path", "verified", "released", "verification", "crc32"],
                                    bad=lambda r: not r.get("verified"), empty="no products rendered"))
     return {"mission": cfg["mission"]["name"], "satellite": ctx.satellite, "date": date, "stages": stages,
-            "warnings": warnings, "sections": sections}
+            "warnings": warnings, "sections": sections,
+            "digest": day_digest(date, att, polys, man, prods, latest)}
 
 
 def _index(ctx: StageContext) -> str:
@@ -273,10 +288,13 @@ def _index(ctx: StageContext) -> str:
             by_day.setdefault((table, r.get("date")), []).append(r)
     for d in sorted(p.name for p in (wh.root / "reports").iterdir() if p.is_dir()):
         runs = {r["stage"]: r for r in by_day.get(("runs", d), [])}
+        if d == ctx.date:       # this stage is writing the page now: its record comes after
+            runs[NAME] = {"status": "ok"}
         prods = by_day.get(("products", d), [])
-        problems = [f"{k} {v['status']}" for k, v in runs.items() if v["status"] not in ("ok", "skipped")]
+        problems = stage_problems(runs)
         problems += [f"{p['kind']} refused" for p in prods if not p.get("verified")]
-        days.append({"date": d, "ok": sum(v["status"] == "ok" for v in runs.values()),
+        days.append({"date": d, "ok": sum(runs.get(k, {}).get("status") in OK_STATUSES for k in STAGE_NAMES),
+                     "n_stages": len(STAGE_NAMES),
                      "released": sum(bool(p.get("released")) for p in prods), "problems": "; ".join(problems)})
     return render.render_index({"mission": ctx.config["mission"]["name"], "satellite": ctx.satellite, "days": days})
 
@@ -284,12 +302,277 @@ def _index(ctx: StageContext) -> str:
 def run(ctx: StageContext) -> StageResult:
     if not ctx.config["products"]["html"]:
         return StageResult("ok", message="HTML disabled by products.html = false")
-    html = render.render_daily(build_context(ctx))
+    context = build_context(ctx)
+    html = render.render_daily(context)
     out = ctx.warehouse.root / "reports" / ctx.date / "summary.html"
     atomic_write_bytes(out, html.encode("utf-8"))
+    atomic_write_bytes(out.with_name(DIGEST), json.dumps(context["digest"], indent=1, sort_keys=True).encode())
     index = ctx.warehouse.root / "reports" / "index.html"
     atomic_write_bytes(index, _index(ctx).encode("utf-8"))
-    problems = render.check_html(html)
+    mission_html = render.render_mission(mission_context(ctx))
+    atomic_write_bytes(ctx.warehouse.root / "reports" / "mission.html", mission_html.encode("utf-8"))
+    problems = render.check_html(html) + [f"mission.html: {p}" for p in render.check_html(mission_html)]
     status = "ok" if not problems else "failed"
     return StageResult(status, rows=1, message=f"report {out.relative_to(ctx.warehouse.root)}" +
-                       (f"; {'; '.join(problems)}" if problems else ""), outputs=[str(out), str(index)])
+                       (f"; {'; '.join(problems)}" if problems else ""), outputs=[str(out), str(index), str(index.with_name("mission.html"))])
+
+
+# ---------------------------------------------------------------------------------------- new pages
+def stage_problems(runs: dict) -> list[str]:
+    """Every stage of the graph that is not ok/skipped on a day: ``"<stage> <status>"``, or
+    ``"<stage> did not run"`` when it has no run record (``runs``: {stage: latest runs row})."""
+    out = []
+    for name in STAGE_NAMES:
+        r = runs.get(name)
+        if r is None:
+            out.append(f"{name} did not run")
+        elif r["status"] not in OK_STATUSES:
+            out.append(f"{name} {r['status']}")
+    out += [f"{k} {v['status']}" for k, v in runs.items() if k not in STAGE_NAMES and v["status"] not in OK_STATUSES]
+    return out
+
+
+def ground_track_map_section(ctx: StageContext, roll_rows: list[dict], step_s: float = 30.0) -> dict:
+    """Section "Ground track": the day's sub-satellite track from ``predicted_ephemeris`` (ITRF → WGS84
+    geodetic, ops.geodesy) and the reference track the laser points at (``roll_profile`` targets), every
+    ``step_s`` over [D, D+1) UTC, on an equirectangular map; the note gives the largest distance between
+    the sub-satellite point (on the ellipsoid) and its target at the same epoch [km]."""
+    import pyarrow.compute as pc
+
+    from ops import geodesy
+
+    sec = _table_section("Ground track", [], empty="no predicted ephemeris or roll profile for this date")
+    t0, t1 = ts.utc_day_bounds_tt_s(ctx.date)
+    sat = None
+    try:
+        tab = ctx.warehouse.read("predicted_ephemeris", [ctx.date],
+                                 filter=(pc.field("epoch_tt_s") >= t0) & (pc.field("epoch_tt_s") < t1))
+        tab = tab.select(["object_id", "epoch_tt_s", "x_itrf_m", "y_itrf_m", "z_itrf_m"])
+        ids = np.asarray(tab.column("object_id").to_pylist(), dtype=object)
+        tt = tab.column("epoch_tt_s").to_numpy()[ids == ctx.satellite]
+        xyz = np.stack([tab.column(c).to_numpy()[ids == ctx.satellite] for c in ("x_itrf_m", "y_itrf_m", "z_itrf_m")], 1)
+        o = np.argsort(tt)
+        tt, xyz = tt[o], xyz[o]
+        keep = np.r_[True, np.diff(np.floor((tt - t0) / step_s)) > 0] if tt.size else np.zeros(0, bool)
+        tt, xyz = tt[keep], xyz[keep]
+        if tt.size:
+            lat, lon, _h = geodesy.ecef_to_geodetic(xyz)
+            sat = (tt, np.rad2deg(lat), np.rad2deg(lon))
+    except Exception:  # no prediction for the day: the map shows the reference only
+        sat = None
+    ref = None
+    if roll_rows:
+        rt = np.array([r["epoch_tt_s"] for r in roll_rows], float)
+        keep = np.r_[True, np.diff(np.floor((rt - t0) / step_s)) > 0]
+        sel = [r for r, k in zip(roll_rows, keep) if k]
+        ref = (rt[keep], np.array([r["target_lat_deg"] if r["target_lat_deg"] is not None else np.nan for r in sel], float),
+               np.array([r["target_lon_deg"] if r["target_lon_deg"] is not None else np.nan for r in sel], float),
+               np.array([[r.get(f"target_{c}_itrf_m") if r.get(f"target_{c}_itrf_m") is not None else np.nan
+                          for c in "xyz"] for r in sel], float))
+    if sat is None and ref is None:
+        return sec
+    note = "1 px ≈ 55 km at this scale: the two tracks overlie; the roll section shows the pointing offset."
+    if sat is not None and ref is not None:
+        common, i, j = np.intersect1d(np.round(sat[0], 3), np.round(ref[0], 3), return_indices=True)
+        if common.size:
+            foot = geodesy.geodetic_to_ecef(np.deg2rad(sat[1][i]), np.deg2rad(sat[2][i]), np.zeros(common.size))
+            d_km = np.linalg.norm(np.asarray(foot) .reshape(-1, 3) - ref[3][j], axis=1) / 1e3
+            if np.isfinite(d_km).any():
+                note = (f"largest distance from the sub-satellite point to its reference target: "
+                        f"{np.nanmax(d_km):.2f} km (median {np.nanmedian(d_km):.2f} km, {common.size} epochs at "
+                        f"{step_s:g} s); " + note)
+    tracks = []
+    if ref is not None:
+        tracks.append({"lat_deg": ref[1], "lon_deg": ref[2], "label": "reference track (roll targets)",
+                       "stroke_width": 3.0})
+    if sat is not None:
+        tracks.append({"lat_deg": sat[1], "lon_deg": sat[2], "label": "ground track (today's prediction)"})
+    sec["plots"].append(svg.ground_track_map(tracks, title=f"ground track {ctx.date} (UTC day), equirectangular"))
+    sec["note"] = note
+    return sec
+
+
+def day_digest(date: str, att: list[dict], polys: list[dict], man: list[dict], prods: list[dict],
+               runs: dict) -> dict:
+    """The day's aggregates for the mission page, from rows the daily page already read: β′ range [deg],
+    yaw regimes and their changes, worst roll-fit error [arcsec], the planned burns, product counts."""
+    d: dict = {"date": date}
+    if att:
+        order = np.argsort([r["epoch_tt_s"] for r in att])
+        beta = np.array([att[k]["beta_prime_deg"] for k in order], float)
+        reg = [att[k]["regime"] for k in order]
+        d["beta_prime_min_deg"] = float(np.nanmin(beta))
+        d["beta_prime_max_deg"] = float(np.nanmax(beta))
+        d["regime_first"], d["regime_last"] = reg[0], reg[-1]
+        d["yaw_first_deg"] = float(att[order[0]]["yaw_deg"])
+        d["yaw_last_deg"] = float(att[order[-1]]["yaw_deg"])
+        d["regime_changes"] = [{"epoch_utc": _fmt(att[order[k + 1]]["epoch_utc"]), "from": reg[k], "to": reg[k + 1]}
+                               for k in range(len(reg) - 1) if reg[k + 1] != reg[k]]
+    if polys:
+        d["roll_fit_max_arcsec"] = float(max(r["max_error_arcsec"] for r in polys))
+    d["burns"] = [{"maneuver_id": r.get("maneuver_id"), "burn_index": r.get("burn_index"),
+                   "ignition_utc": _fmt(r.get("ignition_utc")),
+                   "dv_mps": float(np.sqrt(sum((r.get(c) or 0.0) ** 2 for c in ("dv_r_mps", "dv_t_mps", "dv_n_mps")))),
+                   "fuel_kg": r.get("fuel_kg"), "mass_after_kg": r.get("mass_after_kg"),
+                   "verified": r.get("verified")} for r in man if r.get("ignition_utc") is not None]
+    d["products_released"] = sorted(p["kind"] for p in prods if p.get("released"))
+    d["products_refused"] = sorted(p["kind"] for p in prods if not p.get("verified"))
+    d["stages_not_ok"] = stage_problems({**runs, NAME: {"status": "ok"}})   # this stage is running now
+    return d
+
+
+def _read_digests(wh) -> list[dict]:
+    base = wh.root / "reports"
+    out = []
+    for p in sorted(base.glob(f"*/{DIGEST}")) if base.exists() else []:
+        try:
+            out.append(json.loads(p.read_text()))
+        except (OSError, ValueError):   # a damaged digest: that day is missing from the overview
+            continue
+    return out
+
+
+def _day_number(date: str, first: dt.date) -> float:
+    return float((dt.date.fromisoformat(date[:10]) - first).days)
+
+
+def mission_context(ctx: StageContext) -> dict:
+    """The mission overview over every day with a report: ground-track error at the ascending nodes
+    against ±[control] band_m; worst roll-fit error per day against [pointing] tolerance_arcsec; products
+    released per day (``products``); the burns (Δv, fuel left = [spacecraft] fuel_kg − the fuel of
+    the burns listed), each as last planned before its ignition; β′ range per day against ±[attitude]
+    yaw_beta_threshold_deg and the yaw of the regime flown. Reads ``ground_track_error`` and ``products``
+    (cached history partitions) and the per-day digests."""
+    wh, cfg = ctx.warehouse, ctx.config
+    digests = {d["date"]: d for d in _read_digests(wh)}
+    digests.setdefault(ctx.date, {"date": ctx.date})
+    dates = sorted(digests)
+    first = dt.date.fromisoformat(dates[0])
+    xlabel = f"days from {dates[0]}"
+    band = float(cfg["control"]["band_m"])
+    tol = float(cfg["pointing"]["tolerance_arcsec"])
+    thr = float(cfg["attitude"]["yaw_beta_threshold_deg"])
+    sections, summary = [], []
+
+    # ground-track error
+    gte = [r for r in _rows(wh, "ground_track_error") if r.get("object_id") in (None, ctx.satellite)]
+    sec = _table_section("Ground-track error at ascending nodes", [], empty="no node crossings")
+    if gte:
+        series = []
+        day0 = dt.datetime.combine(first, dt.time(), dt.timezone.utc)
+        for src in sorted({r.get("source", "ephemeris") for r in gte}):
+            rs = sorted((r for r in gte if r.get("source", "ephemeris") == src), key=lambda r: r["epoch_utc"])
+            series.append({"x": [(r["epoch_utc"] - day0).total_seconds() / 86400 for r in rs],
+                           "y": [r["error_m"] for r in rs], "label": src, "markers": True})
+        err = np.array([r["error_m"] for r in gte], float)
+        out = int(np.sum(np.abs(err) > band))
+        sec["note"] = (f"{err.size} ascending nodes: {np.nanmin(err):.0f} .. {np.nanmax(err):.0f} m; "
+                       f"{out} outside the band ±{band:g} m")
+        summary.append(("ground-track error", sec["note"]))
+        sec["plots"].append(svg.line_plot(series, title="ground-track error (east positive) against the band",
+                                          xlabel=xlabel, ylabel="error at equator [m]", hbands=[(-band, band)]))
+    sections.append(sec)
+
+    # roll fit
+    sec = _table_section("Worst roll-fit error per day", [], empty="no roll polynomial sets")
+    have = [d for d in dates if "roll_fit_max_arcsec" in digests[d]]
+    if have:
+        worst = np.array([digests[d]["roll_fit_max_arcsec"] for d in have])
+        over = [d for d in have if digests[d]["roll_fit_max_arcsec"] > tol]
+        sec["note"] = (f"{len(have)} days with a roll set: worst {worst.max():.3f} arcsec; {len(over)} over the "
+                       f"tolerance {tol:g} arcsec" + (f" ({', '.join(over[:10])}{' …' if len(over) > 10 else ''})" if over else ""))
+        summary.append(("roll fit", sec["note"]))
+        sec["plots"].append(svg.line_plot([{"x": [_day_number(d, first) for d in have], "y": worst,
+                                            "label": "max |fit − 1 Hz truth| of the day", "markers": True}],
+                                          title="worst roll-fit error per day against the tolerance",
+                                          xlabel=xlabel, ylabel="error [arcsec]", hbands=[(0.0, tol)]))
+    sections.append(sec)
+
+    # products
+    prods = [p for p in _rows(wh, "products") if p.get("satellite") in (None, ctx.satellite)]
+    by_day: dict = {}
+    for p in prods:
+        by_day.setdefault(str(p["date"])[:10], []).append(p)
+    sec = _table_section("Products released per day", [], empty="no products")
+    if by_day:
+        pd_ = sorted(by_day)
+        rel = [sum(bool(p.get("released")) for p in by_day[d]) for d in pd_]
+        bad = [sum(not p.get("verified") for p in by_day[d]) for d in pd_]
+        kinds = sorted({p["kind"] for p in prods})
+        rows = [{"kind": k, "days_released": sum(any(p["kind"] == k and p.get("released") for p in by_day[d]) for d in pd_),
+                 "days_refused": sum(any(p["kind"] == k and not p.get("verified") for p in by_day[d]) for d in pd_)}
+                for k in kinds]
+        sec = _table_section("Products released per day", rows, ["kind", "days_released", "days_refused"],
+                             bad=lambda r: r["days_refused"] > 0)
+        sec["note"] = f"{len(pd_)} days with products; {sum(rel)} files released, {sum(bad)} refused"
+        summary.append(("products", sec["note"]))
+        sec["plots"].append(svg.line_plot([{"x": [_day_number(d, first) for d in pd_], "y": rel, "label": "released",
+                                            "markers": True},
+                                           {"x": [_day_number(d, first) for d in pd_], "y": bad, "label": "refused",
+                                            "markers": True}],
+                                          title="product files per day", xlabel=xlabel, ylabel="files"))
+    sections.append(sec)
+
+    # maneuvers: a day's plan supersedes every earlier-planned burn not yet ignited on that day, so the
+    # list holds each burn as last planned before its ignition (the burns of the last day are pending)
+    burns: list = []
+    for d in dates:
+        burns = [b for b in burns if b["ignition_utc"][:10] < d]
+        burns += [{**b, "planned_on": d} for b in digests[d].get("burns", []) if b.get("ignition_utc")
+                  and b["ignition_utc"][:10] >= d]
+    rows = sorted(burns, key=lambda b: (b["ignition_utc"], b.get("burn_index") or 0))
+    fuel0 = float(cfg["spacecraft"]["fuel_kg"])
+    used = np.cumsum([r.get("fuel_kg") or 0.0 for r in rows])
+    for r, u in zip(rows, used):
+        r["fuel_left_kg"] = fuel0 - float(u)
+        r["state"] = "pending" if r["planned_on"] == dates[-1] else "last plan before ignition"
+    sec = _table_section("Maneuvers (as last planned before ignition)", rows,
+                         ["ignition_utc", "maneuver_id", "burn_index", "dv_mps", "fuel_kg", "fuel_left_kg",
+                          "planned_on", "state", "verified"], empty="no burn planned",
+                         bad=lambda r: r.get("verified") is False)
+    if rows:
+        x = [_day_number(r["ignition_utc"], first) for r in rows]
+        sec["note"] = (f"{len(rows)} burns: total Δv {sum(r['dv_mps'] for r in rows):.4f} m/s, fuel "
+                       f"{float(used[-1]):.4f} kg; fuel left after the last {rows[-1]['fuel_left_kg']:.3f} kg "
+                       f"([spacecraft] fuel_kg {fuel0:g} kg minus the fuel of the burns listed)")
+        summary.append(("maneuvers", sec["note"]))
+        sec["plots"].append(svg.line_plot([{"x": x, "y": [r["dv_mps"] for r in rows], "label": "Δv per burn",
+                                            "markers": True}], title="Δv per burn", xlabel=xlabel, ylabel="Δv [m/s]"))
+        sec["plots"].append(svg.line_plot([{"x": x, "y": [r["fuel_left_kg"] for r in rows], "label": "fuel left",
+                                            "markers": True}], title="fuel left after each burn",
+                                          xlabel=xlabel, ylabel="fuel [kg]"))
+    sections.append(sec)
+
+    # beta prime and yaw regime
+    have = [d for d in dates if "beta_prime_min_deg" in digests[d]]
+    changes = [{"date": d, **c} for d in have for c in digests[d].get("regime_changes", [])]
+    sec = _table_section("Sun beta angle and yaw regime", changes, ["date", "epoch_utc", "from", "to"],
+                         empty="no attitude")
+    if have:
+        x = [_day_number(d, first) for d in have]
+        xs = [v for v in x for _ in (0, 1)]
+        sec["note"] = (f"β′ {min(digests[d]['beta_prime_min_deg'] for d in have):.2f} .. "
+                       f"{max(digests[d]['beta_prime_max_deg'] for d in have):.2f} deg; {len(changes)} yaw regime "
+                       f"changes (threshold ±{thr:g} deg)")
+        summary.append(("β′ and yaw", sec["note"]))
+        sec["plots"].append(svg.line_plot(
+            [{"x": x, "y": [digests[d]["beta_prime_min_deg"] for d in have], "label": "β′ min"},
+             {"x": x, "y": [digests[d]["beta_prime_max_deg"] for d in have], "label": "β′ max"}],
+            title="Sun beta angle per day against the yaw threshold", xlabel=xlabel, ylabel="β′ [deg]",
+            hbands=[(-thr, thr)]))
+        sec["plots"].append(svg.line_plot(
+            [{"x": [v + (0.999 if k % 2 else 0.0) for k, v in enumerate(xs)],
+              "y": [digests[d][f"yaw_{'last' if k else 'first'}_deg"] for d in have for k in (0, 1)],
+              "label": "yaw of the regime (start and end of each day)"}],
+            title="yaw regime", xlabel=xlabel, ylabel="yaw [deg]"))
+    sections.append(sec)
+
+    # days with a problem
+    bad_days = [{"date": d, "problems": "; ".join(digests[d].get("stages_not_ok", []) +
+                                                    [f"{k} refused" for k in digests[d].get("products_refused", [])])}
+                for d in dates if digests[d].get("stages_not_ok") or digests[d].get("products_refused")]
+    sections.append(_table_section("Days with a problem", bad_days, ["date", "problems"],
+                                   empty="none: every stage ok and every product verified on every day",
+                                   bad=lambda r: True))
+    return {"mission": cfg["mission"]["name"], "satellite": ctx.satellite, "first_date": dates[0],
+            "last_date": dates[-1], "n_days": len(dates), "summary": summary, "sections": sections}

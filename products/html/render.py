@@ -1,6 +1,6 @@
 """HTML pages from warehouse data: jinja2 with autoescape on, plots as inline SVG, no network resources.
 
-``render_daily(context) -> str`` and ``render_index(context) -> str``; ``verify_product`` checks a page
+``render_daily(context) -> str``, ``render_index(context) -> str`` and ``render_mission(context) -> str``; ``verify_product`` checks a page
 is well-formed HTML that loads nothing from outside (no ``src``/``href`` to another host, no scripts).
 """
 from __future__ import annotations
@@ -32,6 +32,11 @@ def render_daily(context: dict) -> str:
 
 def render_index(context: dict) -> str:
     return _ENV.get_template("index.html.j2").render(version=_version(), **context)
+
+
+def render_mission(context: dict) -> str:
+    """The mission overview page (``reports/mission.html``, ``pipeline.stages.report.mission_context``)."""
+    return _ENV.get_template("mission.html.j2").render(version=_version(), **context)
 
 
 class _Checker(HTMLParser):

@@ -97,3 +97,59 @@ def line_plot(series: list[dict], *, title: str, xlabel: str, ylabel: str, width
     out.append(f'<text transform="translate(14,{pad_t + ph / 2}) rotate(-90)" text-anchor="middle" '
                f'font-size="11" font-family="sans-serif">{escape(ylabel)}</text></svg>')
     return "".join(out)
+
+
+def ground_track_map(tracks: list[dict], *, title: str, width: int = 720, height: int = 380,
+                     note: str = "") -> str:
+    """An equirectangular world map (longitude −180..180° east → x, geodetic latitude 90..−90° → y,
+    a 30° graticule) with ground tracks as polylines: ``tracks`` = [{"lat_deg", "lon_deg", "label",
+    "stroke_width" (optional)}]. A track is broken where consecutive points jump by more than 180° in
+    longitude (the ±180° meridian), so no line crosses the map. Returns an <svg>."""
+    pad_l, pad_r, pad_t, pad_b = 36, 12, 40, 34
+    pw, ph = width - pad_l - pad_r, height - pad_t - pad_b
+
+    def sx(lon):
+        return pad_l + (np.asarray(lon, float) + 180.0) / 360.0 * pw
+
+    def sy(lat):
+        return pad_t + (90.0 - np.asarray(lat, float)) / 180.0 * ph
+
+    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" role="img" '
+           f'aria-label="{_attr(title)}" viewBox="0 0 {width} {height}">',
+           f'<rect width="{width}" height="{height}" fill="#fff"/>',
+           f'<text x="{width / 2}" y="16" text-anchor="middle" font-size="13" font-family="sans-serif">{escape(title)}</text>',
+           f'<rect x="{pad_l}" y="{pad_t}" width="{pw}" height="{ph}" fill="#f4f8fb" stroke="#999"/>']
+    for lon in range(-180, 181, 30):
+        x = float(sx(lon))
+        out.append(f'<line x1="{x:.1f}" x2="{x:.1f}" y1="{pad_t}" y2="{pad_t + ph}" stroke="#dde"/>'
+                   f'<text x="{x:.1f}" y="{pad_t + ph + 13}" text-anchor="middle" font-size="9" '
+                   f'font-family="sans-serif">{lon}</text>')
+    for lat in range(-90, 91, 30):
+        y = float(sy(lat))
+        out.append(f'<line x1="{pad_l}" x2="{pad_l + pw}" y1="{y:.1f}" y2="{y:.1f}" stroke="#dde"/>'
+                   f'<text x="{pad_l - 4}" y="{y + 3:.1f}" text-anchor="end" font-size="9" '
+                   f'font-family="sans-serif">{lat}</text>')
+    drawn = 0
+    for k, tr in enumerate(tracks):
+        lat = np.asarray(tr["lat_deg"], float)
+        lon = ((np.asarray(tr["lon_deg"], float) + 180.0) % 360.0) - 180.0
+        good = np.isfinite(lat) & np.isfinite(lon)
+        lat, lon = lat[good], lon[good]
+        color = PALETTE[k % len(PALETTE)]
+        if lat.size:
+            cuts = np.flatnonzero(np.abs(np.diff(lon)) > 180.0) + 1
+            for a, b in zip(np.r_[0, cuts], np.r_[cuts, lon.size]):
+                if b - a < 2:
+                    continue
+                pts = " ".join(f"{x:.1f},{y:.1f}" for x, y in zip(sx(lon[a:b]), sy(lat[a:b])))
+                out.append(f'<polyline fill="none" stroke="{color}" stroke-width="{tr.get("stroke_width", 1.2)}" '
+                           f'stroke-opacity="0.85" points="{pts}"/>')
+                drawn += 1
+        out.append(f'<text x="{pad_l + 8 + 300 * k}" y="{pad_t - 6}" font-size="11" font-family="sans-serif" '
+                   f'fill="{color}">— {escape(str(tr.get("label", "")))}</text>')
+    if not drawn:
+        out.append(f'<text x="{width / 2}" y="{height / 2}" text-anchor="middle" font-size="12" '
+                   'font-family="sans-serif" fill="#666">no data</text>')
+    out.append(f'<text x="{pad_l + pw / 2}" y="{height - 6}" text-anchor="middle" font-size="11" '
+               f'font-family="sans-serif">{escape(note or "longitude [deg east], geodetic latitude [deg]")}</text></svg>')
+    return "".join(out)
