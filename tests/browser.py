@@ -50,3 +50,50 @@ def png_pixels(path: Path) -> tuple[int, int, bytes]:
 
 def distinct_byte_values(path: Path) -> int:
     return len(set(png_pixels(path)[2]))
+
+
+_LAYOUT_PROBE = """<script>(function(){var W=window.innerWidth,res={width:W,
+scroll_width:document.documentElement.scrollWidth,tables:[]};
+document.querySelectorAll('table').forEach(function(t){var r=t.getBoundingClientRect(),p=t.parentElement,sc=null;
+while(p&&p!==document.body){var o=getComputedStyle(p).overflowX;if(o==='auto'||o==='scroll'){sc=p;break;}p=p.parentElement;}
+var last=t.rows.length?t.rows[0].cells[t.rows[0].cells.length-1]:null;
+res.tables.push({right:r.right,columns:t.rows.length?t.rows[0].cells.length:0,
+header:last?last.textContent:'',scroller_right:sc?sc.getBoundingClientRect().right:null,
+scrollable:sc?(sc.scrollWidth>sc.clientWidth):false});});
+document.body.setAttribute('data-layout',JSON.stringify(res));})();</script>"""
+
+
+def layout(html: Path, width: int = 1400, height: int = 2400) -> dict:
+    """Lay out a page in headless Chromium at ``width`` px and measure it: the document's scroll width and,
+    for every <table>, its right edge, its column count and the right edge of the nearest ancestor that
+    scrolls horizontally (overflow-x auto/scroll), if any. The page itself has no script: a copy with a
+    measuring script appended is loaded (``--dump-dom``) and the numbers read back from the DOM."""
+    import json
+
+    exe = chromium()
+    text = html.read_text(encoding="utf-8")
+    probe = text.replace("</body>", _LAYOUT_PROBE + "</body>") if "</body>" in text else text + _LAYOUT_PROBE
+    with tempfile.TemporaryDirectory() as tmp:
+        page = Path(tmp) / ("probe-" + html.name)
+        page.write_text(probe, encoding="utf-8")
+        out = subprocess.run([exe, *FLAGS, f"--user-data-dir={tmp}/profile", f"--window-size={width},{height}",
+                              "--dump-dom", page.resolve().as_uri()], capture_output=True, text=True, timeout=120)
+    m = re.search(r'data-layout="([^"]*)"', out.stdout)
+    if not m:
+        raise AssertionError(f"layout probe gave no result (exit {out.returncode}): {out.stderr[-400:]}")
+    import html as _html
+
+    return json.loads(_html.unescape(m.group(1)))
+
+
+def require_chromium():
+    """Skip without headless Chromium, except under CI=true where a missing browser is a failure."""
+    import os
+
+    import pytest
+
+    if chromium():
+        return
+    if os.environ.get("CI") == "true":
+        pytest.fail("headless Chromium not installed (apt-get install chromium): required under CI=true")
+    pytest.skip("headless Chromium not installed (apt-get install chromium): browser check not run")
