@@ -67,6 +67,23 @@ def demo_ingested(tmp_path_factory):
     return root, cfg, dates
 
 
+@pytest.fixture(scope="session")
+def demo_run(demo_ingested, tmp_path_factory):
+    """A copy of ``demo_ingested`` with the daily batch run on its DEMO_DAYS dates (reports, products,
+    releases written). Returns (warehouse root, config, dates). Read-only for tests: copy to change it."""
+    import shutil
+
+    from pipeline import runner
+
+    src, cfg, dates = demo_ingested
+    root = tmp_path_factory.mktemp("demo_run") / "wh"
+    shutil.copytree(src, root)
+    outcomes = runner.run_batch(root, dates, cfg)
+    assert runner.exit_status(outcomes) == 0, [(o.date, o.stage, o.status, o.message) for o in outcomes
+                                               if o.status not in ("ok", "skipped")]
+    return root, cfg, dates
+
+
 def snapshot(root, skip=("runs", "ingest_log", "catalog.duckdb", ".run.lock", ".write.lock", "reports")):
     """{relative path: bytes} of every table partition and product under a warehouse root."""
     from pathlib import Path

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from browser import chromium, distinct_byte_values, load_page
+from browser import distinct_byte_values, layout, load_page, require_chromium
 from conftest import ARTIFACTS
 from products.html import render, svg
 
@@ -34,8 +34,7 @@ def test_check_html_flags_network_and_scripts():
 
 @pytest.mark.browser
 def test_page_renders_in_headless_chromium(tmp_path):
-    if not chromium():
-        pytest.skip("headless Chromium not installed (apt-get install chromium): browser check not run")
+    require_chromium()
     page = tmp_path / "summary.html"
     page.write_text(render.render_daily(_context("DEMO <b>bold</b>")), encoding="utf-8")
     ARTIFACTS.mkdir(exist_ok=True)
@@ -45,29 +44,90 @@ def test_page_renders_in_headless_chromium(tmp_path):
     assert distinct_byte_values(png) > 8, "screenshot is blank"
 
 
+def _assert_fits(page: Path, width: int, *, must_fit: bool) -> dict:
+    """Every table of ``page`` laid out at ``width`` px either fits in the window or sits in a section
+    that scrolls horizontally inside the window; the page itself never scrolls sideways (that is what
+    cut the last columns). ``must_fit``: every table fits outright (all its columns on screen)."""
+    lay = layout(page, width)
+    assert lay["width"] == width
+    assert lay["scroll_width"] <= width, f"{page.name} at {width} px is {lay['scroll_width']} px wide"
+    for t in lay["tables"]:
+        fits = t["right"] <= width + 0.5
+        assert fits or (t["scrollable"] and t["scroller_right"] <= width + 0.5), (page.name, width, t)
+        if must_fit:
+            assert fits, f"{page.name}: table ending in column {t['header']!r} ends at {t['right']} px > {width}"
+    return lay
+
+
 @pytest.mark.browser
 @pytest.mark.slow
 @pytest.mark.xdist_group("demo")
-def test_demo_day_page_in_browser(demo_ingested, tmp_path):
-    import shutil
-
-    from pipeline import runner
-
-    src, cfg, dates = demo_ingested
-    root = tmp_path / "wh"
-    shutil.copytree(src, root)
-    runner.run_batch(root, dates[:1], cfg)
-    page = root / "reports" / dates[0] / "summary.html"
+def test_demo_pages_in_browser(demo_run):
+    """The daily page, the index and the mission overview of a two-day demo run, in headless Chromium at
+    1400 px: self-contained (no script, no network), every table's last column on screen (before issue 18
+    the daily page was 1695 px wide at 1400 px and the orbit-fit and maneuver tables lost their last
+    columns), at 800 px the wide tables scroll inside their section; the daily page has the ground-track
+    map, the index names every stage not ok, the mission page has its five plots."""
+    root, cfg, dates = demo_run
+    reports = root / "reports"
+    page = reports / dates[-1] / "summary.html"
     html = page.read_text(encoding="utf-8")
     assert render.check_html(html) == []
     for title in ("Inputs received", "Orbit fit", "Ground-track error", "Next maneuver", "Roll profile",
-                  "Yaw regime", "Coverage", "Products"):
-        assert title in html
-    assert "<svg" in html
-    if not chromium():
-        pytest.skip("headless Chromium not installed (apt-get install chromium): browser check not run")
+                  "Ground track", "Yaw regime", "Coverage", "Products"):
+        assert f">{title}" in html, title
+    assert 'aria-label="ground track ' in html and "largest distance from the sub-satellite point" in html
+    assert 'href="../mission.html"' in html
+    index = (reports / "index.html").read_text(encoding="utf-8")
+    assert render.check_html(index) == [] and 'href="mission.html"' in index
+    assert f">10/10<" in index                      # every stage of the graph ok on these days
+    mission = reports / "mission.html"
+    mhtml = mission.read_text(encoding="utf-8")
+    assert render.check_html(mhtml) == []
+    for label in ("ground-track error (east positive) against the band", "worst roll-fit error per day",
+                  "product files per day", "Δv per burn", "fuel left after each burn",
+                  "Sun beta angle per day against the yaw threshold", "yaw regime"):
+        assert f'aria-label="{label}' in mhtml, label
+    assert f"{len(dates)} days)" in mhtml
+    require_chromium()
     ARTIFACTS.mkdir(exist_ok=True)
-    png = ARTIFACTS / f"demo_day_{dates[0]}.png"
-    assert load_page(page, png) == []
-    assert distinct_byte_values(png) > 8
-    print(f"screenshot saved: {png}")
+    for p, name in ((page, f"demo_day_{dates[-1]}"), (reports / "index.html", "demo_index"), (mission, "demo_mission")):
+        _assert_fits(p, 1400, must_fit=True)
+        _assert_fits(p, 800, must_fit=False)
+        png = ARTIFACTS / f"{name}_1400px.png"
+        assert load_page(p, png, width=1400, height=5200) == []          # the whole page
+        assert distinct_byte_values(png) > 8
+        print(f"screenshot saved: {png}")
+
+
+def test_index_problems_name_every_stage_not_ok():
+    """9 of 10 stages recorded ok and one with no run record: the problems column says which (issue 18:
+    it was empty on such a day); a failed or partial stage is named with its status."""
+    from pipeline import runner
+    from pipeline.stages import report
+
+    assert report.STAGE_NAMES == runner.STAGES
+    runs = {s: {"status": "ok"} for s in runner.STAGES if s != "coverage"}
+    assert report.stage_problems(runs) == ["coverage did not run"]
+    runs["coverage"] = {"status": "skipped"}
+    runs["products"] = {"status": "partial"}
+    runs["orbit_fit"] = {"status": "failed"}
+    assert report.stage_problems(runs) == ["orbit_fit failed", "products partial"]
+
+
+def test_ground_track_map_geometry():
+    """Equirectangular: lon −180..180 → the plot's left..right edge, lat 90..−90 → top..bottom; a track
+    crossing the ±180° meridian is drawn as two polylines (no line across the map)."""
+    import re
+
+    out = svg.ground_track_map([{"lat_deg": [0.0, 10.0, 20.0, 30.0], "lon_deg": [170.0, 175.0, -175.0, -170.0],
+                                 "label": "t"}], title="map", width=396, height=254)
+    lines = re.findall(r'<polyline[^>]*points="([^"]+)"', out)
+    assert len(lines) == 2
+    pts = [[tuple(map(float, p.split(","))) for p in ln.split()] for ln in lines]
+    pw, ph = 396 - 36 - 12, 254 - 40 - 34           # plot area 348 x 180 px: 1 px = 1.034° lon, 1° lat
+    assert pts[0][0] == pytest.approx((36 + (170 + 180) / 360 * pw, 40 + 90 / 180 * ph), abs=0.06)
+    assert pts[1][-1] == pytest.approx((36 + (-170 + 180) / 360 * pw, 40 + 60 / 180 * ph), abs=0.06)
+    assert max(abs(a[0] - b[0]) for ln in pts for a, b in zip(ln, ln[1:])) < 0.1 * pw
+
+
