@@ -140,7 +140,7 @@ def test_products_load_back(demo_run):
     """Products parsed back by the project's parsers, as DataFrames, against independent arithmetic:
     the roll load's Chebyshev coefficients evaluated with numpy reproduce the 1 Hz truth within the
     tolerance (measured 0.45 arcsec on the demo; GLAS requirement 5 arcsec); the quaternion load's
-    records and the AEM's quaternions are the stored attitude (scipy angle, measured < 1e-6 arcsec: both
+    records and the AEM's quaternions are the stored attitude (scipy angle, measured 0.0 arcsec: both
     formats carry 16-17 significant digits); the OEM's states are the predicted ephemeris to 1 µm."""
     from products.ccsds.oem import write_oem
 
@@ -174,7 +174,7 @@ def test_products_load_back(demo_run):
         rel = Rotation.from_quat(q[["q_x", "q_y", "q_z", "q_w"]].to_numpy()).inv() * Rotation.from_quat(q_truth[idx])
         ang = rel.magnitude() * ARCSEC_PER_RAD
         print(f"{kind}: {len(q)} records, max angle to the stored attitude {ang.max():.2e} arcsec")
-        assert ang.max() < 1e-3
+        assert ang.max() < 1e-6                                  # measured 0: the text carries every bit
     pred = api.table(root, "predicted_ephemeris", start=d, end=d).sort_values("epoch_tt_s").iloc[:600:60]
     oem = root.parent / f"check_{d}.oem"
     write_oem(oem, "DEMO", cfg["mission"]["satellite"], "GCRF", pred["epoch_tt_s"].to_numpy(),
