@@ -131,3 +131,36 @@ def test_ground_track_map_geometry():
     assert max(abs(a[0] - b[0]) for ln in pts for a, b in zip(ln, ln[1:])) < 0.1 * pw
 
 
+
+
+def test_index_page_names_the_missing_stage(tmp_path):
+    """The issue's case end to end: a day with 9 of the 10 stages recorded ok; the index says "9/10" and
+    "coverage did not run"; a campaign folder under reports/ is not listed as a day."""
+    import datetime as dt
+
+    import pyarrow as pa
+
+    from pipeline import config as cfgmod
+    from pipeline import runner
+    from pipeline.stages import report
+    from pipeline.stages.base import StageContext
+    from pipeline.warehouse import Warehouse
+    from schemas import base as schemas
+
+    wh = Warehouse(tmp_path / "wh")
+    t0 = dt.datetime(2025, 10, 1, tzinfo=dt.timezone.utc)
+    for stage in runner.STAGES:
+        if stage == "coverage":
+            continue
+        row = dict(run_id="r", stage=stage, date="2025-10-01", satellite="L99", status="ok", reason="first run",
+                   message="", warnings_json="[]", inputs_json="[]", inputs_sha256="x", config_sha256="y",
+                   outputs_json="[]", rows=1, started_utc=t0, ended_utc=t0, duration_s=0.1)
+        wh.write("runs", pa.Table.from_pylist([row], schema=schemas.get("runs").schema), date="2025-10-01",
+                 part=f"stage-{stage}", refresh=False)
+    (wh.root / "reports" / "2025-10-01").mkdir(parents=True)
+    (wh.root / "reports" / "campaigns").mkdir()
+    cfg = cfgmod.load_mission()
+    html = report._index(StageContext("2025-10-02", cfg, wh, "L99"))
+    assert render.check_html(html) == []
+    assert ">9/10<" in html and "coverage did not run" in html
+    assert "campaigns" not in html

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import datetime as dt
 import json
+import re
 
 import numpy as np
 
@@ -46,6 +47,7 @@ INPUTS = _known(_WANTED)
 
 
 HISTORY_TABLES = {"runs", "products", "ground_track_error"}      # small, read for every day: cached reads
+_DAY_RE = re.compile(r"^\d{4}-\d{2}-\d{2}$")
 DIGEST = "day.json"                     # reports/<date>/day.json: the day's aggregates for mission.html
 OK_STATUSES = ("ok", "skipped")
 # the stage graph of pipeline.runner.STAGES (the runner imports the stages, so not imported from there)
@@ -286,7 +288,8 @@ def _index(ctx: StageContext) -> str:
     for table in ("runs", "products"):          # each history read once (cached partitions), grouped by day
         for r in _rows(wh, table):
             by_day.setdefault((table, r.get("date")), []).append(r)
-    for d in sorted(p.name for p in (wh.root / "reports").iterdir() if p.is_dir()):
+    for d in sorted(p.name for p in (wh.root / "reports").iterdir()
+                    if p.is_dir() and _DAY_RE.match(p.name)):      # not reports/campaigns/
         runs = {r["stage"]: r for r in by_day.get(("runs", d), [])}
         if d == ctx.date:       # this stage is writing the page now: its record comes after
             runs[NAME] = {"status": "ok"}
