@@ -99,6 +99,8 @@ def units_of(schema: pa.Schema) -> dict[str, dict[str, str]]:
 
 
 def _suffix_unit(name: str) -> str:
+    if name.endswith("_utc"):           # a UTC calendar label, 's' as in the schemas' epoch_utc columns
+        return "s"
     for suf, unit in sorted(schemas.UNIT_SUFFIXES.items(), key=lambda kv: -len(kv[0])):
         if name.endswith(suf):
             return unit

@@ -301,7 +301,7 @@ class Warehouse:
         # a catalog written before the views were relative names the old folder's absolute files: rebuild
         # it (else queries would read another warehouse's data, or be refused by allowed_directories)
         stale = con.execute("SELECT count(*) FROM duckdb_views() WHERE NOT internal AND "
-                            "strpos(sql, 'read_parquet([''/') > 0").fetchall()[0][0]
+                            "strpos(sql, '''/') > 0").fetchall()[0][0]   # a path literal starting with /
         if stale:
             con.close()
             with contextlib.suppress(OSError):  # read-only copy: keep the old views (queries then fail clearly)

@@ -70,6 +70,22 @@ def test_moved_warehouse_answers_plain_duckdb(tmp_path, monkeypatch):
     assert run_readonly_query(str(b), "SELECT count(*) AS n FROM runs").column("n").to_pylist() == [5]
 
 
+def test_catalog_with_absolute_paths_is_rebuilt(tmp_path):
+    """A catalog written before the views were relative (absolute paths of its old folder) is rebuilt
+    relative when the warehouse is opened through the project (``rgtops sql``, ``api.connect``)."""
+    wh = Warehouse(tmp_path / "wh")
+    p = wh.write("runs", _runs_rows("2025-01-01", 2), date="2025-01-01", part="stage-nodes")
+    (wh.root / "catalog.duckdb").unlink()
+    con = duckdb.connect(str(wh.root / "catalog.duckdb"))
+    con.execute(f"CREATE VIEW runs AS SELECT * FROM read_parquet(['{p}'], hive_partitioning=true)")
+    con.close()
+    assert api.connect(wh.root).sql("SELECT count(*) AS n FROM runs").df()["n"].tolist() == [2]
+    con = duckdb.connect(str(wh.root / "catalog.duckdb"), read_only=True)
+    sql = con.execute("SELECT sql FROM duckdb_views() WHERE view_name = 'runs'").fetchall()[0][0]
+    con.close()
+    assert str(wh.root) not in sql and "runs/date=2025-01-01/stage-nodes.parquet" in sql
+
+
 def test_connect_is_read_only(tmp_path):
     """No statement through the desk connection writes the catalog or any file, and nothing outside the
     warehouse is read: each is refused before it runs (the rules of ``rgtops sql``)."""
