@@ -106,7 +106,6 @@ def test_index_problems_name_every_stage_not_ok():
     from pipeline import runner
     from pipeline.stages import report
 
-    assert report.STAGE_NAMES == runner.STAGES
     runs = {s: {"status": "ok"} for s in runner.STAGES if s != "coverage"}
     assert report.stage_problems(runs) == ["coverage did not run"]
     runs["coverage"] = {"status": "skipped"}

@@ -22,6 +22,7 @@ import re
 import numpy as np
 
 from ops import timescales as ts
+from pipeline.runner import STAGES
 from pipeline.stages.base import StageContext, StageResult
 from pipeline.warehouse import atomic_write_bytes
 from products.html import render, svg
@@ -50,9 +51,7 @@ HISTORY_TABLES = {"runs", "products", "ground_track_error"}      # small, read f
 _DAY_RE = re.compile(r"^\d{4}-\d{2}-\d{2}$")
 DIGEST = "day.json"                     # reports/<date>/day.json: the day's aggregates for mission.html
 OK_STATUSES = ("ok", "skipped")
-# the stage graph of pipeline.runner.STAGES (the runner imports the stages, so not imported from there)
-STAGE_NAMES = ["nodes", "orbit_fit", "prediction", "roll_profile", "roll_polynomials", "attitude",
-               "maneuver_plan", "coverage", "products", "report"]
+STAGE_NAMES = STAGES                    # the stage graph (pipeline.runner), each day's index row checks all
 
 
 def _rows(wh, table: str, dates=None) -> list[dict]:
