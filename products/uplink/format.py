@@ -10,6 +10,7 @@ the number of fields of every record, the exact number format of every field, an
 """
 from __future__ import annotations
 
+import math
 import re
 import zlib
 from dataclasses import dataclass
@@ -97,45 +98,88 @@ def _token(what: str, v: str) -> str:
 
 
 def _format_field(col: LoadColumn, v) -> str:
-    k, d = col.base_kind, col.decimals
+    return _formatter(col)(v)
+
+
+def _kind_info(kind: str) -> tuple[str, int | None]:
+    """(base kind, decimals) of a field kind, memoized (a load has ~10^5 fields of a few kinds)."""
+    info = _KIND_CACHE.get(kind)
+    if info is None:
+        c = LoadColumn("x", "1", kind)
+        info = _KIND_CACHE[kind] = (c.base_kind, c.decimals)
+    return info
+
+
+_KIND_CACHE: dict = {}
+_FORMATTERS: dict = {}
+_PARSERS: dict = {}
+_RES: dict = {}
+
+
+def _formatter(col: LoadColumn):
+    """The text formatter of one column (a closure per (name, kind), memoized): the checks and the exact
+    text of the format (``int``: decimal; ``fixedN``: ``%.Nf`` without negative zero; ``sciN``:
+    ``%+.NE``; ``utc``: ``YYYY-MM-DDTHH:MM:SS.ffffffZ``; ``str``: a token)."""
+    key = (col.name, col.kind)
+    f = _FORMATTERS.get(key)
+    if f is not None:
+        return f
+    k, d = _kind_info(col.kind)
+    name = col.name
     if k == "int":
-        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
-            raise ValueError(f"column {col.name}: {v!r} is not an integer")
-        return str(int(v))
-    if k in ("fixed", "sci"):
-        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
-            raise ValueError(f"column {col.name}: {v!r} is not a number")
-        x = float(v)
-        if not np.isfinite(x):
-            raise ValueError(f"column {col.name}: {x!r} is not finite")
-        if k == "fixed":
-            s = format(x, f".{d}f")
-            if s.startswith("-") and float(s) == 0.0:
+        def f(v):
+            if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
+                raise ValueError(f"column {name}: {v!r} is not an integer")
+            return str(int(v))
+    elif k in ("fixed", "sci"):
+        spec = f".{d}f" if k == "fixed" else f"+.{d}E"
+        fixed = k == "fixed"
+
+        def f(v):
+            if type(v) is not float:
+                if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
+                    raise ValueError(f"column {name}: {v!r} is not a number")
+                v = float(v)
+            if not math.isfinite(v):
+                raise ValueError(f"column {name}: {v!r} is not finite")
+            s = format(v, spec)
+            if fixed and s[0] == "-" and float(s) == 0.0:
                 s = s[1:]  # no negative zero in fixed point
             return s
-        return format(x, f"+.{d}E")
-    if k == "utc":
-        return format_utc(v)
-    return _token(f"column {col.name}:", v)
+    elif k == "utc":
+        f = format_utc
+    else:
+        what = f"column {name}:"
+
+        def f(v):
+            return _token(what, v)
+    _FORMATTERS[key] = f
+    return f
 
 
 def _field_re(col: LoadColumn) -> re.Pattern:
-    k, d = col.base_kind, col.decimals
+    r = _RES.get(col.kind)
+    if r is not None:
+        return r
+    k, d = _kind_info(col.kind)
     if k == "int":
-        return _INT_RE
-    if k == "fixed":
-        return re.compile(rf"-?(0|[1-9][0-9]*)\.[0-9]{{{d}}}" if d else r"-?(0|[1-9][0-9]*)\.")
-    if k == "sci":
-        return re.compile(rf"[+-][0-9]\.[0-9]{{{d}}}E[+-][0-9]{{2,3}}" if d else r"[+-][0-9]\.E[+-][0-9]{2,3}")
-    if k == "utc":
-        return _UTC_RE
-    return TOKEN_RE
+        r = _INT_RE
+    elif k == "fixed":
+        r = re.compile(rf"-?(0|[1-9][0-9]*)\.[0-9]{{{d}}}" if d else r"-?(0|[1-9][0-9]*)\.")
+    elif k == "sci":
+        r = re.compile(rf"[+-][0-9]\.[0-9]{{{d}}}E[+-][0-9]{{2,3}}" if d else r"[+-][0-9]\.E[+-][0-9]{2,3}")
+    elif k == "utc":
+        r = _UTC_RE
+    else:
+        r = TOKEN_RE
+    _RES[col.kind] = r
+    return r
 
 
 def _parse_field(col: LoadColumn, text: str):
     if not _field_re(col).fullmatch(text):
         raise ValueError(f"column {col.name}: {text!r} is not {col.kind}")
-    k = col.base_kind
+    k = _kind_info(col.kind)[0]
     if k == "int":
         return int(text)
     if k in ("fixed", "sci"):
@@ -146,6 +190,69 @@ def _parse_field(col: LoadColumn, text: str):
     if k == "utc":
         return parse_utc(text)
     return text
+
+
+def _format_utc_column(values: list) -> list | None:
+    """``format_utc`` of a whole column at once when every value is a datetime64 (None otherwise: the
+    caller formats value by value, with the per-value checks and messages)."""
+    if not values or not all(isinstance(v, np.datetime64) for v in values):
+        return None
+    ns = np.array(values, dtype="datetime64[ns]")
+    if np.any(np.isnat(ns)):
+        return None
+    us = (ns.astype("int64") + _NS_PER_US // 2) // _NS_PER_US
+    return [s + "Z" for s in np.datetime_as_string(us.astype("datetime64[us]"), unit="us").tolist()]
+
+
+def _parse_column(col: LoadColumn, texts: list) -> list | None:
+    """All values of one column, checked exactly as :func:`_parse_field` checks one (syntax, canonical
+    number text, valid calendar instant); None when any field fails, so that the caller re-parses field
+    by field for the line number and the message."""
+    rx = _field_re(col).fullmatch
+    for t in texts:
+        if rx(t) is None:
+            return None
+    k = _kind_info(col.kind)[0]
+    if k == "int":
+        return [int(t) for t in texts]
+    if k in ("fixed", "sci"):
+        vals = [float(t) for t in texts]
+        fmt = _formatter(col)
+        for x, t in zip(vals, texts):
+            if fmt(x) != t:
+                return None
+        return vals
+    if k == "utc":
+        try:
+            lab = np.array([t[:-1] for t in texts], dtype="datetime64[us]")
+        except ValueError:
+            return None
+        back = np.datetime_as_string(lab, unit="us")
+        if not all(b + "Z" == t for b, t in zip(back.tolist(), texts)):
+            return None
+        return list(lab.astype("datetime64[ns]"))
+    return list(texts)
+
+
+def _parse_records_fast(columns: list[LoadColumn], rec_lines: list[str]) -> list[tuple] | None:
+    """The records column by column (same values and checks as the field-by-field loop of
+    :func:`parse_load`); None at the first defect, which the loop then reports with its line."""
+    width = len(columns)
+    rows = []
+    for ln in rec_lines:
+        if not ln.startswith("REC "):
+            return None
+        fields = ln[4:].split(" ")
+        if len(fields) != width:
+            return None
+        rows.append(fields)
+    cols = []
+    for j, c in enumerate(columns):
+        v = _parse_column(c, [r[j] for r in rows])
+        if v is None:
+            return None
+        cols.append(v)
+    return list(zip(*cols)) if rows else []
 
 
 def write_load(header: LoadHeader, columns: list[LoadColumn], records: list[tuple]) -> str:
@@ -177,11 +284,18 @@ def write_load(header: LoadHeader, columns: list[LoadColumn], records: list[tupl
              f"VALID_TO_UTC {t_to}",
              f"RECORD_COUNT {len(records)}",
              "COLUMNS " + " ".join(c.spec for c in columns)]
+    records = [tuple(rec) for rec in records]
     for i, rec in enumerate(records):
-        rec = tuple(rec)
         if len(rec) != len(columns):
             raise ValueError(f"record {i}: {len(rec)} values for {len(columns)} columns")
-        lines.append("REC " + " ".join(_format_field(c, v) for c, v in zip(columns, rec)))
+    fmts = [_formatter(c) for c in columns]
+    pre = {j: _format_utc_column([r[j] for r in records]) for j, c in enumerate(columns)
+           if _kind_info(c.kind)[0] == "utc"}
+    texts = []
+    for j, f in enumerate(fmts):
+        col = pre.get(j)
+        texts.append(col if col is not None else [f(r[j]) for r in records])
+    lines.extend(["REC " + " ".join(fs) for fs in zip(*texts)])
     body = ("\n".join(lines) + "\n").encode("ascii")
     return body.decode("ascii") + f"CRC32 {crc32_text(body):08x}\n"
 
@@ -265,18 +379,20 @@ def parse_load(text: str | bytes, file: str | None = None) -> ParsedLoad:
     if len(rec_lines) != count:
         raise LoadFormatError(ln_of["RECORD_COUNT"], f"RECORD_COUNT {count} but {len(rec_lines)} record "
                                                      "lines", file)
-    records = []
-    for k, ln in enumerate(rec_lines):
-        lineno = i_col + 2 + k
-        if not ln.startswith("REC "):
-            raise LoadFormatError(lineno, "record line must start with 'REC '", file)
-        fields = ln[4:].split(" ")
-        if len(fields) != len(columns):
-            raise LoadFormatError(lineno, f"{len(fields)} fields for {len(columns)} columns", file)
-        try:
-            records.append(tuple(_parse_field(c, f) for c, f in zip(columns, fields)))
-        except ValueError as exc:
-            raise LoadFormatError(lineno, str(exc), file) from None
+    records = _parse_records_fast(columns, rec_lines)
+    if records is None:  # a defect: find its line field by field
+        records = []
+        for k, ln in enumerate(rec_lines):
+            lineno = i_col + 2 + k
+            if not ln.startswith("REC "):
+                raise LoadFormatError(lineno, "record line must start with 'REC '", file)
+            fields = ln[4:].split(" ")
+            if len(fields) != len(columns):
+                raise LoadFormatError(lineno, f"{len(fields)} fields for {len(columns)} columns", file)
+            try:
+                records.append(tuple(_parse_field(c, f) for c, f in zip(columns, fields)))
+            except ValueError as exc:
+                raise LoadFormatError(lineno, str(exc), file) from None
     header = LoadHeader(vals["MISSION"], vals["SPACECRAFT"], vals["LOAD_TYPE"], vals["LOAD_ID"],
                         times["CREATION_UTC"], times["VALID_FROM_UTC"], times["VALID_TO_UTC"])
     return ParsedLoad(header, columns, records, crc_file)
