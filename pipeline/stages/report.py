@@ -49,6 +49,28 @@ def _rows(wh, table: str, dates=None) -> list[dict]:
         return []
 
 
+def _columns(wh, table: str, date: str, names: list[str]) -> dict | None:
+    """The named columns of one day's partition as numpy arrays (None when missing, unreadable or
+    empty): the 1 Hz tables (86400 rows) are plotted from arrays, not from 86400 row dicts."""
+    if table not in schemas.all_tables():
+        return None
+    try:
+        t = wh.read(table, dates=[date]).select(names)
+    except Exception:  # a missing or unreadable table shows as empty on the page, with the stage status
+        return None
+    if not t.num_rows:
+        return None
+    return {n: t.column(n).to_numpy(zero_copy_only=False) for n in names}
+
+
+def _hours_np(epochs_utc, day0: dt.datetime) -> np.ndarray:
+    """Hours of UTC labels (datetime64) from ``day0`` (tz-aware UTC): the same numbers as :func:`_hours`
+    on the row dicts, at microsecond resolution (what ``to_pylist`` datetimes carry)."""
+    us = np.asarray(epochs_utc).astype("datetime64[us]").astype("int64")
+    d0 = int(np.datetime64(day0.replace(tzinfo=None), "us").astype("int64"))
+    return (us - d0) / 1e6 / 3600.0
+
+
 def _hours(epochs, day0: dt.datetime) -> np.ndarray:
     return np.array([(e - day0).total_seconds() / 3600.0 for e in epochs])
 
@@ -217,7 +239,7 @@ def build_context(ctx: StageContext) -> dict:
         bad=lambda r: r.get("verified") is False))
 
     # roll
-    roll = _rows(wh, "roll_profile", [date])
+    roll = _columns(wh, "roll_profile", date, ["epoch_utc", "roll_arcsec"])
     polys = _rows(wh, "roll_polynomials", [date])
     tol = float(cfg["pointing"]["tolerance_arcsec"])
     sec = _table_section("Roll profile and polynomial fit", polys,
@@ -226,8 +248,8 @@ def build_context(ctx: StageContext) -> dict:
                          empty="no roll polynomial set for this date",
                          bad=lambda r: (r.get("max_error_arcsec") or 0.0) > tol)
     if roll:
-        sec["plots"].append(svg.line_plot([{"x": _hours([r["epoch_utc"] for r in roll], day0),
-                                            "y": [r["roll_arcsec"] for r in roll], "label": "roll (1 Hz truth)"}],
+        sec["plots"].append(svg.line_plot([{"x": _hours_np(roll["epoch_utc"], day0),
+                                            "y": roll["roll_arcsec"], "label": "roll (1 Hz truth)"}],
                                           title="commanded roll", xlabel="hours (UTC)", ylabel="roll [arcsec]"))
     if polys:
         mid = [((r["start_utc"] - day0).total_seconds() + (r["end_utc"] - day0).total_seconds()) / 7200 for r in polys]
@@ -239,12 +261,12 @@ def build_context(ctx: StageContext) -> dict:
     sections.append(sec)
 
     # attitude
-    att = _rows(wh, "attitude_quaternions", [date])
+    att = _columns(wh, "attitude_quaternions", date, ["epoch_utc", "beta_prime_deg", "yaw_deg"])
     sec = _table_section("Yaw regime and Sun beta angle", [], empty="no attitude for this date")
     if att:
-        h = _hours([r["epoch_utc"] for r in att], day0)
-        sec["plots"].append(svg.line_plot([{"x": h, "y": [r["beta_prime_deg"] for r in att], "label": "β′"},
-                                           {"x": h, "y": [r["yaw_deg"] for r in att], "label": "yaw"}],
+        h = _hours_np(att["epoch_utc"], day0)
+        sec["plots"].append(svg.line_plot([{"x": h, "y": att["beta_prime_deg"], "label": "β′"},
+                                           {"x": h, "y": att["yaw_deg"], "label": "yaw"}],
                                           title="β′ and yaw regime", xlabel="hours (UTC)", ylabel="deg"))
     sections.append(sec)
 
