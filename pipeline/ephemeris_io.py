@@ -205,7 +205,9 @@ def arrays_from_table(t: pa.Table, object_id: str | None = None) -> EphemerisArr
 
 @dataclass
 class PredictedStates:
-    """The day's ``predicted_ephemeris`` rows of one satellite, time-sorted: GCRF arrays and the table."""
+    """The day's ``predicted_ephemeris`` of one satellite, time-sorted: GCRF arrays at the product step
+    (``prediction.step_s``, restored by Hermite interpolation of the stored rows, read-only) and the
+    stored rows themselves (``table``, every ``prediction.store_step_s``)."""
 
     t_tt_s: np.ndarray
     r_gcrf_m: np.ndarray
@@ -213,9 +215,43 @@ class PredictedStates:
     table: pa.Table
 
 
+_PREDICTED_MEMO: dict = {}   # (files' identities, satellite) -> PredictedStates; the last few only
+
+
+def _restore_grid(tt: np.ndarray, r: np.ndarray, v: np.ndarray, step_s: float):
+    """The product grid ``tt[0] + i·step_s`` (i = 0 .. N−1, N from the stored span; the same floats as
+    the prediction stage's ``d0 + arange(0, span, step)``) by 6-point Hermite interpolation
+    (``ops.interpolation.hermite``) of the stored GCRF states; the stored epochs keep their stored
+    values exactly. Returns None when the stored epochs are not on that grid (then the rows are used as
+    they are)."""
+    from ops.interpolation import hermite
+
+    n = int(round((tt[-1] - tt[0]) / step_s)) + 1
+    if n <= tt.size or tt.size < 6:
+        return None
+    t_full = tt[0] + np.arange(0.0, n * step_s - 1e-9 * step_s, step_s)
+    at = np.searchsorted(t_full, tt)
+    if t_full.size != n or np.any(at >= n) or not np.array_equal(t_full[np.minimum(at, n - 1)], tt):
+        return None
+    rq, vq = hermite(tt, r, v, t_full, n_points=6)
+    rq[at], vq[at] = r, v
+    return t_full, rq, vq
+
+
 def read_predicted(warehouse, date: str, satellite: str) -> PredictedStates | None:
     """``predicted_ephemeris`` of ``date`` for ``satellite`` (None when there is none) — the one reader
-    the roll, attitude and maneuver stages share."""
+    the roll, attitude, maneuver and report stages share. States at the product step (``interp_step_s``
+    of the rows; see :func:`_restore_grid`); memoized per process while the partition's files are
+    unchanged (size, mtime, inode), since five stages of a batch read the same day."""
+    files = list(warehouse.files("predicted_ephemeris", [date]))
+    ident = []
+    for f in files:
+        st = f.stat()
+        ident.append((str(f), st.st_size, st.st_mtime_ns, st.st_ino))
+    key = (str(warehouse.root), date, satellite, tuple(ident))
+    hit = _PREDICTED_MEMO.get(key)
+    if hit is not None:
+        return hit
     t = warehouse.read("predicted_ephemeris", [date])
     if "object_id" in t.column_names:
         t = t.filter(pa.array(np.asarray(t.column("object_id").to_pylist(), dtype=object) == satellite))
@@ -224,6 +260,18 @@ def read_predicted(warehouse, date: str, satellite: str) -> PredictedStates | No
     tt = t.column("epoch_tt_s").to_numpy()
     o = np.argsort(tt, kind="stable")
     t = t.take(pa.array(o))
+    tt = tt[o]
     r = np.stack([t.column(c).to_numpy() for c in ("x_m", "y_m", "z_m")], axis=1)
     v = np.stack([t.column(c).to_numpy() for c in ("vx_mps", "vy_mps", "vz_mps")], axis=1)
-    return PredictedStates(tt[o], r, v, t)
+    step = t.column("interp_step_s")[0].as_py() if "interp_step_s" in t.column_names else None
+    if step:
+        full = _restore_grid(tt, r, v, float(step))
+        if full is not None:
+            tt, r, v = full
+    for a in (tt, r, v):
+        a.flags.writeable = False
+    out = PredictedStates(tt, r, v, t)
+    if len(_PREDICTED_MEMO) >= 4:
+        _PREDICTED_MEMO.pop(next(iter(_PREDICTED_MEMO)))
+    _PREDICTED_MEMO[key] = out
+    return out

@@ -180,6 +180,16 @@ class Warehouse:
         base = self.table_dir(table)
         if not base.exists():
             return []
+        if dates is not None and schemas.get(table).partition == "date":
+            # only the wanted partitions' folders are listed: the cost of a day's read does not grow
+            # with the number of days stored (same paths, same order as filtering the whole tree)
+            found = []
+            for d in sorted({str(d) for d in dates}):
+                if _DATE_RE.match(d):
+                    sub = base / f"date={d}"
+                    if sub.is_dir():
+                        found += [p for p in sub.glob("*.parquet") if not p.name.startswith(".")]
+            return sorted(found)
         found = sorted(p for p in base.rglob("*.parquet") if not p.name.startswith("."))
         if dates is not None:
             wanted = {f"date={d}" for d in dates}

@@ -8,7 +8,11 @@ and rejected, ``status`` (``converged`` | ``failed``) and ``message``. Partition
 ``predicted_ephemeris`` — states propagated from day D's fitted state over [D, D + prediction.days) at
 ``prediction.step_s`` with the mission force model (``ops.propagator``), in GCRF and ITRF, with the
 space-weather rows used (observed/predicted counts) in ``space_weather_note``. Partition: D (the
-prediction issued for D; it extends into the following day(s)).
+prediction issued for D; it extends into the following day(s)). Stored rows: every
+``prediction.store_step_s`` of the propagated grid plus its last epoch; ``interp_step_s`` (v2) is the
+product step the one reader, ``pipeline.ephemeris_io.read_predicted``, restores by 6-point Hermite
+interpolation (positions and velocities; < 0.01 mm and < 2 µm/s from the 1 s propagation at 30 s,
+measured). Null (v1 partitions): the rows are the product grid itself.
 """
 from schemas.base import BOOL, F64, I64, STR, TS_UTC, col, table
 
@@ -38,7 +42,7 @@ ORBIT_FIT = table("orbit_fit", 1, [
     col("message", STR, doc="failure reason or RMS history"),
 ], partition="date", doc=__doc__)
 
-PREDICTED_EPHEMERIS = table("predicted_ephemeris", 1, [
+PREDICTED_EPHEMERIS = table("predicted_ephemeris", 2, [
     col("object_id", STR, doc="satellite id", nullable=False),
     col("epoch_utc", TS_UTC, "s", scale="UTC", doc="epoch, UTC label", nullable=False),
     col("epoch_tt_s", F64, scale="TT", doc="epoch, TT seconds since J2000.0", nullable=False),
@@ -51,4 +55,6 @@ PREDICTED_EPHEMERIS = table("predicted_ephemeris", 1, [
     col("drag_scale", F64, doc="drag scale used (from the fit)"),
     col("force_model", STR, doc="MODEL.json of the propagation"),
     col("space_weather_note", STR, doc="which space-weather rows drove the drag (observed/predicted)"),
+    col("interp_step_s", F64, doc="step of the states read_predicted returns (Hermite of the stored rows); "
+                                  "null: the stored rows are the product grid"),
 ], partition="date", doc=__doc__)

@@ -1,4 +1,5 @@
-"""Stage ``prediction``: ``predicted_ephemeris`` for [D, D + prediction.days) at ``prediction.step_s``,
+"""Stage ``prediction``: ``predicted_ephemeris`` for [D, D + prediction.days) at ``prediction.step_s``
+(stored every ``prediction.store_step_s`` and at the last epoch; ``read_predicted`` restores the step),
 propagated (``ops.propagator.propagate``) from day D's converged ``orbit_fit`` state with the mission
 force model and the fitted drag scale; NRLMSISE-00 driven by the warehouse ``space_weather`` table
 (observed rows, then its predicted rows; the counts used are recorded in ``space_weather_note``).
@@ -30,6 +31,17 @@ INPUT_DAYS = {"orbit_fit": (0, 0)}
 
 
 
+def stored_rows(n: int, step_s: float, store_step_s: float) -> np.ndarray:
+    """Indices of the propagated grid (``n`` states at ``step_s``) that are stored: every
+    ``round(store_step_s / step_s)``-th state and the last one, so that
+    ``pipeline.ephemeris_io.read_predicted`` interpolates (never extrapolates) the whole grid back."""
+    k = max(1, int(round(store_step_s / step_s))) if store_step_s > step_s else 1
+    idx = np.arange(0, n, k)
+    if n and idx[-1] != n - 1:
+        idx = np.append(idx, n - 1)
+    return idx
+
+
 def run(ctx: StageContext) -> StageResult:
     cfg, wh, sat = ctx.config, ctx.warehouse, ctx.satellite
     if ctx.date not in wh.dates("orbit_fit"):
@@ -55,7 +67,10 @@ def run(ctx: StageContext) -> StageResult:
     r0 = np.array([f["x_m"], f["y_m"], f["z_m"]])
     v0 = np.array([f["vx_mps"], f["vy_mps"], f["vz_mps"]])
     tr = prop.propagate(float(f["epoch_tt_s"]), r0, v0, t_out, force, craft, space_weather=sw)
-    ri, vi = frames.transform_state(t_out, tr.r_m, tr.v_mps, "GCRF", "ITRF")
+    keep = stored_rows(t_out.size, step, float(cfg["prediction"]["store_step_s"]))
+    n_states = t_out.size
+    t_out, r_g, v_g = t_out[keep], tr.r_m[keep], tr.v_mps[keep]
+    ri, vi = frames.transform_state(t_out, r_g, v_g, "GCRF", "ITRF")
     lab = timescales.tt_s_to_utc(t_out).astype("datetime64[ns]")
     lab = _round_us(lab)
     n = t_out.size
@@ -64,14 +79,15 @@ def run(ctx: StageContext) -> StageResult:
     tab = pa.table({
         "object_id": pa.array([sat] * n, pa.string()).dictionary_encode().cast(pa.string()),
         "epoch_utc": pa.array(lab, pa.timestamp("ns")).cast(schemas.TS_UTC), "epoch_tt_s": t_out,
-        "x_m": tr.r_m[:, 0], "y_m": tr.r_m[:, 1], "z_m": tr.r_m[:, 2],
-        "vx_mps": tr.v_mps[:, 0], "vy_mps": tr.v_mps[:, 1], "vz_mps": tr.v_mps[:, 2],
+        "x_m": r_g[:, 0], "y_m": r_g[:, 1], "z_m": r_g[:, 2],
+        "vx_mps": v_g[:, 0], "vy_mps": v_g[:, 1], "vz_mps": v_g[:, 2],
         "x_itrf_m": ri[:, 0], "y_itrf_m": ri[:, 1], "z_itrf_m": ri[:, 2],
         "vx_itrf_mps": vi[:, 0], "vy_itrf_mps": vi[:, 1], "vz_itrf_mps": vi[:, 2],
         "fit_epoch_utc": pa.array(np.full(n, fit_epoch, np.int64)).cast(pa.timestamp("ns")).cast(schemas.TS_UTC),
         "drag_scale": np.full(n, float(f["drag_scale"])),
-        "force_model": pa.array([fm] * n, pa.string()), "space_weather_note": pa.array([note] * n, pa.string())})
+        "force_model": pa.array([fm] * n, pa.string()), "space_weather_note": pa.array([note] * n, pa.string()),
+        "interp_step_s": np.full(n, step)})
     p = wh.write("predicted_ephemeris", schemas.get("predicted_ephemeris").conform(tab), date=ctx.date)
     return StageResult("ok", rows=n, outputs=[str(p)], warnings=ref.warnings,
-                       message=f"{n} states over {days:g} days at {step:g} s from the fit at "
+                       message=f"{n_states} states over {days:g} days at {step:g} s ({n} stored) from the fit at "
                                f"{timescales.format_iso_utc(np.array([fit_epoch], 'datetime64[ns]'), 3)[0]}; {note}")
