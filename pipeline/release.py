@@ -1,6 +1,7 @@
 """Release folders and their manifests; ``rgtops verify`` re-checks them.
 
-``release/<date>/`` holds only products that passed verification, plus ``manifest.json``::
+``release/<date>/`` holds only products that passed verification (hard links to the files in
+``products/<date>/``, so each is stored once), plus ``manifest.json``::
 
     {"date": ..., "satellite": ..., "config": {...mission config...}, "config_sha256": ...,
      "files": [{"name", "kind", "sha256", "crc32", "verification",
@@ -52,9 +53,21 @@ def stage_inputs_closure(wh: Warehouse, date: str, stage: str) -> list[dict]:
     return [{"table": t, "file": f, "sha256": s} for (t, f), s in sorted(out.items())]
 
 
+def _link_or_copy(src: Path, dst: Path) -> None:
+    """Hard-link a verified product into the release folder (each released file stored once: the
+    product writers replace files atomically, so a re-rendered product gets a new inode and the release
+    keeps the bytes it verified); a copy where links are not possible (another file system)."""
+    import os
+
+    try:
+        os.link(src, dst)
+    except OSError:
+        shutil.copyfile(src, dst)
+
+
 def build_release(wh: Warehouse, date: str, satellite: str, verified: list[tuple[Path, pv.Verification]],
                   config: dict | None = None) -> Path:
-    """Copy verified products into ``release/<date>/`` (replacing what was there) with a manifest that
+    """Link (or copy) verified products into ``release/<date>/`` (replacing what was there) with a manifest that
     also records the mission config the products were verified with."""
     rel = wh.root / "release" / date
     staging = wh.root / "release" / f".staging-{date}"
@@ -65,7 +78,7 @@ def build_release(wh: Warehouse, date: str, satellite: str, verified: list[tuple
     for path, ver in sorted(verified, key=lambda pv_: pv_[0].name):
         if not ver.ok:
             continue
-        shutil.copyfile(path, staging / path.name)
+        _link_or_copy(path, staging / path.name)
         files.append({"name": path.name, "kind": ver.kind, "sha256": _sha(path), "crc32": ver.crc32,
                       "verification": ver.message, "inputs": stage_inputs_closure(wh, date, ver.stage)})
     from pipeline import config as cfgmod
