@@ -69,11 +69,32 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
     _fsync_dir(path.parent)
 
 
+def column_encodings(schema: pa.Schema) -> tuple[list[str], dict[str, str]]:
+    """Parquet encoding per column: dictionary for strings, BYTE_STREAM_SPLIT for floats (the bytes of
+    smooth float64 series regrouped by significance, which zstd then compresses ~2x better),
+    DELTA_BINARY_PACKED for integers and timestamps (epochs at a fixed step are nearly free); booleans
+    and nested types keep the writer's default. Encodings are lossless: every reader (stages, DuckDB,
+    ``rgtops sql``/export) sees the same values."""
+    dict_cols, enc = [], {}
+    for f in schema:
+        t = f.type
+        if pa.types.is_dictionary(t) or pa.types.is_string(t) or pa.types.is_large_string(t):
+            dict_cols.append(f.name)
+        elif pa.types.is_floating(t):
+            enc[f.name] = "BYTE_STREAM_SPLIT"
+        elif pa.types.is_integer(t) or pa.types.is_timestamp(t):
+            enc[f.name] = "DELTA_BINARY_PACKED"
+    return dict_cols, enc
+
+
 def parquet_bytes(table: pa.Table) -> bytes:
-    """Serialize deterministically: fixed compression, statistics, row-group size, no pandas metadata."""
+    """Serialize deterministically: fixed compression (zstd 3), per-column encodings
+    (:func:`column_encodings`), statistics, row-group size, no pandas metadata."""
     sink = pa.BufferOutputStream()
+    dict_cols, enc = column_encodings(table.schema)
     pq.write_table(table, sink, compression="zstd", compression_level=3, row_group_size=1 << 20,
-                   write_statistics=True, use_dictionary=True, store_schema=True)
+                   write_statistics=True, use_dictionary=dict_cols or False,
+                   column_encoding=enc or None, store_schema=True)
     return sink.getvalue().to_pybytes()
 
 
