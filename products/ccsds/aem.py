@@ -37,6 +37,8 @@ does not allow with :class:`AemFormatError` (file and 1-based line).
 """
 from __future__ import annotations
 
+import collections
+import itertools
 import re
 from dataclasses import dataclass, field
 
@@ -143,7 +145,8 @@ def write_aem(epochs_utc, q_b_a, *, object_name: str, object_id: str, version: s
         lines += ["INTERPOLATION_METHOD = LINEAR", "INTERPOLATION_DEGREE = 1"]
     lines += ["META_STOP", "", "DATA_START"]
     eps = _fmt_epochs(ep)
-    lines += [f"{e} {_fmt_num(a)} {_fmt_num(b)} {_fmt_num(c)} {_fmt_num(d)}" for e, (a, b, c, d) in zip(eps, q)]
+    # one format call per line: the same text as _fmt_num on each component (format(x, ".16e"))
+    lines += list(map("{} {:.16e} {:.16e} {:.16e} {:.16e}".format, eps, *q.T.tolist()))
     lines += ["DATA_STOP", ""]
     return "\n".join(lines)
 
@@ -199,6 +202,21 @@ def _convert_rows(rows: list, row_lines: list, file: str) -> tuple[np.ndarray, n
     return ep, vals
 
 
+def _data_block(lines: list, start: int):
+    """Fast path of a data section beginning at 0-based index ``start`` (the line after DATA_START):
+    (rows, 1-based line numbers) when every line up to an exact ``DATA_STOP`` line is an epoch and
+    four fields (what the line-by-line loop accepts there); None otherwise (blank or COMMENT lines,
+    defects: the loop reads them one by one, with its messages)."""
+    try:
+        stop = lines.index("DATA_STOP", start)
+    except ValueError:
+        return None
+    rows = [ln.split() for ln in lines[start:stop]]
+    if not all(len(r) == 5 and r[0][:1].isdigit() for r in rows):
+        return None
+    return rows, list(range(start + 1, stop + 1))
+
+
 def parse_aem(text: str | bytes, file: str = "aem") -> AemFile:
     """Parse AEM KVN text (quaternion segments). Raises :class:`AemFormatError`."""
     if isinstance(text, bytes):
@@ -215,7 +233,8 @@ def parse_aem(text: str | bytes, file: str = "aem") -> AemFile:
     seg_comments: list = []
     rows: list = []
     row_lines: list = []
-    for i, raw in enumerate(lines, start=1):
+    it = enumerate(lines, start=1)
+    for i, raw in it:
         s = raw.strip()
         if not s:
             continue
@@ -269,6 +288,10 @@ def parse_aem(text: str | bytes, file: str = "aem") -> AemFile:
             if s != "DATA_START":
                 raise AemFormatError(file, i, f"expected DATA_START after META_STOP, found {s[:40]!r}")
             state, rows, row_lines = "data", [], []
+            block = _data_block(lines, i)
+            if block is not None:   # the whole section at once; DATA_STOP is the next line read
+                rows, row_lines = block
+                collections.deque(itertools.islice(it, len(rows)), maxlen=0)
         elif state == "data":
             if s == "DATA_STOP":
                 if not rows:
