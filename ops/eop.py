@@ -75,12 +75,9 @@ class EOPTable:
         m = np.atleast_1d(np.asarray(mjd_utc, dtype=float))
         end = self.mjd[-1]
         inside = np.clip(m, self.mjd[0], end)
-        xp = _lagrange4(self.mjd, self.xp_arcsec, inside)
-        yp = _lagrange4(self.mjd, self.yp_arcsec, inside)
-        dx = _lagrange4(self.mjd, self.dx_mas, inside)
-        dy = _lagrange4(self.mjd, self.dy_mas, inside)
-        lod = _lagrange4(self.mjd, self.lod_s, inside)
-        ut1_tai = _lagrange4(self.mjd, self.ut1_minus_tai_s, inside)
+        xp, yp, dx, dy, lod, ut1_tai = _lagrange4_many(
+            self.mjd, (self.xp_arcsec, self.yp_arcsec, self.dx_mas, self.dy_mas, self.lod_s,
+                       self.ut1_minus_tai_s), inside)
         past = m > end
         if past.any():  # continue UT1 with the last LOD (UT1 runs slow by LOD per day)
             ut1_tai = np.where(past, self.ut1_minus_tai_s[-1] - self.lod_s[-1] * (m - end), ut1_tai)
@@ -121,18 +118,31 @@ def _mjd_to_labels(mjd: np.ndarray) -> np.ndarray:
 
 def _lagrange4(xg: np.ndarray, yg: np.ndarray, x: np.ndarray) -> np.ndarray:
     """4-point Lagrange interpolation on a uniform-or-not grid (vectorized)."""
+    return _lagrange4_many(xg, (yg,), x)[0]
+
+
+def _lagrange4_many(xg: np.ndarray, ygs, x: np.ndarray) -> list[np.ndarray]:
+    """:func:`_lagrange4` of several series on the same grid and abscissae: the windows and weights
+    are computed once (the same floating-point operations, so the same bits, as one call per series)."""
     n = len(xg)
     i = np.clip(np.searchsorted(xg, x) - 2, 0, n - 4)
     idx = i[:, None] + np.arange(4)[None, :]
-    xs, ys = xg[idx], yg[idx]
-    out = np.zeros_like(x, dtype=float)
+    xs = xg[idx]
+    ws = []
     for j in range(4):
         w = np.ones_like(x, dtype=float)
         for k in range(4):
             if k != j:
                 w *= (x - xs[:, k]) / (xs[:, j] - xs[:, k])
-        out += w * ys[:, j]
-    return out
+        ws.append(w)
+    outs = []
+    for yg in ygs:
+        ys = yg[idx]
+        out = np.zeros_like(x, dtype=float)
+        for j in range(4):
+            out += ws[j] * ys[:, j]
+        outs.append(out)
+    return outs
 
 
 def _f(s: str) -> float:

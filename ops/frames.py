@@ -84,7 +84,7 @@ def _xys(t_tt_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     t1 = np.ceil(t_tt_s.max() / _GRID_STEP_S) * _GRID_STEP_S + 2 * _GRID_STEP_S
     grid = np.arange(t0, t1 + 0.5 * _GRID_STEP_S, _GRID_STEP_S)
     xg, yg, sg = erfa.xys06a(*ts.jd_tt_two_part(grid))
-    return tuple(_eop._lagrange4(grid, v, t_tt_s) for v in (xg, yg, sg))
+    return tuple(_eop._lagrange4_many(grid, (xg, yg, sg), t_tt_s))
 
 
 def earth_orientation(t_tt_s, eop: _eop.EOPTable | None = None) -> EarthOrientation:
