@@ -181,7 +181,7 @@ def _read_roll(ctx: StageContext):
             t = t.filter(pa.array(np.asarray(t.column(idc).to_pylist(), dtype=object) == ctx.satellite))
             break
     tt = t.column("epoch_tt_s").to_numpy(zero_copy_only=False)
-    roll = np.asarray(t.column("roll_arcsec").to_pylist(), dtype=float)
+    roll = t.column("roll_arcsec").to_numpy(zero_copy_only=False).astype(float)   # nulls -> NaN, as before
     o = np.argsort(tt)
     return tt[o], roll[o]
 
