@@ -1,134 +1,89 @@
-"""Benchmark of a backfill of daily batches on the demo mission (issue 10): wall time per day, peak
-memory, warehouse size, and the projection to a year.
+"""Benchmark of a backfill of daily batches on the demo mission (issues 10 and 15): seconds per day and
+per stage, whether the per-day cost stays flat as the warehouse ages, MiB stored per table per day,
+peak RSS, the projection to a year — and, with ``--baseline REV``, the same figures for an earlier
+commit (a ``git worktree``) in the same run, with the ratios.
 
-Generates the demo inputs for ``--days`` days (``pipeline.demo.generate_inputs`` with
-``mission.days = N``: daily GPS SP3 files, the reference track over the days run, the flux CSV), ingests
-them, then runs ``pipeline.runner.run_batch`` over the N dates in order (the ``rgtops run --date D1
---through D2`` code path). Baseline in the same process: the first day's batch; the ratio of the
-later days' mean to it shows whether the per-day cost grows with the warehouse.
+Each implementation runs in its own process (``bench/batch_worker.py``: demo inputs for ``--days``
+days generated and ingested, then ``pipeline.runner.run_batch`` date by date — the ``rgtops run --date
+D1 --through D2`` code path). Flatness: the mean of the last 10 days over the mean of the first 10
+after day 1 (goal ≤ 1.1). Goals (issue 15): median ≤ 3 s per day, a year ≤ 20 min, ≤ 10 MiB per
+day, peak RSS ≤ 1 GiB. Wall seconds and the process's CPU seconds are both printed (shared machine).
 
-Peak memory: ``resource.getrusage(RUSAGE_SELF).ru_maxrss`` (the whole process: generation, ingest and
-batches; the batches' own peak is printed separately as the RSS growth seen after generation).
-
-Usage: .venv/bin/python bench/bench_backfill.py --days 365 [--keep DIR]     # the full year
-       .venv/bin/python bench/bench_backfill.py --days 100 --max-wall-s 1200  # what this session ran
+Usage: .venv/bin/python bench/bench_backfill.py --days 30 [--baseline 3a7f784 [--baseline-days 10]]
+       .venv/bin/python bench/bench_backfill.py --days 365 [--keep DIR]     # the full year
 """
 from __future__ import annotations
 
 import argparse
-import datetime as dt
-import os
-import resource
-import shutil
 import statistics
 import sys
-import tempfile
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
 
-def rss_mib() -> float:
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+def summary(res: dict) -> dict:
+    days = res["per_day"]
+    later = days[1:] or days
+    walls = [d["wall_s"] for d in days]
+    cpus = [d["cpu_s"] for d in days]
+    k = min(10, len(later))
+    first10, last10 = later[:k], later[-k:]
+    by_stage: dict = {}
+    for d in later:
+        for s, f in d["stages"].items():
+            by_stage.setdefault(s, []).append(f["cpu_s"])
+    return {"n": len(days), "total_wall_s": sum(walls), "median_wall_s": statistics.median(walls),
+            "median_cpu_s": statistics.median(cpus), "first_wall_s": walls[0], "max_wall_s": max(walls),
+            "flat_cpu": statistics.mean(d["cpu_s"] for d in last10) / statistics.mean(d["cpu_s"] for d in first10),
+            "flat_wall": statistics.mean(d["wall_s"] for d in last10) / statistics.mean(d["wall_s"] for d in first10),
+            "stage_cpu_s": {s: statistics.mean(v) for s, v in by_stage.items()},
+            "mib_per_day": {k_: v / 2**20 / len(days) for k_, v in res["bytes_per_folder"].items()},
+            "peak_rss_mib": res["peak_rss_mib"], "statuses": _statuses(days)}
 
 
-def tree_size(root: Path, skip=("demo_inputs",)) -> tuple[int, dict]:
-    per: dict = {}
-    for p in root.rglob("*"):
-        if p.is_file():
-            top = p.relative_to(root).parts[0]
-            if top in skip:
-                continue
-            per[top] = per.get(top, 0) + p.stat().st_size
-    return sum(per.values()), per
+def _statuses(days) -> dict:
+    out: dict = {}
+    for d in days:
+        for f in d["stages"].values():
+            out[f["status"]] = out.get(f["status"], 0) + 1
+    return out
+
+
+def show(name: str, s: dict) -> None:
+    tot = sum(s["mib_per_day"].values())
+    print(f"[{name}] {s['n']} daily batches: {s['total_wall_s']:.1f} s wall; per day median {s['median_wall_s']:.2f} s "
+          f"wall / {s['median_cpu_s']:.2f} s CPU (first {s['first_wall_s']:.2f}, max {s['max_wall_s']:.2f}); "
+          f"last-10 / first-10 days: CPU {s['flat_cpu']:.2f}x, wall {s['flat_wall']:.2f}x; statuses {s['statuses']}")
+    print(f"[{name}] per-day stage CPU (s): " + ", ".join(
+        f"{k} {v:.2f}" for k, v in sorted(s["stage_cpu_s"].items(), key=lambda kv: -kv[1])))
+    print(f"[{name}] stored {tot:.2f} MiB/day (" + ", ".join(
+        f"{k} {v:.2f}" for k, v in sorted(s["mib_per_day"].items(), key=lambda kv: -kv[1])[:8]) +
+          f"); peak RSS {s['peak_rss_mib']:.0f} MiB; a year at this rate: "
+          f"{s['total_wall_s'] / s['n'] * 365 / 60:.1f} min, {tot * 365 / 1024:.2f} GiB")
 
 
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--days", type=int, default=30)
-    ap.add_argument("--max-wall-s", type=float, default=0.0,
-                    help="stop after the day that passes this batch wall time (0 = run every day)")
-    ap.add_argument("--keep", metavar="DIR", help="warehouse folder to keep (default: a temp folder, removed)")
+    ap.add_argument("--baseline", default="none", help="commit to compare with (e.g. 3a7f784); 'none' = no comparison")
+    ap.add_argument("--baseline-days", type=int, default=0, help="days for the baseline (default: --days)")
+    ap.add_argument("--keep", metavar="DIR", help="keep this tree's warehouse in DIR (default: removed)")
     a = ap.parse_args()
-
+    from bench_batch import baseline_tree, run_worker
     from bench_campaign import machine
-    from pipeline import config as cfgmod
-    from pipeline import runner
-    from pipeline.demo import generate_inputs
-    from pipeline.ingest.base import IngestOptions
-    from pipeline.ingest.service import ingest_files
-    from pipeline.warehouse import Warehouse
 
     print(f"machine: {machine()}")
-    base = Path(a.keep) if a.keep else Path(tempfile.mkdtemp(prefix="bench-backfill-"))
-    root = base / "wh"
-    shutil.rmtree(root, ignore_errors=True)
-    try:
-        cfg = cfgmod.load_mission(None, [f"mission.days={a.days}"])
-        t = time.perf_counter()
-        inputs = generate_inputs(root / "demo_inputs", cfg)
-        t_gen = time.perf_counter() - t
-        t = time.perf_counter()
-        outs = ingest_files(Warehouse(root), [str(p) for p in inputs.files],
-                            IngestOptions(satellite=cfg["mission"]["satellite"]))
-        t_ing = time.perf_counter() - t
-        bad = [o for o in outs if o.status != "accepted"]
-        in_size = sum(p.stat().st_size for p in inputs.files)
-        print(f"inputs for {a.days} days: {len(inputs.files)} files, {in_size / 2**20:.1f} MiB, generated in "
-              f"{t_gen:.1f} s, ingested in {t_ing:.1f} s ({len(bad)} rejected); RSS so far {rss_mib():.0f} MiB")
-        rss_before = rss_mib()
-        d0 = dt.date.fromisoformat(cfg["mission"]["start_date"])
-        dates = runner.dates_between(d0.isoformat(), (d0 + dt.timedelta(days=a.days - 1)).isoformat())
-        per_day: dict[str, float] = {}
-        statuses: dict[str, int] = {}
-        t_day = [time.perf_counter()]
-
-        def progress(o):
-            statuses[o.status] = statuses.get(o.status, 0) + 1
-            if o.stage == runner.STAGES[-1]:
-                now = time.perf_counter()
-                per_day[o.date] = now - t_day[0]
-                t_day[0] = now
-                print(f"  {o.date}: {per_day[o.date]:.1f} s", flush=True)
-
-        t = time.perf_counter()
-        outcomes = []
-        for d in dates:     # one date at a time (what run_batch does for a range) so --max-wall-s can stop
-            outcomes += runner.run_batch(root, [d], cfg, progress=progress)
-            if a.max_wall_s and time.perf_counter() - t > a.max_wall_s:
-                print(f"stopped after {d} (--max-wall-s {a.max_wall_s:.0f})")
-                break
-        wall = time.perf_counter() - t
-        days = [per_day[d] for d in dates if d in per_day]
-        first = days[0]
-        rest = days[1:] or days
-        tail = days[-min(10, len(days)):]
-        size, per = tree_size(root)
-        top = ", ".join(f"{k} {v / 2**20:.1f}" for k, v in sorted(per.items(), key=lambda kv: -kv[1])[:6])
-        by_stage: dict[str, float] = {}
-        for o in outcomes:
-            by_stage[o.stage] = by_stage.get(o.stage, 0.0) + o.duration_s
-        stages = ", ".join(f"{k} {v / len(days):.2f}" for k, v in sorted(by_stage.items(), key=lambda kv: -kv[1]))
-        print(f"backfill of {len(days)} daily batches: {wall:.1f} s wall ({wall / len(days):.2f} s/day; first day "
-              f"{first:.2f} s, later days mean {statistics.mean(rest):.2f} s = {statistics.mean(rest) / first:.2f}x "
-              f"the first, last {len(tail)} days {statistics.mean(tail):.2f} s, median "
-              f"{statistics.median(days):.2f}, max {max(days):.2f}); stage statuses {statuses}; exit status "
-              f"{runner.exit_status(outcomes)}")
-        print(f"per-day stage time (s): {stages}")
-        print(f"peak RSS {rss_mib():.0f} MiB (process; {rss_before:.0f} MiB before the batches); warehouse "
-              f"{size / 2**20:.1f} MiB without demo_inputs ({size / 2**20 / len(days):.2f} MiB/day; MiB per "
-              f"folder: {top})")
-        if len(days) < 365:
-            print(f"{len(days)} of the {a.days} days generated were run")
-            proj = wall / len(days) * 365
-            print(f"projected 365-day backfill at the measured rate: {proj / 3600:.2f} h, warehouse "
-                  f"~{size / len(days) * 365 / 2**30:.2f} GiB (linear in days)")
-    finally:
-        if not a.keep:
-            shutil.rmtree(base, ignore_errors=True)
+    new = summary(run_worker(ROOT, a.days, keep=a.keep))
+    show("this tree", new)
+    if a.baseline != "none":
+        old = summary(run_worker(baseline_tree(a.baseline), a.baseline_days or a.days))
+        show(a.baseline, old)
+        tn, to = sum(new["mib_per_day"].values()), sum(old["mib_per_day"].values())
+        print(f"ratios this tree / {a.baseline}: median day CPU {new['median_cpu_s'] / old['median_cpu_s']:.2f}x, "
+              f"wall {new['median_wall_s'] / old['median_wall_s']:.2f}x; MiB/day {tn / to:.2f}x; peak RSS "
+              f"{new['peak_rss_mib'] / old['peak_rss_mib']:.2f}x")
     return 0
 
 
