@@ -80,3 +80,40 @@ def snapshot(root, skip=("runs", "ingest_log", "catalog.duckdb", ".run.lock", ".
                 continue
             out[str(rel)] = p.read_bytes()
     return out
+
+
+def _read_only(root: Path) -> None:
+    """Files 0444 and folders 0555 under ``root`` (what the shared demo day promises its readers; root
+    ignores mode bits, so tests that change a warehouse take :func:`writable_copy` instead)."""
+    for dirpath, dirnames, filenames in os.walk(root):
+        for f in filenames:
+            p = Path(dirpath) / f
+            if not p.is_symlink():
+                os.chmod(p, 0o444)
+        os.chmod(dirpath, 0o555)
+
+
+def writable_copy(src: Path, dst: Path) -> Path:
+    """A private, writable copy of a (read-only) fixture warehouse."""
+    import shutil
+
+    shutil.copytree(src, dst, copy_function=shutil.copyfile)
+    for dirpath, _, _ in os.walk(dst):
+        os.chmod(dirpath, 0o755)
+    return dst
+
+
+@pytest.fixture(scope="session")
+def demo_day(demo_ingested, tmp_path_factory):
+    """The demo's first day run once per test session (per xdist worker) and left read-only, for the
+    tests that only read an undisturbed batch (its pages, its release, the bytes a faulted or resumed
+    run must reproduce). Returns (warehouse root, config, dates, stage outcomes, snapshot)."""
+    from pipeline import runner
+
+    src, cfg, dates = demo_ingested
+    root = writable_copy(src, tmp_path_factory.mktemp("demo_day") / "wh")
+    outs = runner.run_batch(root, dates[:1], cfg)
+    assert all(o.status != "failed" for o in outs), [(o.stage, o.message) for o in outs]
+    snap = snapshot(root)
+    _read_only(root)
+    return root, cfg, dates, outs, snap

@@ -41,10 +41,9 @@ def test_rerun_changes_no_byte(demo_ingested, tmp_path):
     assert not changed, f"re-running {dates[0]} changed {changed}"
 
 
-def test_sigkill_then_resume_matches_uninterrupted(demo_ingested, tmp_path):
+def test_sigkill_then_resume_matches_uninterrupted(demo_ingested, demo_day, tmp_path):
     src, cfg, dates = demo_ingested
-    ref = _copy(src, tmp_path / "ref")
-    runner.run_batch(ref, dates[:1], cfg)
+    ref = demo_day[0]     # the undisturbed run (shared, read-only)
     victim = _copy(src, tmp_path / "victim")
     cmd = [sys.executable, "-m", "pipeline.cli", "run", "--warehouse", str(victim), "--date", dates[0],
            "--set", f"mission.days={cfg['mission']['days']}", "--quiet"]

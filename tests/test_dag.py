@@ -50,11 +50,9 @@ def test_dagbag_imports_without_errors(tmp_path):
 
 
 @pytest.mark.slow
-def test_dag_test_of_demo_day_equals_cli_run(demo_ingested, tmp_path):
+def test_dag_test_of_demo_day_equals_cli_run(demo_ingested, demo_day, tmp_path):
     src, cfg, dates = demo_ingested
-    cli_wh = tmp_path / "cli"
-    shutil.copytree(src, cli_wh)
-    runner.run_batch(cli_wh, dates[:1], cfg)
+    cli_wh = demo_day[0]      # the CLI code path's run of the day (session-shared, read-only)
     dag_wh = tmp_path / "dag"
     shutil.copytree(src, dag_wh)
     env = _airflow_env(tmp_path, dag_wh)

@@ -18,7 +18,6 @@ from __future__ import annotations
 import errno
 import json
 import os
-import shutil
 import stat
 import subprocess
 import sys
@@ -27,7 +26,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import snapshot
+from conftest import snapshot, writable_copy
 from pipeline import runner
 from pipeline.warehouse import CorruptPartitionError, Warehouse
 from schemas import base as schemas
@@ -84,8 +83,7 @@ sys.exit(main(sys.argv[1:]))
 
 
 def _copy(src: Path, dst: Path) -> Path:
-    shutil.copytree(src, dst)
-    return dst
+    return writable_copy(src, dst)    # the reference is read-only (conftest demo_day)
 
 
 def _child(root: Path, date: str, cfg: dict, kill: str) -> subprocess.CompletedProcess:
@@ -106,14 +104,11 @@ def _assert_all_partitions_verify(root: Path) -> int:
 
 
 @pytest.fixture(scope="session")
-def reference(demo_ingested, tmp_path_factory):
-    """One undisturbed day of the demo batch (the bytes every faulted run must reproduce)."""
-    src, cfg, dates = demo_ingested
-    ref = _copy(src, tmp_path_factory.mktemp("faults") / "ref")
-    outs = runner.run_batch(ref, dates[:1], cfg)
-    assert all(o.status != "failed" for o in outs), [(o.stage, o.message) for o in outs]
-    ran = [o.stage for o in outs]
-    return ref, snapshot(ref), ran
+def reference(demo_day):
+    """One undisturbed day of the demo batch (the bytes every faulted run must reproduce): the
+    session's shared, read-only demo day (conftest ``demo_day``)."""
+    ref, _, _, outs, snap = demo_day
+    return ref, snap, [o.stage for o in outs]
 
 
 def _same_as_reference(reference, root: Path) -> None:

@@ -48,15 +48,8 @@ def test_page_renders_in_headless_chromium(tmp_path):
 @pytest.mark.browser
 @pytest.mark.slow
 @pytest.mark.xdist_group("demo")
-def test_demo_day_page_in_browser(demo_ingested, tmp_path):
-    import shutil
-
-    from pipeline import runner
-
-    src, cfg, dates = demo_ingested
-    root = tmp_path / "wh"
-    shutil.copytree(src, root)
-    runner.run_batch(root, dates[:1], cfg)
+def test_demo_day_page_in_browser(demo_day):
+    root, cfg, dates = demo_day[:3]      # the session's demo day (read-only): the page is only read
     page = root / "reports" / dates[0] / "summary.html"
     html = page.read_text(encoding="utf-8")
     assert render.check_html(html) == []

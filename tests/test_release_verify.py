@@ -3,11 +3,10 @@ and in any input its manifest names; a product failing verification never reache
 from __future__ import annotations
 
 import json
-import shutil
 
 import pytest
 
-from pipeline import runner
+from conftest import writable_copy
 from pipeline.cli import main
 from pipeline.release import verify_release
 
@@ -15,11 +14,10 @@ pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("demo")]
 
 
 @pytest.fixture(scope="module")
-def released(demo_ingested, tmp_path_factory):
-    src, cfg, dates = demo_ingested
-    root = tmp_path_factory.mktemp("rel") / "wh"
-    shutil.copytree(src, root)
-    runner.run_batch(root, dates[:1], cfg)
+def released(demo_day, tmp_path_factory):
+    # the tests flip bytes (and restore them): a private copy of the session's demo day
+    src, cfg, dates = demo_day[:3]
+    root = writable_copy(src, tmp_path_factory.mktemp("rel") / "wh")
     return root, root / "release" / dates[0]
 
 
