@@ -40,6 +40,7 @@ from __future__ import annotations
 import collections
 import itertools
 import re
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -165,10 +166,76 @@ def _parse_epoch(text: str, file: str, line: int) -> np.datetime64:
 _CAL_RE = re.compile(r"^\d{4}-\d{2}-\d{2}T\d{2}:\d{2}:\d{2}(\.\d{1,9})?Z?$")
 
 
+_SEP_26 = {4: ord("-"), 7: ord("-"), 10: ord("T"), 13: ord(":"), 16: ord(":"), 19: ord(".")}
+_DIGITS_26 = [k for k in range(26) if k not in _SEP_26]
+
+
+def _fixed_width_epochs(eps: list) -> np.ndarray | None:
+    """``YYYY-MM-DDThh:mm:ss.ffffff`` epochs (the writer's form) → datetime64[ns], parsed as one
+    (N, 26) byte array; None unless every epoch has exactly that form with a valid calendar date and
+    hh < 24, mm < 60, ss < 60 (anything else takes the general path, with its checks and messages)."""
+    n = len(eps)
+    try:
+        raw = "".join(eps).encode("ascii")
+    except UnicodeEncodeError:
+        return None
+    if n == 0 or len(raw) != 26 * n:
+        return None
+    u = np.frombuffer(raw, dtype=np.uint8).reshape(n, 26)
+    for k, c in _SEP_26.items():
+        if np.any(u[:, k] != c):
+            return None
+    d = u[:, _DIGITS_26].astype(np.int64) - 48
+    if np.any((d < 0) | (d > 9)):
+        return None
+
+    def num(a, b):  # digits a..b-1 of the 20 digit columns
+        out = np.zeros(n, dtype=np.int64)
+        for j in range(a, b):
+            out = out * 10 + d[:, j]
+        return out
+
+    year, month, day = num(0, 4), num(4, 6), num(6, 8)
+    hh, mm, ss, us = num(8, 10), num(10, 12), num(12, 14), num(14, 20)
+    if np.any((month < 1) | (month > 12) | (day < 1) | (hh > 23) | (mm > 59) | (ss > 59)):
+        return None
+    first = ((year - 1970) * 12 + month - 1).astype("datetime64[M]")
+    dim = ((first + 1).astype("datetime64[D]") - first.astype("datetime64[D]")).astype(np.int64)
+    if np.any(day > dim):
+        return None
+    days = first.astype("datetime64[D]").astype(np.int64) + day - 1
+    ns = (((days * 24 + hh) * 60 + mm) * 60 + ss) * 1_000_000_000 + us * 1000
+    return ns.astype("datetime64[ns]")
+
+
+_NUM_TEXT_RE = re.compile(r"[0-9.eE+\- ]*")
+
+
+def _values_fast(rows: list) -> np.ndarray | None:
+    """The (N, 4) numbers of the data rows parsed in C (``numpy.fromstring``, correctly rounded like
+    ``float``) when the text holds only decimal-number characters and gives exactly 4 numbers per row;
+    None otherwise (the general path parses field by field, with its messages)."""
+    text = " ".join(itertools.chain.from_iterable(r[1:] for r in rows))
+    if not _NUM_TEXT_RE.fullmatch(text):
+        return None
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")      # a malformed number stops the parse: the count tells
+            v = np.fromstring(text, dtype=float, sep=" ")
+    except ValueError:                           # numpy 2: unparsed text left over
+        return None
+    if v.size != 4 * len(rows) or any(len(r) != 5 for r in rows):
+        return None
+    return v.reshape(len(rows), 4)
+
+
 def _convert_rows(rows: list, row_lines: list, file: str) -> tuple[np.ndarray, np.ndarray]:
     """Epochs (datetime64[ns]) and (N,4) values of a data section; vectorized for calendar epochs."""
     eps = [r[0] for r in rows]
-    if all(_CAL_RE.match(e) for e in eps):
+    ep = _fixed_width_epochs(eps)
+    if ep is not None:
+        pass
+    elif all(_CAL_RE.match(e) for e in eps):
         try:
             ep = np.array([e.rstrip("Z") for e in eps], dtype="datetime64[ns]")
         except ValueError:
@@ -182,8 +249,10 @@ def _convert_rows(rows: list, row_lines: list, file: str) -> tuple[np.ndarray, n
         ep = None
     if ep is None:
         ep = np.array([_parse_epoch(e, file, ln) for e, ln in zip(eps, row_lines)], dtype="datetime64[ns]")
+    vals = _values_fast(rows)
     try:
-        vals = np.array([r[1:] for r in rows], dtype=float)
+        if vals is None:
+            vals = np.array([r[1:] for r in rows], dtype=float)
     except ValueError:
         for r, ln in zip(rows, row_lines):
             try:
