@@ -10,6 +10,7 @@ the number of fields of every record, the exact number format of every field, an
 """
 from __future__ import annotations
 
+import itertools
 import math
 import re
 import zlib
@@ -204,6 +205,26 @@ def _format_utc_column(values: list) -> list | None:
     return [s + "Z" for s in np.datetime_as_string(us.astype("datetime64[us]"), unit="us").tolist()]
 
 
+def _format_floats(col: LoadColumn, vals: list) -> list | None:
+    """The field texts of a fixed/sci column of finite Python floats in one pass (the same text as the
+    per-value formatter: ``format(x, spec)``, negative zero written without its sign in fixed point);
+    None when a value is not a finite float (the per-value formatter then raises its message)."""
+    if not all(type(v) is float for v in vals):
+        return None
+    a = np.asarray(vals, dtype=float)
+    if not np.all(np.isfinite(a)):
+        return None
+    k, d = _kind_info(col.kind)
+    spec = f".{d}f" if k == "fixed" else f"+.{d}E"
+    out = list(map(format, vals, itertools.repeat(spec, len(vals))))
+    if k == "fixed":
+        for i in np.flatnonzero(a <= 0.0).tolist():       # only these can print as "-0.00…"
+            s = out[i]
+            if s[0] == "-" and float(s) == 0.0:
+                out[i] = s[1:]
+    return out
+
+
 def _parse_column(col: LoadColumn, texts: list) -> list | None:
     """All values of one column, checked exactly as :func:`_parse_field` checks one (syntax, canonical
     number text, valid calendar instant); None when any field fails, so that the caller re-parses field
@@ -216,11 +237,9 @@ def _parse_column(col: LoadColumn, texts: list) -> list | None:
     if k == "int":
         return [int(t) for t in texts]
     if k in ("fixed", "sci"):
-        vals = [float(t) for t in texts]
-        fmt = _formatter(col)
-        for x, t in zip(vals, texts):
-            if fmt(x) != t:
-                return None
+        vals = list(map(float, texts))
+        if _format_floats(col, vals) != texts:   # e.g. "-0.000" or a non-normalized mantissa
+            return None
         return vals
     if k == "utc":
         try:
@@ -294,6 +313,8 @@ def write_load(header: LoadHeader, columns: list[LoadColumn], records: list[tupl
     texts = []
     for j, f in enumerate(fmts):
         col = pre.get(j)
+        if col is None and _kind_info(columns[j].kind)[0] in ("fixed", "sci"):
+            col = _format_floats(columns[j], [r[j] for r in records])
         texts.append(col if col is not None else [f(r[j]) for r in records])
     lines.extend(["REC " + " ".join(fs) for fs in zip(*texts)])
     body = ("\n".join(lines) + "\n").encode("ascii")
