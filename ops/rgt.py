@@ -9,9 +9,7 @@ grid, TMLA control mode 2).
 
 Design (:func:`solve_reference_orbit`): the initial state sits on the ITRF equator at RGT 1's node
 longitude λ₁ and epoch t₁: ``r = ρ (cos λ₁, sin λ₁, 0)`` with the ITRF velocity ``(v_E, v_N, v_U)``.
-The unknowns ``(ρ, s, v_U, T)`` — the horizontal velocity keeps the first guess's azimuth (the design
-inclination: the repeat orbits form a family in inclination, which this fixes) scaled by s — are solved
-by damped Gauss-Newton on the closure
+The unknowns ``(ρ, v_E, v_N, v_U, T)`` are solved by Levenberg-Marquardt on the closure
 ``x_ITRF(t₁ + T) − x_ITRF(t₁) = 0`` (6 equations; velocity weighted by ``VELOCITY_WEIGHT_S`` so that
 1 mm/s counts as 1 m), each iteration's Jacobian by forward differences of full propagations with the
 mission's gravity field without drag or third bodies, on the ideal Earth (uniform rotation about a fixed pole: the
@@ -139,23 +137,20 @@ def mean_repeat_guess(t1_tt_s: float, lon1_deg: float, revs: int, days: int, inc
 
 
 def _unpack(orbit: ReferenceOrbit, x: np.ndarray) -> np.ndarray:
-    """ITRF (v_E, v_N, v_U) from the unknowns: the horizontal velocity keeps the guess's azimuth (the
-    design inclination) and is scaled by x[1]; x[2] is v_U."""
-    h = orbit.v_enu_mps[:2] * x[1]
-    return np.array([h[0], h[1], x[2]])
+    """ITRF (v_E, v_N, v_U) at the node from the unknowns x = (ρ, v_E, v_N, v_U, T)."""
+    return np.asarray(x[1:4], float)
 
 
 def _closure(orbit: ReferenceOrbit, x: np.ndarray, propagate_fn) -> tuple[np.ndarray, np.ndarray]:
-    """Closure residuals (6,) for the unknowns x = (ρ, s, v_U, T) — node radius, scale of the guess's
-    horizontal ITRF velocity (its azimuth, i.e. the inclination, held), vertical velocity, cycle — and
-    their derivative in T (a second output 1 s later). ``propagate_fn(t0, r0, v0, t_out) -> (r, v)`` in
-    the ideal inertial frame."""
+    """Closure residuals (6,) for the unknowns x = (ρ, v_E, v_N, v_U, T) — node radius, ITRF node
+    velocity, cycle — and their derivative in T (a second output 1 s later).
+    ``propagate_fn(t0, r0, v0, t_out) -> (r, v)`` in the ideal inertial frame."""
     lam = np.radians(orbit.lon1_deg)
     r0 = x[0] * np.array([np.cos(lam), np.sin(lam), 0.0])
     v0 = _enu_basis(orbit.lon1_deg) @ _unpack(orbit, x)
     t1 = orbit.t1_tt_s
     rg, vg = fixed_to_inertial(t1, r0[None], v0[None])
-    t_out = np.array([t1 + x[3], t1 + x[3] + FD_T_S])
+    t_out = np.array([t1 + x[4], t1 + x[4] + FD_T_S])
     r1, v1 = propagate_fn(t1, rg[0], vg[0], t_out)
     ri, vi = inertial_to_fixed(t_out, r1, v1)
     res = np.concatenate([ri[0] - r0, (vi[0] - v0) * VELOCITY_WEIGHT_S])
@@ -169,15 +164,20 @@ def solve_reference_orbit(guess: ReferenceOrbit, propagate_fn, *, max_iterations
     below ``tol_pos_m`` and ``tol_vel_mps`` or no longer improves. Returns the solved orbit with the
     closure reached (never raises on a poor closure: the caller reports and judges it)."""
     say = progress or (lambda msg: None)
-    x = np.array([guess.node_radius_m, 1.0, guess.v_enu_mps[2], guess.cycle_s], float)
-    steps = np.array([FD_POS_M, FD_VEL_MPS / float(np.linalg.norm(guess.v_enu_mps[:2])), FD_VEL_MPS])
+    x = np.array([guess.node_radius_m, *guess.v_enu_mps, guess.cycle_s], float)
+    x_guess = x.copy()
+    steps = np.array([FD_POS_M, FD_VEL_MPS, FD_VEL_MPS, FD_VEL_MPS])
+    # column scales: 1 m, 1 mm/s (weighted like the residual), 1 ms of T ~ 7.5 m along track
+    scale = np.array([1.0, VELOCITY_WEIGHT_S, VELOCITY_WEIGHT_S, VELOCITY_WEIGHT_S, 1.0])
     history = []
 
     def cost_of(res):
-        return float(np.linalg.norm(res[:3]) + np.linalg.norm(res[3:]))
+        return float(res @ res)
 
     res, dres_dt = _closure(guess, x, propagate_fn)
+    mu = 1e-6                                   # Levenberg-Marquardt damping, relative to diag(JᵀJ)
     it = 0
+    J = None
     for it in range(max_iterations + 1):
         dpos = float(np.linalg.norm(res[:3]))
         dvel = float(np.linalg.norm(res[3:]) / VELOCITY_WEIGHT_S)
@@ -185,33 +185,39 @@ def solve_reference_orbit(guess: ReferenceOrbit, propagate_fn, *, max_iterations
         say(f"rgt design: iteration {it}: closure {dpos:.4g} m, {dvel * 1e3:.4g} mm/s")
         if (dpos < tol_pos_m and dvel < tol_vel_mps) or it == max_iterations:
             break
-        J = np.empty((6, 4))
-        for k in range(3):
+        J = np.empty((6, 5))
+        for k in range(4):
             xk = x.copy()
             xk[k] += steps[k]
             J[:, k] = (_closure(guess, xk, propagate_fn)[0] - res) / steps[k]
-        J[:, 3] = dres_dt
-        dx, *_ = np.linalg.lstsq(J, -res, rcond=None)
-        c0 = cost_of(res)
-        for lam in (1.0, 0.5, 0.25, 0.1, 0.03):          # damped Gauss-Newton: backtrack on the closure
-            xn = x + lam * dx
+        J[:, 4] = dres_dt
+        Js = J / scale                           # unknowns in scaled units
+        A, g = Js.T @ Js, Js.T @ res
+        d = np.diag(A).copy()
+        accepted = False
+        for _ in range(6):
+            dz = -np.linalg.solve(A + mu * np.diag(d), g)
+            xn = x + dz / scale
             rn, dn = _closure(guess, xn, propagate_fn)
-            if cost_of(rn) < c0:
+            if cost_of(rn) < cost_of(res):
+                x, res, dres_dt = xn, rn, dn
+                mu = max(mu / 10.0, 1e-12)
+                accepted = True
                 break
-        else:
-            break                                          # no descent: the least-squares floor
-        x, res, dres_dt = xn, rn, dn
+            mu *= 10.0
+        if not accepted:
+            break                                  # the least-squares floor
     dpos = float(np.linalg.norm(res[:3]))
     dvel = float(np.linalg.norm(res[3:]) / VELOCITY_WEIGHT_S)
     best = (None, x, dpos, dvel, it)
     _, xb, dpos, dvel, it = best
-    return ReferenceOrbit(guess.t1_tt_s, guess.lon1_deg, float(xb[0]), _unpack(guess, xb), float(xb[3]), guess.revs,
+    return ReferenceOrbit(guess.t1_tt_s, guess.lon1_deg, float(xb[0]), _unpack(guess, xb), float(xb[4]), guess.revs,
                           guess.days, dpos, dvel, it, history)
 
 
 def closure_of(orbit: ReferenceOrbit, propagate_fn) -> tuple[float, float]:
     """(|Δr| m, |Δv| m/s) of the ITRF state after one cycle against the initial state."""
-    x = np.array([orbit.node_radius_m, 1.0, orbit.v_enu_mps[2], orbit.cycle_s], float)
+    x = np.array([orbit.node_radius_m, *orbit.v_enu_mps, orbit.cycle_s], float)
     res, _ = _closure(orbit, x, propagate_fn)
     return float(np.linalg.norm(res[:3])), float(np.linalg.norm(res[3:]) / VELOCITY_WEIGHT_S)
 

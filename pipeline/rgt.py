@@ -110,10 +110,13 @@ def cycle_length_s(cfg: dict) -> float:
     T = float(cfg["rgt"]["cycle_length_s"])
     if T > 0:
         return T
-    from pipeline.stages import nodes as nodes_stage
+    from ops import elements, meanmodel
 
-    dl = nodes_stage.grid_dlong_deg(cfg)
-    return float(cfg["orbit"]["repeat_revs"]) * nodes_stage.nominal_nodal_period_s(cfg, dl)
+    o = cfg["orbit"]
+    dl = float(cfg["control"]["dlong_deg"]) or 360.0 * float(o["repeat_days"]) / float(o["repeat_revs"])
+    i, e = np.radians(float(o["inclination_deg"])), float(o["eccentricity"])
+    od, _, _ = elements.j2_secular_rates(meanmodel.sma_for_dlong_m(dl, i, e), e, i)
+    return float(o["repeat_revs"]) * float(np.radians(dl) / (elements.OMEGA_EARTH_RADPS - od))
 
 
 def _labels(t_tt_s):

@@ -64,6 +64,7 @@ BASE = {
     "plan acquisition": ["plan", "acquisition", "--mission", "{ACQ}"],
     "design repeat": ["design", "repeat", "--swath-km", "6", "--overlap-km", "0.4", "--alt-km", "300:600",
                       "--revs", "40:100", "--no-coverage"],
+    "design rgt": ["design", "rgt", "--track", "1", "--set", "orbit.repeat_revs=29", "--set", "orbit.repeat_days=2"],
     "coverage": ["coverage", "--ephemeris", "{DAY}"],
     "simulate control": ["simulate", "control", "--mission", "{RUN8}", "--set", "control.n_orbits=20",
                          "--set", "control.flux_source=\"constant\""],
@@ -76,7 +77,7 @@ WAREHOUSE_READERS = [BASE["export ephemeris"], BASE["sql"], BASE["run"], BASE["v
                      ["nodes", "--warehouse", "{WH}", "--satellite", "{SAT}"],
                      ["coverage", "--warehouse", "{WH}", "--satellite", "{SAT}"]]
 CREATORS = {"demo", "ingest", "campaign"}   # make their warehouse (DESIGN.md / README)
-SLOW = {"demo", "roll onboard"}   # never run to completion here (demo: minutes; the memo scenario: ~10 s)
+SLOW = {"demo", "roll onboard", "design rgt"}   # never run to completion here (demo: minutes; the memo scenario: ~10 s; design rgt: a cycle's propagation)
 
 E, O = "elsewhere", "diff"
 RUNF = ["--format", "csv"]
@@ -87,6 +88,21 @@ FLAG_CASES = {
     ("demo", "--days"): (O, ["demo", "--days", "0"], ["demo", "--days", "-2"]),
     ("demo", "--mission"): (O, ["demo", "--mission", "{MISSING}"], ["demo", "--mission", "{GARBAGE}"]),
     ("demo", "--set"): (O, ["demo", "--set", "mission.nosuch=1"], ["demo", "--set", "mission.days=x"]),
+    ("demo", "--ingest-only"): (E, "tests/test_mission_year.py::test_late_dates_of_a_long_demo_hold",
+                                ["demo", "--ingest-only", "--days", "0"], ["demo", "--ingest-only", "--days", "-1"]),
+    # design rgt (a 91-day propagation a run): refused values reach its checks; the runs are tests/test_rgt*.py
+    ("design rgt", "--mission"): (O, ["design", "rgt", "--track", "1", "--mission", "{MISSING}"],
+                                  ["design", "rgt", "--track", "1", "--mission", "{GARBAGE}"]),
+    ("design rgt", "--set"): (O, ["design", "rgt", "--track", "1", "--set", "rgt.nosuch=1"],
+                              ["design", "rgt", "--track", "1", "--set", "rgt.step_s=x"]),
+    ("design rgt", "--track"): (O, ["design", "rgt", "--track", "0"], ["design", "rgt", "--track", "99999"]),
+    ("design rgt", "--cycle"): (O, ["design", "rgt", "--track", "1", "--cycle", "0"], ["design", "rgt", "--track", "1", "--cycle", "-3"]),
+    ("design rgt", "--step-s"): (O, ["design", "rgt", "--track", "1", "--step-s", "0.01"], ["design", "rgt", "--track", "1", "--step-s", "9999"]),
+    ("design rgt", "--out"): (O, ["design", "rgt", "--out", "{AFILE}"], ["design", "rgt", "--out", "{ROOT}/nodir/rgt"]),
+    ("design rgt", "--solve"): (E, "tests/test_rgt.py::test_solver_closes_a_short_exact_repeat_to_a_centimetre",
+                                ["design", "rgt", "--solve", "--track", "0"], ["design", "rgt", "--solve", "--track", "-5"]),
+    ("design rgt", "--format"): (E, "tests/test_rgt.py::test_design_rgt_cli_prints_and_writes",
+                                 ["design", "rgt", "--track", "1", "--format", "bogus"], ["design", "rgt", "--track", "0", "--format", "json"]),
     ("ingest", "--warehouse"): (O, ["ingest", "--warehouse", "{NEW}a", "{OEM}"], ["ingest", "--warehouse", "{NEW}b", "{OEM}"]),
     ("ingest", "--satellite"): (O, ["ingest", "--warehouse", "{NEW}s", "{SP3M}"],
                                 ["ingest", "--warehouse", "{NEW}s", "--satellite", "G01", "{SP3M}"]),

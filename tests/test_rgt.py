@@ -37,11 +37,20 @@ def test_grid_numbers_revolutions_across_cycles_and_finds_each_rgt():
     assert np.isnan(gp.lon_of_rev(np.array([0]))[0]) and gp.lon_of_rev(np.array([1]))[0] == node_lon[1]
 
 
-def test_solver_closes_a_short_exact_repeat_to_a_centimetre():
-    """A 2-day, 29-revolution repeat at 94° (DLONG = 24.83°) solved from the mean-element guess: the
-    Earth-fixed state after one cycle returns to the start within 1 m and 1 mm/s (the issue's limits)."""
-    cfg = load_mission(None, ["orbit.repeat_revs=29", "orbit.repeat_days=2"])
-    orbit = prgt.reference_orbit(cfg, solve=True)
+def test_solver_closes_a_short_exact_repeat_to_a_centimetre(capsys):
+    """A 2-day, 29-revolution repeat at 94° (DLONG = 24.83°) solved from the mean-element guess by
+    ``rgtops design rgt --solve``: the Earth-fixed state after one cycle returns to the start within 1 m
+    and 1 mm/s (the issue's limits; measured 2 mm, 0.002 mm/s), and the printed [rgt] keys reproduce it."""
+    import json
+
+    from pipeline.cli import main
+
+    sets = ["orbit.repeat_revs=29", "orbit.repeat_days=2"]
+    assert main(["design", "rgt", "--solve", "--format", "json"] + sum((["--set", s] for s in sets), [])) == 0
+    sol = json.loads(capsys.readouterr().out)
+    cfg = load_mission(None, sets + [f"rgt.{k}={sol[k]!r}" for k in ("node_radius_m", "node_v_east_mps",
+                                     "node_v_north_mps", "node_v_up_mps", "cycle_length_s")])
+    orbit = prgt.reference_orbit(cfg)           # the stored solution, closure re-measured
     print(f"29/2 repeat: closure {orbit.closure_pos_m:.4f} m, {orbit.closure_vel_mps * 1e3:.4f} mm/s, "
           f"{orbit.iterations} iterations, T = {orbit.cycle_s:.4f} s")
     assert orbit.closure_pos_m < 1.0 and orbit.closure_vel_mps < 1e-3
@@ -53,6 +62,7 @@ def test_solver_closes_a_short_exact_repeat_to_a_centimetre():
     h = np.cross(orbit.r_itrf_m, vi)
     inc = np.degrees(np.arccos(h[2] / np.linalg.norm(h)))
     assert abs(inc - 94.0) < 0.05
+    assert abs(sol["closure_pos_m"] - orbit.closure_pos_m) < 1e-3
 
 
 @pytest.mark.parametrize("mission", [None, "pipeline/missions/icesat2.toml"])
@@ -65,3 +75,44 @@ def test_stored_reference_orbits_close(mission):
     pos, vel = ops_rgt.closure_of(orbit, prgt._propagate_fn(cfg)[0])
     print(f"{cfg['mission']['name']}: closure {pos:.4f} m, {vel * 1e3:.4f} mm/s after {orbit.revs} revs")
     assert pos < 1.0 and vel < 1e-3
+
+
+def test_design_rgt_cli_prints_and_writes(tmp_path, capsys):
+    """``rgtops design rgt``: ``--track K --cycle C --format csv`` prints RGT K with cycle-C epochs (one
+    cycle T later than cycle C − 1, to the microsecond), ``--format json`` the same points, ``--out`` the
+    whole set (1387 RGT files + KML, the set, the index)."""
+    from pipeline.cli import main
+
+    mission = "pipeline/missions/icesat2.toml"
+    cfg = load_mission(mission)
+    T = float(cfg["rgt"]["cycle_length_s"])
+    assert main(["design", "rgt", "--mission", mission, "--track", "2", "--cycle", "34", "--step-s", "60",
+                 "--format", "csv"]) == 0
+    rows34 = capsys.readouterr().out.splitlines()
+    assert main(["design", "rgt", "--mission", mission, "--track", "2", "--cycle", "35", "--step-s", "60"]) == 0
+    rows35 = capsys.readouterr().out.splitlines()
+    assert rows34[0] == "# rgtops reference track v1" and rows34[2] == "track_id,epoch_utc,lat_deg,lon_deg,h_m"
+    e34 = np.array([r.split(",")[1].rstrip("Z") for r in rows34[3:]], "datetime64[us]")
+    e35 = np.array([r.split(",")[1].rstrip("Z") for r in rows35[3:]], "datetime64[us]")
+    shift_s = (e35 - e34).astype(np.int64) / 1e6
+    assert np.all(np.abs(shift_s - T) < 2e-6), shift_s[:3]       # 1 µs label rounding; no leap second in 2026-27
+    assert [r.split(",")[2:] for r in rows34[3:]] == [r.split(",")[2:] for r in rows35[3:]]
+    assert main(["design", "rgt", "--mission", mission, "--track", "2", "--cycle", "34", "--step-s", "60",
+                 "--format", "json"]) == 0
+    import json
+
+    js = json.loads(capsys.readouterr().out)
+    assert len(js) == len(rows34) - 3 and js[0]["track_id"] == 2
+    out = tmp_path / "set"
+    assert main(["design", "rgt", "--mission", mission, "--out", str(out), "--step-s", "60"]) == 0
+    capsys.readouterr()
+    assert len(list(out.glob("RGT_*.csv"))) == 1387 and len(list(out.glob("RGT_*.kml"))) == 1387
+    idx = (out / "rgt_index.csv").read_text().splitlines()
+    assert idx[0] == prgt.INDEX_COLUMNS and len(idx) == 1388
+    # the written KML is what the ICESat-2 reader ingests: RGT 5 round-trips through pipeline.ingest
+    from pipeline.ingest import kml_rgt
+    from pipeline.ingest.base import SourceFile
+
+    p = out / "RGT_0005.kml"
+    t = kml_rgt.parse(p.read_bytes(), SourceFile(p.name, str(p), "x")).tables["reference_track"]
+    assert set(t.column("track_id").to_pylist()) == {5} and set(t.column("cycle").to_pylist()) == {1}

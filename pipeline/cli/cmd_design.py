@@ -48,10 +48,11 @@ def register(sub, common) -> None:
     g.add_argument("--track", type=int, help="print RGT K (1..repeat_revs) as reference-track CSV v1")
     g.add_argument("--cycle", type=int, default=1, help="mission cycle whose epochs the RGTs carry (default 1)")
     g.add_argument("--step-s", type=float, help="vertex step in seconds (default rgt.step_s)")
-    g.add_argument("--out", help="write the whole set to this folder: rgt_set.csv, rgt_index.csv, RGT_nnnn.csv/.kml")
+    g.add_argument("--out", metavar="DIR", help="write the whole set to this folder: rgt_set.csv, rgt_index.csv, RGT_nnnn.csv/.kml")
     g.add_argument("--solve", action="store_true",
                    help="solve the reference orbit even when the mission file carries a solution; print it as [rgt] keys")
     add_format_option(g, choices=("csv", "json"), default="csv")
+    warehouse_not_used(g)
     g.set_defaults(func=run_rgt)
     p.set_defaults(func=lambda a: (p.print_help(), 2)[1])
 
@@ -78,6 +79,14 @@ def run_rgt(args) -> int:
         raise UserError(f"--step-s: expected 0.1..600 s, got {args.step_s}")
     if args.track is None and not args.out and not args.solve:
         raise UserError("design rgt: give --track K, --out DIR or --solve")
+    if args.out:
+        from pathlib import Path
+
+        out = Path(args.out)
+        if out.exists() and not out.is_dir():
+            raise UserError(f"--out: {out} exists and is not a folder")
+        if not out.parent.is_dir():
+            raise UserError(f"--out: the folder {out.parent} does not exist")
     fmt = resolve_format(args.format, "csv")
     say = (lambda m: print(m, file=sys.stderr))
     orbit = prgt.reference_orbit(cfg, solve=args.solve, progress=say)
@@ -98,11 +107,6 @@ def run_rgt(args) -> int:
     rset = prgt.rgt_set(cfg, orbit, args.step_s)
     shift = (args.cycle - set_cycle) * rset.cycle_s
     if args.out:
-        from pathlib import Path
-
-        out = Path(args.out)
-        if out.exists() and not out.is_dir():
-            raise UserError(f"--out: {out} exists and is not a folder")
         files = prgt.write_set(out, rset, args.cycle, set_cycle, cfg["mission"]["name"])
         say(f"wrote {len(files)} files to {out}")
     if args.track is not None:
