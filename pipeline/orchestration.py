@@ -3,7 +3,10 @@
 ``stage_task(stage, date, satellite, warehouse, mission)`` runs one stage for one satellite and date
 through :func:`pipeline.runner.run_stage` under the warehouse run lock (waiting for it, since Airflow
 may schedule satellites in parallel), and raises when the stage failed so that Airflow retries it; a
-retry is safe because stages are idempotent. ``satellites(mission)`` lists the spacecraft to map over.
+retry is safe because stages are idempotent. It raises :class:`StageDeferred` when the stage was
+``deferred`` (an earlier day it reads is not final yet, :func:`pipeline.runner.pending_earlier_days`):
+the Airflow retry runs it once that day is done, so the warehouse ends the same whatever order the
+dates' tasks ran in. ``satellites(mission)`` lists the spacecraft to map over.
 """
 from __future__ import annotations
 
@@ -13,6 +16,10 @@ import uuid
 from pipeline import config as cfgmod
 from pipeline import runner
 from pipeline.warehouse import Warehouse
+
+
+class StageDeferred(RuntimeError):
+    """A stage waits for an earlier day (retry it later); the message names the day and the stage."""
 
 
 def _mission(mission: str | None, sets: list[str] | None = None) -> dict:
@@ -45,6 +52,10 @@ def backfill_task(satellite: str, start: str, end: str, warehouse: str | None = 
     failed = [f"{o.date} {o.stage}: {o.message}" for o in outcomes if o.status == "failed"]
     if failed:
         raise RuntimeError(f"backfill of {satellite} {start}..{end}: {len(failed)} stage(s) failed; first: {failed[0]}")
+    deferred = [f"{o.date} {o.stage}: {o.message}" for o in outcomes if o.status == "deferred"]
+    if deferred:
+        raise StageDeferred(f"backfill of {satellite} {start}..{end}: {len(deferred)} stage(s) deferred; "
+                            f"first: {deferred[0]}")
     return {"satellite": satellite, "start": start, "end": end, "dates": len(runner.dates_between(start, end)),
             "statuses": counts}
 
@@ -61,4 +72,6 @@ def stage_task(stage: str, date: str, satellite: str, warehouse: str | None = No
         wh.refresh_catalog()
     if out.status == "failed":
         raise RuntimeError(f"stage {stage} failed for {satellite} on {date}: {out.message}")
+    if out.status == "deferred":
+        raise StageDeferred(f"stage {stage} deferred for {satellite} on {date}: {out.message}")
     return {"stage": out.stage, "date": out.date, "status": out.status, "message": out.message}

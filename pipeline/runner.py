@@ -20,8 +20,24 @@ an uninterrupted one.
 Only one batch runs on a warehouse at a time (``.run.lock``, non-blocking: a second run stops with a
 message naming the holder). A stage that raises is recorded ``failed`` with the exception text; the
 stages that depend on its outputs then report ``no_input``; independent stages still run. The batch
-exit status is 0 when every stage is ok/skipped, 3 when some products could not be made (partial or
-no input), 1 when a stage failed.
+exit status is 0 when every stage is ok/skipped, 3 when some products could not be made (partial,
+no input or deferred), 1 when a stage failed.
+
+**Earlier days must be final (the result does not depend on the order dates run in).** Some stages
+read partitions of earlier days that other stages (or themselves) make: ``attitude`` the previous day's
+``attitude_quaternions``, ``nodes`` the predictions of the two days before, ``coverage`` the
+``node_crossings`` of its window, ``report`` the ground-track error of 30 days and yesterday's
+prediction. Before a stage runs (or is skipped), :func:`pending_earlier_days` checks, for every
+earlier day P of every such input in the stage's window (days before ``mission.start_date`` excepted:
+nothing exists before the first batch), that the producing stage's last record for P ended ``ok``,
+``partial`` or ``no_input`` *and is current* (same mission config, same input fingerprint as now).
+Otherwise the stage is recorded ``deferred``, naming the day and stage it waits for, writes nothing,
+and the same-day stages that read its outputs are ``deferred`` too; running it again once the earlier
+day is done runs it (``previous run ended deferred``). Airflow's ``stage_task`` raises on ``deferred``
+so the task is retried. A stage never silently starts from "no previous day" because an earlier day
+was merely not run yet. With ``stages=`` (``rgtops run --stage``) only the stages named are waited for.
+And since every earlier-day partition a stage reads is inside its ``INPUT_DAYS`` window, an earlier
+day that changes after a later day ran changes the later day's fingerprint: the later day re-runs.
 """
 from __future__ import annotations
 
@@ -81,16 +97,26 @@ def _shift(date: str, days: int) -> str:
     return (dt.date.fromisoformat(date) + dt.timedelta(days=days)).isoformat()
 
 
-def stage_inputs(wh: Warehouse, stage, date: str) -> list[tuple[str, str, str]]:
-    """[(table, file relative to the table folder, sha256)] the stage reads for ``date``."""
-    lo, hi = DEFAULT_INPUT_DAYS
-    windows = getattr(stage, "INPUT_DAYS", {})
+def input_window(stage, table: str) -> tuple[int, int]:
+    """(first, last) day offsets from the run date of the ``table`` partitions ``stage`` reads
+    (``INPUT_DAYS``, default :data:`DEFAULT_INPUT_DAYS`), inclusive."""
+    return tuple(getattr(stage, "INPUT_DAYS", {}).get(table, DEFAULT_INPUT_DAYS))
+
+
+def stage_inputs(wh: Warehouse, stage, date: str, sums_cache: dict | None = None) -> list[tuple[str, str, str]]:
+    """[(table, file relative to the table folder, sha256)] the stage reads for ``date``
+    (``sums_cache``: {table: recorded checksums}, to share one read of them between many dates)."""
     out = []
     for table in stage.INPUTS:
         spec = schemas.get(table)
-        sums = wh._load_checksums(table)
+        if sums_cache is None:
+            sums = wh._load_checksums(table)
+        else:
+            if table not in sums_cache:
+                sums_cache[table] = wh._load_checksums(table)
+            sums = sums_cache[table]
         if spec.partition == "date":
-            a, b = windows.get(table, (lo, hi))
+            a, b = input_window(stage, table)
             wanted = {f"date={_shift(date, k)}" for k in range(a, b + 1)}
             items = [(k, v) for k, v in sums.items() if k.split("/")[0] in wanted]
         else:
@@ -120,6 +146,60 @@ def _last_run(wh: Warehouse, stage: str, date: str, satellite: str) -> dict | No
         return None
     rows = [r for r in rows if r["stage"] == stage and r["satellite"] == satellite]
     return rows[-1] if rows else None
+
+
+FINAL_STATUSES = ("ok", "partial", "no_input")   # an earlier day whose producer ended so is final
+
+
+def producers() -> dict[str, object]:
+    """{table: the stage module that writes it} (ingested tables have none)."""
+    return {t: m for m in available_stages() for t in m.OUTPUTS}
+
+
+def first_batch_date(cfg: dict) -> str:
+    """The mission's first daily batch (``mission.start_date``): no stage waits for a day before it."""
+    return str(cfg["mission"]["start_date"])[:10]
+
+
+def _not_final(wh: Warehouse, producer, day: str, satellite: str, config_sha: str, sums_cache: dict) -> str | None:
+    """None when ``producer``'s partitions of ``day`` are final, else why not (module docstring)."""
+    rec = _last_run(wh, producer.NAME, day, satellite)
+    if rec is None:
+        return "has not run"
+    if rec["status"] not in FINAL_STATUSES:
+        return f"ended {rec['status']}"
+    if rec["config_sha256"] != config_sha:
+        return "ran with another mission config"
+    if fingerprint(producer, stage_inputs(wh, producer, day, sums_cache), config_sha) != rec["inputs_sha256"]:
+        return "is out of date: its inputs changed since it ran"
+    return None
+
+
+def pending_earlier_days(wh: Warehouse, stage, date: str, cfg: dict, satellite: str,
+                         config_sha: str | None = None, wait_for: set[str] | None = None) -> list[str]:
+    """What keeps the earlier-day partitions ``stage`` reads for ``date`` from being final, one text per
+    (producing stage, day), latest day first; [] when they all are. An earlier day is every day of the
+    stage's ``INPUT_DAYS`` window of a stage-made, date-partitioned input before ``date`` and not before
+    :func:`first_batch_date`. ``wait_for``: names of the producing stages to wait for (None = all)."""
+    config_sha = config_sha or cfgmod.config_hash(cfg)
+    first = first_batch_date(cfg)
+    made_by = producers()
+    seen: dict[tuple[str, str], str] = {}
+    sums_cache: dict = {}
+    for table in stage.INPUTS:
+        prod = made_by.get(table)
+        if prod is None or schemas.get(table).partition != "date":
+            continue
+        if wait_for is not None and prod.NAME not in wait_for:
+            continue
+        a, b = input_window(stage, table)
+        for k in range(min(b, -1), a - 1, -1):
+            day = _shift(date, k)
+            if day < first or (prod.NAME, day) in seen:
+                continue
+            why = _not_final(wh, prod, day, satellite, config_sha, sums_cache)
+            seen[(prod.NAME, day)] = why and f"{prod.NAME} of {day} {why}"
+    return sorted((v for v in seen.values() if v), key=lambda v: v.split(" of ")[1][:10], reverse=True)
 
 
 def _outputs_intact(wh: Warehouse, stage, date: str) -> bool:
@@ -208,16 +288,32 @@ def run_lock(wh: Warehouse, wait_s: float = 0.0):
 
 
 def run_stage(wh: Warehouse, stage, date: str, cfg: dict, satellite: str, run_id: str,
-              force: bool = False, failed_tables: set | None = None) -> StageOutcome:
-    """Run (or skip) one stage for one date and record it. The one code path of CLI, tests and Airflow."""
+              force: bool = False, failed_tables: set | None = None, deferred_tables: set | None = None,
+              wait_for: set[str] | None = None) -> StageOutcome:
+    """Run (or skip, or defer) one stage for one date and record it. The one code path of CLI, tests and
+    Airflow. ``deferred`` (nothing written) when an earlier day it reads is not final
+    (:func:`pending_earlier_days`) or a same-day input's producer was deferred (``deferred_tables``)."""
     config_sha = cfgmod.config_hash(cfg)
     inputs = stage_inputs(wh, stage, date)
     fp = fingerprint(stage, inputs, config_sha)
     prev = _last_run(wh, stage.NAME, date, satellite)
     reason = _why(prev, fp, inputs, config_sha, force, _outputs_intact(wh, stage, date))
+    started = time.time()
+    pending = pending_earlier_days(wh, stage, date, cfg, satellite, config_sha, wait_for)
+    same_day = sorted(set(stage.INPUTS) & (deferred_tables or set()))
+    if pending or same_day:
+        if pending:
+            msg = (f"waits for earlier days: {'; '.join(pending[:3])}{' …' if len(pending) > 3 else ''} — run "
+                   f"them first (days before mission.start_date {first_batch_date(cfg)} are not waited for)")
+        else:
+            msg = f"waits for this date's {', '.join(same_day)} (its stage was deferred)"
+        result = StageResult("deferred", message=msg)
+        ended = time.time()
+        _record(wh, run_id, stage, date, satellite, result, reason or "inputs, config and outputs unchanged",
+                inputs, fp, config_sha, started, ended)
+        return StageOutcome(stage.NAME, date, "deferred", reason or "", msg, ended - started)
     if reason is None:
         return StageOutcome(stage.NAME, date, "skipped", "inputs, config and outputs unchanged", "", 0.0)
-    started = time.time()
     blocked = sorted(set(getattr(stage, "REQUIRES", stage.INPUTS)) & (failed_tables or set()))
     if blocked:
         result = StageResult("no_input", message=f"upstream stage failed for {', '.join(blocked)}")
@@ -249,14 +345,18 @@ def run_batch(warehouse: str | Path, dates: list[str], cfg: dict, *, force: bool
     satellite = cfg["mission"]["satellite"]
     run_id = uuid.uuid4().hex[:12]
     mods = [m for m in available_stages() if stages is None or m.NAME in stages]
+    wait_for = None if stages is None else {m.NAME for m in mods}
     outcomes: list[StageOutcome] = []
     with run_lock(wh, wait_s=lock_wait_s):
         for date in dates:
             failed: set[str] = set()
+            deferred: set[str] = set()
             for stage in mods:
-                out = run_stage(wh, stage, date, cfg, satellite, run_id, force, failed)
+                out = run_stage(wh, stage, date, cfg, satellite, run_id, force, failed, deferred, wait_for)
                 if out.status in ("failed", "no_input"):
                     failed.update(stage.OUTPUTS)
+                if out.status == "deferred":
+                    deferred.update(stage.OUTPUTS)
                 outcomes.append(out)
                 if progress:
                     progress(out)
@@ -308,14 +408,14 @@ def exit_status(outcomes: list[StageOutcome]) -> int:
     statuses = {o.status for o in outcomes}
     if "failed" in statuses:
         return 1
-    if statuses & {"partial", "no_input"}:
+    if statuses & {"partial", "no_input", "deferred"}:
         return 3
     return 0
 
 
 def print_progress(out: StageOutcome, stream=None) -> None:
     stream = stream or sys.stderr
-    mark = {"ok": "ok", "skipped": "--", "partial": "~~", "no_input": "..", "failed": "!!"}.get(out.status, "??")
+    mark = {"ok": "ok", "skipped": "--", "partial": "~~", "no_input": "..", "failed": "!!", "deferred": ">>"}.get(out.status, "??")
     line = f"[{mark}] {out.date} {out.stage:<17} {out.status:<9} {out.duration_s:6.2f} s  {out.message or out.reason}"
     stream.write(line[:200] + "\n")
     stream.flush()

@@ -26,7 +26,7 @@ _WANTED = ["ingest_log", "ephemeris", "predicted_ephemeris", "orbit_fit", "groun
            "roll_profile", "roll_polynomials", "attitude_quaternions", "coverage_summary", "products"]
 # ``runs`` is read for the status line but is not an input: the report's own run record would
 # otherwise change its fingerprint on every invocation.
-INPUT_DAYS = {"ground_track_error": (-30, 0), "predicted_ephemeris": (-1, 0), "ephemeris": (-1, 0)}
+HISTORY_DAYS = 30    # ground-track error history on the page: D-30 .. D
 
 
 def _known(names):
@@ -35,6 +35,10 @@ def _known(names):
 
 
 INPUTS = _known(_WANTED)
+# the day's own partitions, plus the earlier days the page reads (the runner's fingerprint and its
+# earlier-day check use exactly these windows)
+INPUT_DAYS = {t: (0, 0) for t in INPUTS}
+INPUT_DAYS.update({"ground_track_error": (-HISTORY_DAYS, 0), "predicted_ephemeris": (-1, 0), "ephemeris": (-1, 0)})
 
 
 HISTORY_TABLES = {"runs", "products", "ground_track_error"}      # small, read for every day: cached reads
@@ -188,7 +192,8 @@ def build_context(ctx: StageContext) -> dict:
         sections[-1]["plots"].append(resid_plot)
 
     # ground-track error history and predicted drift
-    gte = _rows(wh, "ground_track_error")
+    lo = (day0 - dt.timedelta(days=HISTORY_DAYS)).date().isoformat()
+    gte = _rows(wh, "ground_track_error", [d for d in wh.dates("ground_track_error") if lo <= d <= date])
     sec = _table_section("Ground-track error at ascending nodes", [], empty="no node crossings yet")
     errcol = next((c for c in ("error_m", "grid_error_m", "gt_error_m") if gte and c in gte[0]), None)
     if gte and errcol:
