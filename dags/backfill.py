@@ -4,8 +4,11 @@ in order within each satellite.
 Only wiring: each mapped task calls :func:`pipeline.orchestration.backfill_task`, which runs
 :func:`pipeline.runner.run_batch` (the same code path as ``rgtops run --date D1 --through D2``) over
 the range for one satellite. Dates are not parallelised: several stages carry state from the previous
-day (attitude regimes, coverage to date). Retries are safe: stages already done are skipped by their
-fingerprints and stage writes are atomic. Trigger with params, e.g.
+day (attitude regimes, coverage to date). The same earlier-day rule as ``rgtops_daily`` holds: a stage
+whose earlier day is not final (a range starting after ``mission.start_date`` whose earlier days never
+ran, or an earlier day left failed) is ``deferred`` and the task raises, so it is retried and then
+fails naming the day, never silently starts from "no previous day". Retries are safe: stages already
+done are skipped by their fingerprints and stage writes are atomic. Trigger with params, e.g.
 ``airflow dags trigger rgtops_backfill -c '{"start": "2025-10-01", "end": "2026-09-30"}'``.
 Configure with ``RGTOPS_WAREHOUSE`` (for a constellation a path containing ``{satellite}``: one warehouse
 per spacecraft) and ``RGTOPS_MISSION``.

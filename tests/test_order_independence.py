@@ -1,0 +1,247 @@
+"""The result does not depend on the order the dates run in (issue 21).
+
+Three consecutive demo dates (``pipeline.demo`` inputs, a lighter demo config so the three batches fit
+the test budget: 10 s prediction/roll steps, 30 s quaternions, 8x8 gravity) are run
+
+- sequentially, ``rgtops run --date D1 --through D3`` (``runner.run_batch``): the reference;
+- as Airflow would run their stage tasks with several dates active at once: every call goes through
+  ``pipeline.orchestration.stage_task``, the dates interleaved in a fixed shuffled order that starts
+  with the last date, each date's stages in DAG order, and a task that raises ``StageDeferred`` (its
+  earlier day not final yet) retried later, as Airflow's retry does;
+- by hand, ``rgtops run --date D3`` before D2 and D1, then D1..D3;
+- through the ``rgtops_daily`` DAG: ``dag.test()`` of each date, oldest first (the catch-up order
+  ``max_active_runs=1`` gives).
+
+Every table partition, every product and released file (manifests included) and every daily HTML page
+must end byte-identical to the reference: the bytes are the truth here, and equality is the only
+tolerance that means "same result". ``runs`` (times, run ids, the deferred attempts), ``ingest_log``
+and ``reports/index.html`` (rewritten by every report with the days known at that moment) are logs,
+not results, and are left out.
+"""
+from __future__ import annotations
+
+import json
+import os
+import random
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from pipeline import config as cfgmod
+from pipeline import orchestration, runner
+from pipeline.warehouse import Warehouse
+
+ROOT = Path(__file__).resolve().parents[1]
+pytestmark = pytest.mark.xdist_group("order")
+
+LIGHT = """\
+[mission]
+days = 3
+[prediction]
+days = 1.5
+step_s = 10.0
+[pointing]
+step_s = 10.0
+[attitude]
+step_s = 30.0
+load_step_s = 60.0
+[force_model]
+degree = 8
+order = 8
+third_body = []
+[fit]
+max_points = 360
+[maneuver]
+horizon_days = 4.0
+verify = false
+"""
+DATES = ["2025-10-01", "2025-10-02", "2025-10-03"]
+LOGS = ("runs", "ingest_log", "catalog.duckdb", "demo_inputs")
+
+
+def snapshot(root: Path) -> dict[str, bytes]:
+    """{relative path: bytes} of every table partition, product, release file and daily page."""
+    out = {}
+    for p in sorted(root.rglob("*")):
+        rel = p.relative_to(root)
+        if (p.is_file() and rel.parts[0] not in LOGS and not p.name.startswith(".")
+                and str(rel) != "reports/index.html"):
+            out[str(rel)] = p.read_bytes()
+    return out
+
+
+def assert_same(ref: Path, got: Path) -> None:
+    a, b = snapshot(ref), snapshot(got)
+    assert sorted(a) == sorted(b), (sorted(set(a) ^ set(b)))[:10]
+    differ = [k for k in a if a[k] != b[k]]
+    assert differ == [], differ
+    # what the comparison covered: each table's partitions, and the released files of each day
+    assert any(k.startswith("attitude_quaternions/date=2025-10-03/") for k in a)
+    assert any(k.startswith("coverage_summary/date=2025-10-03/") for k in a)
+    assert sum(k.startswith("release/") for k in a) >= 3 * 3
+
+
+def final_statuses(root: Path) -> dict[tuple[str, str], str]:
+    last = {}
+    for r in sorted(Warehouse(root).read("runs").to_pylist(), key=lambda r: r["started_utc"]):
+        last[(r["date"], r["stage"])] = r["status"]
+    return last
+
+
+@pytest.fixture(scope="module")
+def light(tmp_path_factory):
+    """(inputs warehouse, mission file, config, sequential reference warehouse)."""
+    from pipeline.demo import generate_inputs
+    from pipeline.ingest.base import IngestOptions
+    from pipeline.ingest.service import ingest_files
+
+    base = tmp_path_factory.mktemp("order")
+    mission = base / "light.toml"
+    mission.write_text(LIGHT)
+    cfg = cfgmod.load_mission(str(mission))
+    src = base / "inputs"
+    inputs = generate_inputs(base / "demo_inputs", cfg)
+    outs = ingest_files(Warehouse(src), [str(p) for p in inputs.files], IngestOptions(satellite=cfg["mission"]["satellite"]))
+    assert all(o.status == "accepted" for o in outs), [(o.name, o.reason) for o in outs]
+    ref = base / "sequential"
+    shutil.copytree(src, ref)
+    seq = runner.run_batch(ref, DATES, cfg)
+    assert {o.status for o in seq} == {"ok"}, [(o.date, o.stage, o.status, o.message) for o in seq if o.status != "ok"]
+    return src, mission, cfg, ref
+
+
+def test_shuffled_stage_tasks_with_retries_equal_sequential_run(light, tmp_path):
+    src, mission, cfg, ref = light
+    wh = tmp_path / "shuffled"
+    shutil.copytree(src, wh)
+    sat = cfg["mission"]["satellite"]
+    queues = {d: list(runner.STAGES) for d in DATES}   # each date's tasks in DAG order
+    rng = random.Random(21)
+    active = [DATES[2]]                                  # the last date starts first
+    deferred, order = [], []
+    while any(queues.values()):
+        if len(active) < len(DATES) and (rng.random() < 0.5 or not any(queues[d] for d in active)):
+            active.append(next(d for d in DATES if d not in active))
+        date = rng.choice([d for d in active if queues[d]])
+        stage = queues[date][0]
+        try:
+            out = orchestration.stage_task(stage, date, sat, warehouse=str(wh), mission=str(mission))
+        except orchestration.StageDeferred as exc:     # Airflow: up_for_retry, the run's later tasks wait
+            deferred.append((date, stage, str(exc)))
+            assert len(deferred) < 60, "deferred tasks never became runnable"
+            continue
+        assert out["status"] == "ok", out
+        order.append((date, stage))
+        queues[date].pop(0)
+    print(f"{len(order)} tasks, {len(deferred)} deferred attempts; first: {deferred[0][2][:240]}")
+    # the order really was out of order: day 3's cross-day stages ran into days not final yet
+    assert order.index((DATES[2], "nodes")) > order.index((DATES[1], "prediction"))
+    assert {(d, s) for d, s, _ in deferred} >= {(DATES[2], "nodes")}
+    assert all("waits for earlier days" in m and "run them first" in m for _, _, m in deferred)
+    assert_same(ref, wh)
+    seq, shuf = final_statuses(ref), final_statuses(wh)
+    assert seq == shuf and set(seq.values()) == {"ok"}
+
+
+def test_run_by_hand_out_of_order_defers_then_matches(light, tmp_path, capsys):
+    """``rgtops run --date D3`` first: the stages that read D2 are deferred (exit 3, nothing of theirs
+    written); after D1 and D2 ran, re-running D3 runs them and the warehouse equals the reference."""
+    from pipeline.cli import main
+
+    src, mission, cfg, ref = light
+    wh = tmp_path / "hand"
+    shutil.copytree(src, wh)
+    args = ["--warehouse", str(wh), "--mission", str(mission), "--quiet", "--format", "json"]
+    assert main(["run", "--date", DATES[2], *args]) == 3
+    rows = {r["stage"]: r for r in json.loads(capsys.readouterr().out)}
+    assert rows["nodes"]["status"] == "deferred" and "prediction of 2025-10-02 has not run" in rows["nodes"]["message"]
+    assert rows["attitude"]["status"] == "deferred" and "attitude of 2025-10-02 has not run" in rows["attitude"]["message"]
+    assert rows["orbit_fit"]["status"] == "ok"                      # reads only ingested GPS data
+    for later in ("coverage", "products", "report"):                # same-day readers of deferred outputs
+        assert rows[later]["status"] == "deferred", rows[later]
+    w = Warehouse(wh)
+    assert DATES[2] not in w.dates("attitude_quaternions") and DATES[2] not in w.dates("node_crossings")
+    assert not (wh / "release" / DATES[2]).exists()
+    assert main(["run", "--date", DATES[0], "--through", DATES[2], *args]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    redo = {r["stage"]: r["reason"] for r in rows if r["date"] == DATES[2] and r["status"] == "ok"}
+    assert "previous run ended deferred" in redo["attitude"], redo
+    assert_same(ref, wh)
+
+
+def test_fingerprints_cover_the_earlier_days_read_and_a_changed_day_reruns_the_next(light, tmp_path):
+    """Every earlier-day partition a stage reads is in its fingerprint (attitude: D-1's quaternions;
+    nodes: the predictions of D-2, D-1; coverage: node_crossings to date; report: 30 days of ground-track
+    error and D-1's prediction), so day D re-made after D+1 ran re-runs D+1's stage; and a D+1 stage
+    whose earlier day is out of date (that day's own inputs changed since it ran) is deferred."""
+    src, mission, cfg, ref = light
+    mods = {m.NAME: m for m in runner.available_stages()}
+    w = Warehouse(ref)
+    d1, d2, d3 = DATES
+
+    def days(stage, table):
+        return {f.split("/")[0][5:] for t, f, _ in runner.stage_inputs(w, mods[stage], d3) if t == table}
+
+    assert days("attitude", "attitude_quaternions") == {d2}
+    assert days("nodes", "predicted_ephemeris") == {d1, d2}
+    assert days("coverage", "node_crossings") == {d1, d2, d3}
+    assert days("report", "ground_track_error") == {d1, d2, d3}
+    assert days("report", "predicted_ephemeris") == {d2, d3}
+    assert all(runner.pending_earlier_days(w, mods[s], d3, cfg, "L99") == [] for s in mods)
+
+    wh = tmp_path / "changed"
+    shutil.copytree(ref, wh)
+    w = Warehouse(wh)
+    t = w.read("attitude_quaternions", [d2])      # D2's quaternions re-made after D3 ran (one epoch fewer)
+    w.write("attitude_quaternions", t.slice(0, t.num_rows - 1), date=d2)
+    [out] = runner.run_batch(wh, [d3], cfg, stages=["attitude"])
+    assert out.status == "ok" and f"inputs changed: attitude_quaternions/date={d2}/" in out.reason, out
+    t = w.read("roll_profile", [d2])              # D2's roll input changed, D2's attitude not re-run yet
+    w.write("roll_profile", t.slice(0, t.num_rows - 1), date=d2)
+    pending = runner.pending_earlier_days(w, mods["attitude"], d3, cfg, "L99")
+    assert pending == [f"attitude of {d2} is out of date: its inputs changed since it ran"], pending
+    [out] = runner.run_batch(wh, [d3], cfg, stages=["attitude"])
+    assert out.status == "deferred" and pending[0] in out.message
+    assert runner.exit_status([out]) == 3
+
+
+def _airflow_env(tmp_path: Path, warehouse: Path, mission: Path) -> dict:
+    if os.environ.get("CI") != "true":
+        pytest.importorskip("airflow", reason="apache-airflow is not installed (dependency group 'airflow')")
+    env = dict(os.environ)
+    env.update(AIRFLOW_HOME=str(tmp_path / "airflow"), AIRFLOW__CORE__LOAD_EXAMPLES="False",
+               AIRFLOW__CORE__DAGS_FOLDER=str(ROOT / "dags"), AIRFLOW__CORE__UNIT_TEST_MODE="False",
+               PYTHONPATH=str(ROOT), RGTOPS_WAREHOUSE=str(warehouse), RGTOPS_MISSION=str(mission))
+    subprocess.run([str(Path(sys.executable).parent / "airflow"), "db", "migrate"], env=env, check=True,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, timeout=300)
+    return env
+
+
+@pytest.mark.slow
+@pytest.mark.xdist_group("airflow")
+def test_dag_catchup_of_three_days_equals_sequential_run(light, tmp_path):
+    src, mission, cfg, ref = light
+    wh = tmp_path / "dag"
+    shutil.copytree(src, wh)
+    env = _airflow_env(tmp_path, wh, mission)
+    code = f"""
+import datetime as dt, json
+from airflow.dag_processing.dagbag import DagBag
+dag = DagBag(dag_folder={str(ROOT / 'dags')!r}).dags['rgtops_daily']
+out = {{'max_active_runs': dag.max_active_runs, 'runs': []}}
+for day in {DATES!r}:                       # the catch-up order of max_active_runs=1: oldest first
+    run = dag.test(logical_date=dt.datetime.fromisoformat(day).replace(tzinfo=dt.timezone.utc))
+    out['runs'].append([day, str(run.state), sorted({{str(ti.state) for ti in run.get_task_instances()}})])
+print(json.dumps(out))
+"""
+    res = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=900)
+    assert res.returncode == 0, res.stderr[-3000:]
+    info = json.loads(res.stdout.strip().splitlines()[-1])
+    print("dag.test() catch-up:", info)
+    assert info["max_active_runs"] == 1
+    assert [r[0] for r in info["runs"]] == DATES and all(r[1].endswith("success") for r in info["runs"]), info
+    assert_same(ref, wh)
+    assert final_statuses(wh) == final_statuses(ref)
