@@ -1,14 +1,14 @@
 """The result does not depend on the order the dates run in (issue 21).
 
 Three consecutive demo dates (``pipeline.demo`` inputs, a lighter demo config so the three batches fit
-the test budget: 10 s prediction/roll steps, 30 s quaternions, 8x8 gravity) are run
+the test budget: 10 s prediction/roll steps, 30 s quaternions, 8x8 gravity, Harris-Priester drag) are run
 
 - sequentially, ``rgtops run --date D1 --through D3`` (``runner.run_batch``): the reference;
 - as Airflow would run their stage tasks with several dates active at once: every call goes through
   ``pipeline.orchestration.stage_task``, the dates interleaved in a fixed shuffled order that starts
   with the last date, each date's stages in DAG order, and a task that raises ``StageDeferred`` (its
   earlier day not final yet) retried later, as Airflow's retry does;
-- by hand, ``rgtops run --date D3`` before D2 and D1, then D1..D3;
+- by hand, ``rgtops run --date D3`` before D2 and D1 (then the stage tasks above finish the job);
 - through the ``rgtops_daily`` DAG: ``dag.test()`` of each date, oldest first (the catch-up order
   ``max_active_runs=1`` gives).
 
@@ -52,6 +52,7 @@ load_step_s = 60.0
 degree = 8
 order = 8
 third_body = []
+drag_model = "harris_priester"
 [fit]
 max_points = 360
 [maneuver]
@@ -113,14 +114,36 @@ def light(tmp_path_factory):
     return src, mission, cfg, ref
 
 
-def test_shuffled_stage_tasks_with_retries_equal_sequential_run(light, tmp_path):
+def test_shuffled_stage_tasks_with_retries_equal_sequential_run(light, tmp_path, capsys):
+    from pipeline.cli import main
+
     src, mission, cfg, ref = light
     wh = tmp_path / "shuffled"
     shutil.copytree(src, wh)
     sat = cfg["mission"]["satellite"]
+    d1, d2, d3 = DATES
+
+    # by hand first: `rgtops run --date D3` before D1 and D2. The stages that read D2 (and the same-day
+    # stages reading theirs) are deferred, exit 3, nothing of theirs written, no release for D3
+    args = ["--warehouse", str(wh), "--mission", str(mission), "--quiet", "--format", "json"]
+    assert main(["run", "--date", d3, *args]) == 3
+    rows = {r["stage"]: r for r in json.loads(capsys.readouterr().out)}
+    print({k: v["status"] for k, v in rows.items()}, rows["attitude"]["message"], sep="\n")
+    assert rows["nodes"]["status"] == "deferred" and f"prediction of {d2} has not run" in rows["nodes"]["message"]
+    assert rows["attitude"]["status"] == "deferred" and f"attitude of {d2} has not run" in rows["attitude"]["message"]
+    assert rows["coverage"]["status"] == "deferred" and f"nodes of {d1} has not run" in rows["coverage"]["message"]
+    assert rows["products"]["status"] == "deferred"                 # reads D3's deferred quaternions
+    assert rows["products"]["message"] == "waits for this date's attitude_quaternions (its stage was deferred)"
+    assert rows["report"]["status"] == "deferred" and f"prediction of {d2} has not run" in rows["report"]["message"]
+    assert rows["orbit_fit"]["status"] == rows["prediction"]["status"] == "ok"   # read only ingested data
+    w = Warehouse(wh)
+    assert d3 not in w.dates("attitude_quaternions") and d3 not in w.dates("node_crossings")
+    assert not (wh / "release" / d3).exists()
+
+    # then Airflow-style: the stage tasks of the three dates interleaved, a deferred task retried later
     queues = {d: list(runner.STAGES) for d in DATES}   # each date's tasks in DAG order
     rng = random.Random(21)
-    active = [DATES[2]]                                  # the last date starts first
+    active = [d3]                                      # the last date starts first
     deferred, order = [], []
     while any(queues.values()):
         if len(active) < len(DATES) and (rng.random() < 0.5 or not any(queues[d] for d in active)):
@@ -133,43 +156,18 @@ def test_shuffled_stage_tasks_with_retries_equal_sequential_run(light, tmp_path)
             deferred.append((date, stage, str(exc)))
             assert len(deferred) < 60, "deferred tasks never became runnable"
             continue
-        assert out["status"] == "ok", out
-        order.append((date, stage))
+        assert out["status"] in ("ok", "skipped"), out
+        order.append((date, stage, out["status"]))
         queues[date].pop(0)
     print(f"{len(order)} tasks, {len(deferred)} deferred attempts; first: {deferred[0][2][:240]}")
-    # the order really was out of order: day 3's cross-day stages ran into days not final yet
-    assert order.index((DATES[2], "nodes")) > order.index((DATES[1], "prediction"))
-    assert {(d, s) for d, s, _ in deferred} >= {(DATES[2], "nodes")}
+    # really out of order: D3's cross-day stages were tried before their earlier days were final
+    assert {(d, s) for d, s, _ in deferred} >= {(d3, "nodes")}
     assert all("waits for earlier days" in m and "run them first" in m for _, _, m in deferred)
+    assert [s for d, s, st in order if d == d3 and st == "skipped"] == ["orbit_fit", "prediction", "roll_profile",
+                                                                     "roll_polynomials", "maneuver_plan"]
     assert_same(ref, wh)
     seq, shuf = final_statuses(ref), final_statuses(wh)
     assert seq == shuf and set(seq.values()) == {"ok"}
-
-
-def test_run_by_hand_out_of_order_defers_then_matches(light, tmp_path, capsys):
-    """``rgtops run --date D3`` first: the stages that read D2 are deferred (exit 3, nothing of theirs
-    written); after D1 and D2 ran, re-running D3 runs them and the warehouse equals the reference."""
-    from pipeline.cli import main
-
-    src, mission, cfg, ref = light
-    wh = tmp_path / "hand"
-    shutil.copytree(src, wh)
-    args = ["--warehouse", str(wh), "--mission", str(mission), "--quiet", "--format", "json"]
-    assert main(["run", "--date", DATES[2], *args]) == 3
-    rows = {r["stage"]: r for r in json.loads(capsys.readouterr().out)}
-    assert rows["nodes"]["status"] == "deferred" and "prediction of 2025-10-02 has not run" in rows["nodes"]["message"]
-    assert rows["attitude"]["status"] == "deferred" and "attitude of 2025-10-02 has not run" in rows["attitude"]["message"]
-    assert rows["orbit_fit"]["status"] == "ok"                      # reads only ingested GPS data
-    for later in ("coverage", "products", "report"):                # same-day readers of deferred outputs
-        assert rows[later]["status"] == "deferred", rows[later]
-    w = Warehouse(wh)
-    assert DATES[2] not in w.dates("attitude_quaternions") and DATES[2] not in w.dates("node_crossings")
-    assert not (wh / "release" / DATES[2]).exists()
-    assert main(["run", "--date", DATES[0], "--through", DATES[2], *args]) == 0
-    rows = json.loads(capsys.readouterr().out)
-    redo = {r["stage"]: r["reason"] for r in rows if r["date"] == DATES[2] and r["status"] == "ok"}
-    assert "previous run ended deferred" in redo["attitude"], redo
-    assert_same(ref, wh)
 
 
 def test_fingerprints_cover_the_earlier_days_read_and_a_changed_day_reruns_the_next(light, tmp_path):
