@@ -7,7 +7,8 @@ Stage order (each a module of ``pipeline/stages/`` following ``pipeline/stages/b
 
 For every (date, stage) the runner computes a fingerprint: the stage's name and ``VERSION``, the
 mission-config hash, and the sha256 of every warehouse file of the stage's ``INPUTS`` tables inside the
-stage's input window (``INPUT_DAYS``, default the day before to the day after). ``REQUIRES``
+stage's input window (``INPUT_DAYS``, default the day before to the day after), plus the earliest
+stored day of the tables in ``INPUT_EARLIEST`` (the ground-track grid's first node). ``REQUIRES``
 (default: all ``INPUTS``) names the tables without which the stage cannot run: when the stage that
 produces one of them failed or had no input for the date, the stage is recorded ``no_input``; the
 ``products`` and ``report`` stages require nothing, so they always run and show what went wrong. A stage whose last
@@ -118,6 +119,8 @@ def stage_inputs(wh: Warehouse, stage, date: str, sums_cache: dict | None = None
         if spec.partition == "date":
             a, b = input_window(stage, table)
             wanted = {f"date={_shift(date, k)}" for k in range(a, b + 1)}
+            if table in getattr(stage, "INPUT_EARLIEST", ()) and sums:   # e.g. the grid's first node
+                wanted.add(min(k.split("/")[0] for k in sums))
             items = [(k, v) for k, v in sums.items() if k.split("/")[0] in wanted]
         else:
             items = list(sums.items())

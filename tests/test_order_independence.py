@@ -173,7 +173,8 @@ def test_shuffled_stage_tasks_with_retries_equal_sequential_run(light, tmp_path,
 def test_fingerprints_cover_the_earlier_days_read_and_a_changed_day_reruns_the_next(light, tmp_path):
     """Every earlier-day partition a stage reads is in its fingerprint (attitude: D-1's quaternions;
     nodes: the predictions of D-2, D-1; coverage: node_crossings to date; report: 30 days of ground-track
-    error and D-1's prediction), so day D re-made after D+1 ran re-runs D+1's stage; and a D+1 stage
+    error and D-1's prediction; nodes, maneuver_plan, report: the earliest ephemeris day, where the grid
+    starts), so day D re-made after D+1 ran re-runs D+1's stage; and a D+1 stage
     whose earlier day is out of date (that day's own inputs changed since it ran) is deferred."""
     src, mission, cfg, ref = light
     mods = {m.NAME: m for m in runner.available_stages()}
@@ -188,6 +189,8 @@ def test_fingerprints_cover_the_earlier_days_read_and_a_changed_day_reruns_the_n
     assert days("coverage", "node_crossings") == {d1, d2, d3}
     assert days("report", "ground_track_error") == {d1, d2, d3}
     assert days("report", "predicted_ephemeris") == {d2, d3}
+    first = min(w.dates("ephemeris"))              # the grid's first node (nodes.grid_reference = first_node)
+    assert first < d1 and all(first in days(s, "ephemeris") for s in ("nodes", "maneuver_plan", "report"))
     assert all(runner.pending_earlier_days(w, mods[s], d3, cfg, "L99") == [] for s in mods)
 
     wh = tmp_path / "changed"
@@ -219,7 +222,6 @@ def _airflow_env(tmp_path: Path, warehouse: Path, mission: Path) -> dict:
 
 
 @pytest.mark.slow
-@pytest.mark.xdist_group("airflow")
 def test_dag_catchup_of_three_days_equals_sequential_run(light, tmp_path):
     src, mission, cfg, ref = light
     wh = tmp_path / "dag"

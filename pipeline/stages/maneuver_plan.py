@@ -33,9 +33,11 @@ from schemas import base as schemas
 
 NAME = "maneuver_plan"
 VERSION = 2
-INPUTS = ["predicted_ephemeris"]
+INPUTS = ["predicted_ephemeris", "ephemeris"]
 OUTPUTS = ["maneuver_plan"]
-INPUT_DAYS = {"predicted_ephemeris": (0, 0)}
+REQUIRES = ["predicted_ephemeris"]
+INPUT_DAYS = {"predicted_ephemeris": (0, 0), "ephemeris": (0, -1)}   # no ephemeris day of its own, but:
+INPUT_EARLIEST = ("ephemeris",)   # grid_reference (first_node): the earliest stored ephemeris day
 
 
 def grid_for(ctx_or_wh, cfg: dict, satellite: str) -> tuple[float, float, float, float]:

@@ -32,6 +32,7 @@ VERSION = 3
 INPUTS = ["ephemeris", "predicted_ephemeris"]
 OUTPUTS = ["node_crossings", "ground_track_error"]
 INPUT_DAYS = {"ephemeris": (-1, 1), "predicted_ephemeris": (-2, -1)}
+INPUT_EARLIEST = ("ephemeris",)   # grid_reference (first_node): the earliest stored ephemeris day
 PAD_S = 600.0
 
 

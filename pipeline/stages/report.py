@@ -39,6 +39,7 @@ INPUTS = _known(_WANTED)
 # earlier-day check use exactly these windows)
 INPUT_DAYS = {t: (0, 0) for t in INPUTS}
 INPUT_DAYS.update({"ground_track_error": (-HISTORY_DAYS, 0), "predicted_ephemeris": (-1, 0), "ephemeris": (-1, 0)})
+INPUT_EARLIEST = ("ephemeris",)   # grid_reference (first_node): the earliest stored ephemeris day
 
 
 HISTORY_TABLES = {"runs", "products", "ground_track_error"}      # small, read for every day: cached reads
