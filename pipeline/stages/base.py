@@ -31,7 +31,7 @@ class StageContext:
 
 @dataclass
 class StageResult:
-    status: str                    # ok | partial | no_input | failed
+    status: str                    # ok | partial | no_input | failed (the runner adds deferred)
     rows: int = 0
     message: str = ""
     warnings: list[str] = field(default_factory=list)
