@@ -92,9 +92,10 @@ def final_statuses(root: Path) -> dict[tuple[str, str], str]:
     return last
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")
 def light(tmp_path_factory):
-    """(inputs warehouse, mission file, config, sequential reference warehouse)."""
+    """(inputs warehouse, mission file, config, sequential reference warehouse). Session scope: built
+    once per worker even when other modules' tests run between this module's."""
     from pipeline.demo import generate_inputs
     from pipeline.ingest.base import IngestOptions
     from pipeline.ingest.service import ingest_files
