@@ -48,8 +48,13 @@ def surface_height_residual(p):
     return h - topo_m(np.rad2deg(lat), np.rad2deg(lon))
 
 
-def independent_roll(rho, vel, t_epoch, track_t, track_xyz):
-    """β (rad) per epoch, by the ray-surface intersection and bisection described in the module docstring."""
+def ellipsoid_height_residual(p):
+    return geodetic_bowring(p)[2]
+
+
+def independent_roll(rho, vel, t_epoch, track_t, track_xyz, surface=surface_height_residual):
+    """β (rad) per epoch, by the ray-surface intersection and bisection described in the module docstring
+    (``surface``: the height residual whose zero is the surface hit; the WGS84 ellipsoid for a KML track)."""
     lat, lon, _ = geodetic_bowring(rho)
     n = -np.stack([np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)], axis=1)
     vh = vel - np.sum(vel * n, axis=1)[:, None] * n           # horizontal part of the inertial velocity
@@ -62,13 +67,13 @@ def independent_roll(rho, vel, t_epoch, track_t, track_xyz):
         b = np.cos(beta)[:, None] * n - np.sin(beta)[:, None] * yo
         d0 = np.full(beta.size, 5.0e5)
         d1 = d0 + 1.0e5
-        f0 = surface_height_residual(rho + d0[:, None] * b)
-        f1 = surface_height_residual(rho + d1[:, None] * b)
+        f0 = surface(rho + d0[:, None] * b)
+        f1 = surface(rho + d1[:, None] * b)
         for _ in range(12):                                   # secant on the height along the ray
             d2 = d1 - f1 * (d1 - d0) / np.where(f1 != f0, f1 - f0, 1.0)
             d0, f0 = d1, f1
             d1 = d2
-            f1 = surface_height_residual(rho + d1[:, None] * b)
+            f1 = surface(rho + d1[:, None] * b)
         p = rho + d1[:, None] * b
         # start at the track time of the epoch (the two orbits fly abeam within a second: a global nearest
         # neighbour would jump to where ascending and descending passes of other revs cross)
@@ -217,3 +222,68 @@ def test_roll_is_about_the_attitude_orbit_frame_x_axis(scenario):
     miss = np.linalg.norm(np.cross(bore, c / np.linalg.norm(c, axis=1)[:, None]), axis=1)
     # angle between the boresight and the target direction: 1e-9 rad = 0.2 marcsec (rounding)
     assert np.max(miss) < 1e-9
+
+
+def test_real_kml_track_rolls_up_to_its_last_vertex(data_dir, tmp_path, capsys):
+    """Issue 17: ``rgtops roll profile`` on the real ICESat-2 RGT 0001 KML (cycle 33, 5656 vertices one
+    second apart, time tags every 60th, the last tag 15 s before the final vertex) with an orbit 480 km up
+    and 800 m west of it, at 1 s. Every epoch whose roll plane meets the track between its first and
+    last vertex — decided here from a sign change of (g − ρ)·V̂_h between consecutive vertices — must carry a roll, and
+    that roll must match the independent ray/ellipsoid intersection of :func:`independent_roll` within
+    0.05 arcsec (0.12 m across track from 480 km), including the last 20 s before the final vertex."""
+    import csv
+    import io
+
+    from pipeline.cli import main
+    from pipeline.cli.cmd_roll import read_reference_files
+    from pipeline.stages.roll_profile import track_points
+    from products.ccsds.oem import write_oem
+
+    kml = data_dir / "reftrack" / "IS2_RGT_0001_cycle33_12-Sep-2026.kml"
+    xyz, lat, lon, h, et = track_points(read_reference_files([str(kml)]))
+    tagged = np.flatnonzero(np.isfinite(et))
+    assert xyz.shape[0] == 5656 and tagged[-1] == 5640 and np.all(h == 0.0)
+    tv = et[0] + np.arange(xyz.shape[0], dtype=float)        # one vertex a second: the tags say so
+    assert np.allclose(tv[tagged], et[tagged], atol=1e-6)
+    la, lo = np.deg2rad(lat), np.deg2rad(lon)
+    up = np.stack([np.cos(la) * np.cos(lo), np.cos(la) * np.sin(lo), np.sin(la)], axis=1)
+    east = np.stack([-np.sin(lo), np.cos(lo), np.zeros_like(lo)], axis=1)
+    r_itrf = xyz + 480e3 * up - 800.0 * east
+    v_itrf = CubicSpline(tv, r_itrf, axis=0).derivative()(tv)
+    from ops import frames
+    r_g, v_g = frames.transform_state(tv, r_itrf, v_itrf, "ITRF", "GCRF")
+    write_oem(tmp_path / "west.oem", "SAT", "X", "GCRF", tv, r_g, v_g, creation_date="2026-09-12T00:00:00")
+    assert main(["roll", "profile", "--ephemeris", str(tmp_path / "west.oem"), "--reference", str(kml),
+                 "--step-s", "1", "--format", "csv"]) == 0
+    rows = list(csv.reader(io.StringIO(capsys.readouterr().out)))[1:]
+    assert len(rows) == tv.size
+    roll = np.array([float(r[1]) if r[1] else np.nan for r in rows])
+    # independent: inertial velocity in Earth-fixed axes = v_ITRF + ω × r (nominal ω; LOD and the
+    # precession-nutation rate change its direction by < 1e-8 rad, nothing at 0.05 arcsec)
+    vel = v_itrf + np.cross([0.0, 0.0, 7.292115e-5], r_itrf)
+    blat, blon, _ = geodetic_bowring(r_itrf)
+    n = -np.stack([np.cos(blat) * np.cos(blon), np.cos(blat) * np.sin(blon), np.sin(blat)], axis=1)
+    vh = vel - np.sum(vel * n, axis=1)[:, None] * n
+    xh = vh / np.linalg.norm(vh, axis=1)[:, None]
+    # pointer (g − ρ)·V̂_h of the vertices within ±10 of each epoch's (the track is a whole rev: only the
+    # local part can meet the roll plane); the plane crosses the track where it changes sign
+    idx = np.clip(np.arange(tv.size)[:, None] + np.arange(-10, 11)[None, :], 0, tv.size - 1)
+    ptr = np.einsum("nkj,nj->nk", xyz[idx] - r_itrf[:, None, :], xh)
+    crosses = np.any((ptr[:, :-1] <= 0.0) & (ptr[:, 1:] > 0.0) & (idx[:, 1:] > idx[:, :-1]), axis=1)
+    assert crosses.sum() >= tv.size - 2
+    beta = independent_roll(r_itrf, vel, tv - tv[0], tv - tv[0], xyz, ellipsoid_height_residual) * ARCSEC_PER_RAD
+    k = np.flatnonzero(crosses)
+    d = roll[k] - beta[k]
+    end = k[tv[k] >= tv[-1] - 20.0]
+    print(f"\nRGT 0001 KML, orbit 800 m west: {np.isfinite(roll).sum()}/{roll.size} epochs with roll, "
+          f"{crosses.sum()} whose roll plane crosses the track; roll {np.nanmin(roll):.1f}..{np.nanmax(roll):.1f}"
+          f" arcsec; vs ray/ellipsoid max |diff| {np.max(np.abs(d)):.2e} arcsec, last 20 s "
+          f"{np.max(np.abs(roll[end] - beta[end])):.2e} arcsec ({end.size} epochs, last roll at "
+          f"{rows[k[-1]][0]} = {roll[k[-1]]:.3f} arcsec)")
+    assert np.all(np.isfinite(roll[crosses]))        # a roll at every epoch the plane crosses the track
+    assert np.all(np.isnan(roll[~crosses]))          # and none where it does not (no extrapolation)
+    assert end.size >= 19
+    assert np.max(np.abs(d)) < 0.05                  # issue acceptance
+    # measured 1.3e-6 arcsec (3 µm across track): the product's chord-length Lagrange cubic and the
+    # test's time-parametrized CubicSpline through the same 7 km-spaced vertices differ by that much
+    assert np.max(np.abs(d)) < 3e-6

@@ -4,7 +4,9 @@ Inputs: ``predicted_ephemeris`` of D (GCRF states of the satellite; Hermite-inte
 [pointing] ``step_s`` grid over [D, D+1) unless already on it) and ``reference_track`` (all stored
 tracks). Track points: the ``vertex`` rows in (track_id, point_index) order — the order the satellite
 flies them; when the track carries time tags that overlap [D − 1 h, D + 1 + 1 h], only those points
-(that window) are used, otherwise all vertices (a reference track from an earlier repeat cycle).
+(that window, widened to the neighbouring tagged vertex on each side of the same track so that the
+untagged vertices between a window's last tag and the track's final vertex — and before its first tag —
+are kept: the roll is defined up to the track's last vertex) are used, otherwise all vertices (a reference track from an earlier repeat cycle).
 Heights: the track's own ``h_m``, or the [pointing] ``topography_file`` grid where it has data
 (``pipeline.topography``, memo's topography note). Output: ``roll_profile`` partition D.
 """
@@ -22,7 +24,7 @@ from pipeline.stages.base import StageContext, StageResult
 from schemas import base as schemas
 
 NAME = "roll_profile"
-VERSION = 2
+VERSION = 3
 INPUTS = ["predicted_ephemeris", "reference_track"]
 OUTPUTS = ["roll_profile"]
 INPUT_DAYS = {"predicted_ephemeris": (0, 0)}
@@ -49,7 +51,17 @@ def track_points(t: pa.Table, window_tt_s: tuple[float, float] | None = None, to
         inwin = np.isfinite(et) & (et >= window_tt_s[0] - TRACK_MARGIN_S) & (et <= window_tt_s[1] + TRACK_MARGIN_S)
         if inwin.sum() >= 4:
             k = np.flatnonzero(inwin)
-            sl = slice(k[0], k[-1] + 1)          # keep untagged vertices between tagged ones
+            tagged = np.flatnonzero(np.isfinite(et))
+            tid_o = tid[o]
+            # widen to the neighbouring tagged vertex (or the track's end) of the same track on each side:
+            # the untagged vertices after the last tag in the window (up to the final vertex) are track too
+            before = tagged[tagged < k[0]]
+            start = before[-1] if before.size and tid_o[before[-1]] == tid_o[k[0]] else \
+                int(np.flatnonzero(tid_o == tid_o[k[0]])[0])
+            after = tagged[tagged > k[-1]]
+            stop = after[0] if after.size and tid_o[after[0]] == tid_o[k[-1]] else \
+                int(np.flatnonzero(tid_o == tid_o[k[-1]])[-1])
+            sl = slice(start, stop + 1)          # keep untagged vertices between tagged ones
             col = {kk: v[sl] for kk, v in col.items()}
     h, xyz = apply_topography(col["lat_deg"], col["lon_deg"], col["h_m"], topography)
     return xyz, col["lat_deg"], col["lon_deg"], h, col["epoch_tt_s"]
