@@ -5,7 +5,9 @@
   ``sp00``, ``pom00``); velocities carry the Earth-rotation term ``-ω × r`` with ω from LOD and the
   precession-nutation rate ``dQ/dt · r`` (central difference of Q over ±60 s; ~0.05 mm/s at LEO).
   X, Y, s are evaluated exactly on an hourly grid and interpolated (4-point Lagrange, error ≪ 1 µas)
-  when many epochs are asked for; EOP come from :mod:`ops.eop`.
+  when many epochs are asked for; EOP come from :mod:`ops.eop`, with the IERS 2010 sub-daily variations
+  (ocean tides on the pole and UT1, ch. 8 Tables 8.2a/b and 8.3a/b; libration on the pole, ch. 5
+  Table 5.1a) added to the daily values (``ops.eop.subdaily_eop``).
 - GCRF ↔ EME2000: the constant IAU 2000 frame-bias matrix (ERFA ``bp00`` at J2000, the bias part).
 - TEME ↔ ITRF: the SGP4 convention (Vallado et al. 2006, AIAA 2006-6753, eq. C-3): PEF = R3(GMST82)·TEME,
   then polar motion without s'.
@@ -87,13 +89,19 @@ def _xys(t_tt_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return tuple(_eop._lagrange4(grid, v, t_tt_s) for v in (xg, yg, sg))
 
 
-def earth_orientation(t_tt_s, eop: _eop.EOPTable | None = None) -> EarthOrientation:
-    """Earth orientation at TT epochs (seconds since J2000.0) with IERS EOP (IERS 2010 ch. 5)."""
+def earth_orientation(t_tt_s, eop: _eop.EOPTable | None = None, subdaily: bool = True) -> EarthOrientation:
+    """Earth orientation at TT epochs (seconds since J2000.0) with IERS EOP (IERS 2010 ch. 5); ``subdaily``
+    adds the ocean-tide (Tables 8.2a/b, 8.3a/b) and polar-motion libration (Table 5.1a) variations of
+    :func:`ops.eop.subdaily_eop` to the interpolated daily x_p, y_p, UT1 and LOD."""
     t = np.atleast_1d(np.asarray(t_tt_s, dtype=float))
     table = eop or _eop.load_eop()
     utc = ts.tt_s_to_utc(t)
     mjd_utc = ts.mjd_from_labels(utc)
     e = table.at_mjd_utc(mjd_utc)
+    if subdaily:   # IERS 2010 ch. 5/8: ocean-tide and libration variations on top of the daily values
+        sd = _eop.subdaily_eop(t)
+        e = _eop.EOPValues(e.xp_rad + sd.dxp_rad, e.yp_rad + sd.dyp_rad, e.ut1_minus_utc_s + sd.dut1_s,
+                           e.lod_s + sd.dlod_s, e.dx_rad, e.dy_rad)
     h = _XYS_RATE_STEP_S
     x, y, s = _xys(np.concatenate([t, t - h, t + h]))
     n = len(t)

@@ -1,9 +1,9 @@
 """``rgtops export ephemeris`` of the ingested Sentinel-3A SP3 against Orekit (independent reference, tests only).
 
 Orekit gets the file's own text (TAI epoch, ITRF km and dm/s) and transforms it with its IERS 2010 ITRF
-(sub-daily tidal EOP terms included) to GCRF and EME2000; the exported CSV must agree to better than 5 cm
-in position and 0.1 mm/s in velocity (the issue's acceptance numbers; ~1.4 cm / 0.04 mm/s expected from the
-tidal EOP terms that ops.frames leaves out, DEVELOPING.md).
+(sub-daily tidal EOP terms included: ``simpleEOP=false``) to GCRF and EME2000; the exported CSV must agree
+to better than 1 cm in position (issue 17; 5 cm and 0.1 mm/s before ops.frames had the IERS 2010 sub-daily
+terms) — measured 1.6 mm, 2.1 μm/s (tests/test_frames_orekit.py says where the rest comes from).
 """
 from __future__ import annotations
 
@@ -71,25 +71,24 @@ def test_export_gcrf_eme2000_vs_orekit(data_dir, tmp_path):
             got = np.array([float(x) for x in rows[k][1:]])
             dr.append(np.linalg.norm(got[:3] - r_ref))
             dv.append(np.linalg.norm(got[3:] - v_ref))
-            if k % (4 * STEP) == 0:  # Orekit without the sub-daily tidal EOP terms ops.frames omits
+            if k % (4 * STEP) == 0:  # Orekit without the sub-daily tidal EOP terms (simpleEOP=true)
                 pv0 = ok.itrf_simple.getTransformTo(ofr, date).transformPVCoordinates(
                     ok.PVCoordinates(ok.Vector3D(*[x * 1e3 for x in p_km]), ok.Vector3D(*[x * 0.1 for x in v_dms])))
                 dr0.append(np.linalg.norm(got[:3] - ok.vec(pv0.getPosition())))
                 dv0.append(np.linalg.norm(got[3:] - ok.vec(pv0.getVelocity())))
         dr, dv = np.array(dr), np.array(dv)
-        print(f"  same vs Orekit ITRF without tidal EOP terms, {len(dr0)} epochs: position max "
+        print(f"  same vs Orekit ITRF without tidal EOP terms (simpleEOP=true), {len(dr0)} epochs: position max "
               f"{max(dr0) * 1e3:.3f} mm, velocity max {max(dv0) * 1e3:.5f} mm/s")
-        # same model apart from (a) EOP/XYS interpolation schemes (~0.03 mas → ~1 mm at 7000 km) and (b) the
-        # velocity term of the precession-nutation rate dQ/dt (~50"/yr ≈ 7.7e-12 rad/s → 0.054 mm/s at
-        # 7000 km) that ops.frames leaves out (it applies only the Earth-rotation term ω × r)
-        assert max(dr0) < 5e-3
-        assert max(dv0) < 8e-5
+        # ops.frames applies the IERS 2010 sub-daily terms: against Orekit without them it must differ by
+        # their size (3-4 cm on this file), which shows the comparison below sees them
+        assert max(dr0) > 0.02
         print(f"export {frame} vs Orekit ITRF(IERS2010, tides)→{frame}, {dr.size} epochs: "
-              f"position max {dr.max() * 100:.2f} cm (rms {np.sqrt(np.mean(dr ** 2)) * 100:.2f} cm), "
+              f"position max {dr.max() * 1e3:.2f} mm (rms {np.sqrt(np.mean(dr ** 2)) * 1e3:.2f} mm), "
               f"velocity max {dv.max() * 1e3:.4f} mm/s, epoch label max {max(dt) * 1e6:.3f} µs")
         assert max(dt) < 1e-6     # UTC label written to the microsecond, TAI-UTC = 37 s
-        assert dr.max() < 0.05    # issue acceptance: 5 cm
-        assert dv.max() < 1e-4    # issue acceptance: 0.1 mm/s
+        assert dr.max() < 0.01    # issue 17 acceptance: 1 cm
+        assert dr.max() < 3.2e-3  # measured 1.61 mm
+        assert dv.max() < 5e-6    # measured 2.1 μm/s (issue 3 acceptance was 0.1 mm/s)
 
 
 def test_export_itrf_returns_file_values_and_round_trip(data_dir, tmp_path):
