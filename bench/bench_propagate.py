@@ -116,7 +116,7 @@ def main() -> int:
                              ok.gcrf, ok.date(t0), mu)
         logger = EventsLogger()
         prop.addEventDetector(logger.monitorDetector(
-            NodeDetector(orb, ok.itrf_simple).withThreshold(1e-7).withHandler(ContinueOnEvent())))
+            NodeDetector(orb, ok.itrf).withThreshold(1e-7).withHandler(ContinueOnEvent())))
         st = prop.propagate(ok.date(t0 + span))
         return st, logger
 

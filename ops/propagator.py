@@ -835,6 +835,10 @@ def _build_context(force: ForceModel, sc: Spacecraft, t_lo: float, t_hi: float, 
 
 
 class _ConstSW:
+    """Constant space weather from ``ForceModel.space_weather`` = {"f107_sfu", "f107a_sfu", "ap"}."""
+
+    is_constant = True
+
     def __init__(self, f107, f107a, ap):
         self.v = (float(f107), float(f107a), float(ap))
 
@@ -865,9 +869,18 @@ def _msis_rho(ctx: _Context, t: float, r_gcrf: np.ndarray) -> tuple[float, float
     mjd = float(ts.mjd_from_labels(ts.tt_s_to_utc(np.array([t])))[0])
     v = ctx.sw.at_mjd_utc(mjd)
     ap = np.asarray(v.ap_3h, dtype=float)
+    ap_in = np.array([ap[0]]) if _msis_daily_ap(ctx) else ap[None, :]
     rho = float(atm.nrlmsise00_density(np.array([t]), re_[None, :], v.f107_prev_day_sfu, v.f107a_sfu,
-                                       ap[None, :])[0])
+                                       ap_in)[0])
     return rho, rho_hp
+
+
+def _msis_daily_ap(ctx: _Context) -> bool:
+    """NRLMSISE-00 geomagnetic mode: constant space weather (one daily Ap, no 3-hour history) runs the
+    daily-Ap mode (switch 9 = 1, as Orekit's NRLMSISE00 by default); a series with 3-hour ap runs the
+    storm-time 3-hour ap mode (switch 9 = −1). With a steady Ap = 15 the 3-hour mode's density is ~4 %
+    above the daily mode's at 600 km (the two modes are separate fits): 19 m of along-track in a day."""
+    return bool(getattr(ctx.sw, "is_constant", False))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -1014,7 +1027,7 @@ def _msis_ratio_many(ctx: _Context, tq: np.ndarray, r_gcrf: np.ndarray) -> np.nd
         sel = inv == j
         f107[sel], f107a[sel] = v.f107_prev_day_sfu, v.f107a_sfu
         ap[sel] = np.asarray(v.ap_3h, dtype=float)
-    rho = atm.nrlmsise00_density(tq, r_itrf, f107, f107a, ap)
+    rho = atm.nrlmsise00_density(tq, r_itrf, f107, f107a, ap[:, 0] if _msis_daily_ap(ctx) else ap)
     return np.where(rho_hp > 0, rho / np.where(rho_hp > 0, rho_hp, 1.0), 0.0)
 
 

@@ -69,7 +69,7 @@ def test_one_day_full_model_and_nodes_vs_orekit():
 
     orb = CartesianOrbit(PVCoordinates(ok.Vector3D(*map(float, r0)), ok.Vector3D(*map(float, v0))), ok.gcrf,
                          ok.date(T0), _mu)
-    prop.addEventDetector(logger.monitorDetector(NodeDetector(orb, ok.itrf_simple).withThreshold(1e-7).withHandler(ContinueOnEvent())))
+    prop.addEventDetector(logger.monitorDetector(NodeDetector(orb, ok.itrf).withThreshold(1e-7).withHandler(ContinueOnEvent())))
     ro, vo = run(ok, prop, tq)
     tr = P.propagate(T0, r0, v0, tq, FULL, SC, events=["ascending_node", "descending_node"])
     d = np.linalg.norm(tr.r_m - ro, axis=1)
@@ -94,7 +94,7 @@ def test_one_day_full_model_and_nodes_vs_orekit():
     assert d_like.max() < 0.01   # like with like: ERFA Sun/Moon and integration only
     # nodes: Orekit NodeDetector on the ITRF equator
     ok_ev = [(e.getState().getDate().durationFrom(ok.date(0.0)), bool(e.isIncreasing()),
-              ok.vec(e.getState().getPVCoordinates(ok.itrf_simple).getPosition()))
+              ok.vec(e.getState().getPVCoordinates(ok.itrf).getPosition()))
              for e in logger.getLoggedEvents()]
     ours = [e for e in tr.events]
     assert len(ours) == len(ok_ev) >= 28
@@ -231,7 +231,52 @@ def test_msis_per_step_approximation():
     d = np.linalg.norm(a.r_m[-1] - b.r_m[-1])
     eff = np.linalg.norm(b.r_m[-1] - nodrag.r_m[-1])
     print(f"3 h NRLMSISE-00: per-step vs per-stage density {d*1e3:.2f} mm (drag effect itself {eff:.2f} m)")
-    assert d < 2e-3 * eff + 1e-3     # measured 3.7 mm of 13.2 m (0.03 %); limit 0.2 % of the drag displacement
+    assert d < 2e-3 * eff + 1e-3     # measured 3.4 mm of 12.9 m (0.03 %); limit 0.2 % of the drag displacement
+
+
+@pytest.mark.oracle
+@pytest.mark.slow
+@pytest.mark.xdist_group("orekit")
+def test_one_day_msis_fast_path_vs_exact_and_orekit():
+    """Issue 17: 590 km 94° frozen, 1 day, EIGEN-6S 8×8 (Orekit's own file, read by both), NRLMSISE-00 with
+    constant F10.7 = F10.7a = 150 sfu and Ap = 15, Sun and Moon, Cd·A/m = 2.2·4/970. The fast path
+    (q(t)·ρ_HP(x), q tabulated every 60 s) against the scipy path calling pymsis at every stage, and
+    both against Orekit 13.1.9's NumericalPropagator with its NRLMSISE00 (default switches: daily Ap).
+
+    What remains against Orekit (4.7 m, 0.7 % of the 690 m drag displacement): Orekit's NRLMSISE00 takes
+    the *apparent* local solar time from the Sun's true position, pymsis the *mean* one (UT + λ/15) of the
+    NRLMSISE-00 reference code. On 2025-10-01 the equation of time is 10.3 min (2.6° of local time):
+    pymsis point densities at 600 km differ from Orekit's by −4.1 … +4.7 %, and by −0.6 … +0.6 % once
+    their longitude is moved by that 2.6° (measured while fixing this issue; not asserted here)."""
+    from oracle import orekit
+    from orekit_prop import orekit_propagator, run
+
+    ok = orekit()
+    gf = str(ok.data_dir / "Potential" / "eigen-6s.gfc")
+    sw = {"f107_sfu": 150.0, "f107a_sfu": 150.0, "ap": 15.0}
+    fm = P.ForceModel(gravity_file=gf, degree=8, order=8, drag_model="nrlmsise00", space_weather=sw,
+                      third_body=("sun", "moon"))
+    r0, v0 = _state()
+    tq = T0 + np.array([0.0, 6 * 3600.0, 12 * 3600.0, DAY])
+    fast = P.propagate(T0, r0, v0, tq, fm, SC)
+    exact = P.propagate(T0, r0, v0, tq, fm, SC, integrator="scipy")
+    nodrag = P.propagate(T0, r0, v0, tq, P.ForceModel(gravity_file=gf, degree=8, order=8,
+                                                      third_body=("sun", "moon")), SC)
+    prop, _mu = orekit_propagator(ok, T0, r0, v0, 8, 8, third_body=("sun", "moon"), drag_msis=(150.0, 150.0, 15.0),
+                                  gravity_file=gf, mass_kg=SC.mass_kg, area_m2=SC.area_m2, cd=SC.cd)
+    ro, _vo = run(ok, prop, tq)
+    d_exact = np.linalg.norm(fast.r_m - exact.r_m, axis=1)
+    d_ok = np.linalg.norm(fast.r_m - ro, axis=1)
+    d_exact_ok = np.linalg.norm(exact.r_m - ro, axis=1)
+    eff = np.linalg.norm(exact.r_m - nodrag.r_m, axis=1)
+    print(f"\n1 day NRLMSISE-00 (EIGEN-6S 8x8, Sun/Moon): fast path vs MSIS at every stage {d_exact[-1]:.3f} m; "
+          f"vs Orekit {d_ok[-1]:.2f} m (exact path {d_exact_ok[-1]:.2f} m) at 24 h; drag displacement {eff[-1]:.1f} m")
+    # issue acceptance < 1 m; measured 0.13 m (60 s linear table of q along a first pass at fixed q)
+    assert d_exact.max() < 0.3
+    # issue acceptance < 5 m; measured 4.72 m (the apparent/mean local solar time, docstring); before this
+    # issue the constant Ap ran MSIS's 3-hour ap mode (+4 % density against the daily mode): 19.3 m
+    assert d_ok.max() < 5.0 and d_exact_ok.max() < 5.0
+    assert eff[-1] > 500.0            # the drag is there to be compared: 685 m in the day
 
 
 def test_msis_with_real_flux_history_records_what_it_used():
