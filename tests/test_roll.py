@@ -287,3 +287,28 @@ def test_real_kml_track_rolls_up_to_its_last_vertex(data_dir, tmp_path, capsys):
     # measured 1.3e-6 arcsec (3 µm across track): the product's chord-length Lagrange cubic and the
     # test's time-parametrized CubicSpline through the same 7 km-spaced vertices differ by that much
     assert np.max(np.abs(d)) < 3e-6
+
+
+def test_track_window_keeps_the_untagged_vertices_at_both_ends(data_dir):
+    """The day's time window on a tagged track (stage roll_profile, CLI roll profile) keeps the untagged
+    vertices before the first tag and after the last tag of the same track: with the RGT 0001 KML's first
+    tag removed (vertices 0-59 untagged) and a window covering the whole pass, every one of the 5656
+    vertices stays; a window ending 10 min into the pass keeps the vertices up to the next tag beyond it."""
+    import pyarrow as pa
+
+    from pipeline.cli.cmd_roll import read_reference_files
+    from pipeline.stages.roll_profile import TRACK_MARGIN_S, track_points
+
+    ref = read_reference_files([str(data_dir / "reftrack" / "IS2_RGT_0001_cycle33_12-Sep-2026.kml")])
+    xyz, _lat, _lon, _h, et = track_points(ref)
+    assert xyz.shape[0] == 5656
+    t_first, t_last = et[0], et[5640]
+    col = ref.column("epoch_tt_s").to_numpy(zero_copy_only=False).astype(float)
+    col = np.where(np.isclose(col, t_first), np.nan, col)          # vertex 0 loses its tag
+    ref2 = ref.set_column(ref.schema.get_field_index("epoch_tt_s"), "epoch_tt_s", pa.array(col))
+    xyz2, *_ , et2 = track_points(ref2, (t_first, t_last + 15.0))
+    assert xyz2.shape[0] == 5656 and np.array_equal(xyz2, xyz)
+    assert np.all(np.isnan(et2[:60])) and np.all(np.isnan(et2[5641:]))
+    # a window whose margin ends between two tags: up to and including the next tag, nothing further
+    xyz3, *_, et3 = track_points(ref, (t_first - TRACK_MARGIN_S, t_first + 600.0 - TRACK_MARGIN_S + 30.0))
+    assert xyz3.shape[0] == 661 and et3[-1] == et[660]
