@@ -35,7 +35,9 @@ NRLMSISE-00: pymsis cannot be called inside compiled code, so the numba path wri
 q = ρ_MSIS/ρ_HP is tabulated every 60 s along a first pass (itself run with q fixed at its initial
 value), with one vectorized pymsis call, and interpolated linearly in the second, final pass. The
 scipy path calls MSIS at every stage (exact); tests/test_propagator_orekit.py measures the difference
-(~1e-3 of the drag displacement over 3 h).
+(0.03 % of the drag displacement over 3 h; 0.13 m of 685 m in a day at 590 km, F10.7 150, Ap 15).
+MSIS geomagnetic mode: constant space weather (one daily Ap) runs the daily-Ap mode (switch 9 = 1, like
+Orekit's NRLMSISE00), a series with 3-hour ap the 3-hour mode (switch 9 = −1) — :func:`_msis_daily_ap`.
 """
 from __future__ import annotations
 
