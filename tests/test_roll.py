@@ -271,12 +271,17 @@ def test_real_kml_track_rolls_up_to_its_last_vertex(data_dir, tmp_path, capsys):
     ptr = np.einsum("nkj,nj->nk", xyz[idx] - r_itrf[:, None, :], xh)
     crosses = np.any((ptr[:, :-1] <= 0.0) & (ptr[:, 1:] > 0.0) & (idx[:, 1:] > idx[:, :-1]), axis=1)
     assert crosses.sum() >= tv.size - 2
-    beta = independent_roll(r_itrf, vel, tv - tv[0], tv - tv[0], xyz, ellipsoid_height_residual) * ARCSEC_PER_RAD
-    k = np.flatnonzero(crosses)
+    # the independent roll at every 7th epoch and every epoch of the first and last 30 s (test time)
+    pick = np.zeros(tv.size, bool)
+    pick[::7] = pick[:30] = pick[-30:] = True
+    k = np.flatnonzero(crosses & pick)
+    beta = np.full(tv.size, np.nan)
+    beta[k] = independent_roll(r_itrf[k], vel[k], tv[k] - tv[0], tv - tv[0], xyz,
+                               ellipsoid_height_residual) * ARCSEC_PER_RAD
     d = roll[k] - beta[k]
     end = k[tv[k] >= tv[-1] - 20.0]
     print(f"\nRGT 0001 KML, orbit 800 m west: {np.isfinite(roll).sum()}/{roll.size} epochs with roll, "
-          f"{crosses.sum()} whose roll plane crosses the track; roll {np.nanmin(roll):.1f}..{np.nanmax(roll):.1f}"
+          f"{crosses.sum()} whose roll plane crosses the track ({k.size} compared); roll {np.nanmin(roll):.1f}..{np.nanmax(roll):.1f}"
           f" arcsec; vs ray/ellipsoid max |diff| {np.max(np.abs(d)):.2e} arcsec, last 20 s "
           f"{np.max(np.abs(roll[end] - beta[end])):.2e} arcsec ({end.size} epochs, last roll at "
           f"{rows[k[-1]][0]} = {roll[k[-1]]:.3f} arcsec)")
@@ -291,9 +296,10 @@ def test_real_kml_track_rolls_up_to_its_last_vertex(data_dir, tmp_path, capsys):
 
 def test_track_window_keeps_the_untagged_vertices_at_both_ends(data_dir):
     """The day's time window on a tagged track (stage roll_profile, CLI roll profile) keeps the untagged
-    vertices before the first tag and after the last tag of the same track: with the RGT 0001 KML's first
-    tag removed (vertices 0-59 untagged) and a window covering the whole pass, every one of the 5656
-    vertices stays; a window ending 10 min into the pass keeps the vertices up to the next tag beyond it."""
+    vertices before the first tag and after the last tag of the same track (consecutive point_index): with
+    the RGT 0001 KML's first tag removed (vertices 0-59 untagged) and a window covering the whole pass,
+    every one of the 5656 vertices stays; a window ending 10 min into the pass keeps the untagged vertices
+    up to the next tag beyond it."""
     import pyarrow as pa
 
     from pipeline.cli.cmd_roll import read_reference_files
@@ -309,6 +315,10 @@ def test_track_window_keeps_the_untagged_vertices_at_both_ends(data_dir):
     xyz2, *_ , et2 = track_points(ref2, (t_first, t_last + 15.0))
     assert xyz2.shape[0] == 5656 and np.array_equal(xyz2, xyz)
     assert np.all(np.isnan(et2[:60])) and np.all(np.isnan(et2[5641:]))
-    # a window whose margin ends between two tags: up to and including the next tag, nothing further
+    # a window whose margin ends between two tags (vertices 600 and 660): the untagged run after vertex 600,
+    # not the next tag; and a point_index gap (a row read_track filtered out) ends the run too
     xyz3, *_, et3 = track_points(ref, (t_first - TRACK_MARGIN_S, t_first + 600.0 - TRACK_MARGIN_S + 30.0))
-    assert xyz3.shape[0] == 661 and et3[-1] == et[660]
+    assert xyz3.shape[0] == 660 and np.isnan(et3[-1]) and et3[-60] == et[600]
+    xyz4, *_ = track_points(ref.filter(pa.array(np.arange(ref.num_rows) != 630)),
+                            (t_first - TRACK_MARGIN_S, t_first + 600.0 - TRACK_MARGIN_S + 30.0))
+    assert xyz4.shape[0] == 630

@@ -4,9 +4,9 @@ Inputs: ``predicted_ephemeris`` of D (GCRF states of the satellite; Hermite-inte
 [pointing] ``step_s`` grid over [D, D+1) unless already on it) and ``reference_track`` (all stored
 tracks). Track points: the ``vertex`` rows in (track_id, point_index) order — the order the satellite
 flies them; when the track carries time tags that overlap [D − 1 h, D + 1 + 1 h], only those points
-(that window, widened to the neighbouring tagged vertex on each side of the same track so that the
-untagged vertices between a window's last tag and the track's final vertex — and before its first tag —
-are kept: the roll is defined up to the track's last vertex) are used, otherwise all vertices (a reference track from an earlier repeat cycle).
+(that window, widened over the untagged vertices that continue the track — consecutive point_index —
+before its first and after its last tag, so that the roll is defined up to the track's final vertex) are
+used, otherwise all vertices (a reference track from an earlier repeat cycle).
 Heights: the track's own ``h_m``, or the [pointing] ``topography_file`` grid where it has data
 (``pipeline.topography``, memo's topography note). Output: ``roll_profile`` partition D.
 """
@@ -51,16 +51,19 @@ def track_points(t: pa.Table, window_tt_s: tuple[float, float] | None = None, to
         inwin = np.isfinite(et) & (et >= window_tt_s[0] - TRACK_MARGIN_S) & (et <= window_tt_s[1] + TRACK_MARGIN_S)
         if inwin.sum() >= 4:
             k = np.flatnonzero(inwin)
-            tagged = np.flatnonzero(np.isfinite(et))
-            tid_o = tid[o]
-            # widen to the neighbouring tagged vertex (or the track's end) of the same track on each side:
-            # the untagged vertices after the last tag in the window (up to the final vertex) are track too
-            before = tagged[tagged < k[0]]
-            start = before[-1] if before.size and tid_o[before[-1]] == tid_o[k[0]] else \
-                int(np.flatnonzero(tid_o == tid_o[k[0]])[0])
-            after = tagged[tagged > k[-1]]
-            stop = after[0] if after.size and tid_o[after[0]] == tid_o[k[-1]] else \
-                int(np.flatnonzero(tid_o == tid_o[k[-1]])[-1])
+            tid_o, pidx_o = tid[o], pidx[o]
+
+            def untagged_run(i: int, step: int) -> int:
+                # extend over the untagged vertices that follow (step +1) / precede (-1) vertex i on the same
+                # track with consecutive point_index: the vertices between the window's last tag and the
+                # track's final vertex (or before its first tag) are track too; a tagged row outside the
+                # window (or one filtered out by read_track: a point_index gap) ends the run
+                while 0 <= i + step < et.size and not np.isfinite(et[i + step]) and \
+                        tid_o[i + step] == tid_o[i] and pidx_o[i + step] == pidx_o[i] + step:
+                    i += step
+                return i
+
+            start, stop = untagged_run(int(k[0]), -1), untagged_run(int(k[-1]), 1)
             sl = slice(start, stop + 1)          # keep untagged vertices between tagged ones
             col = {kk: v[sl] for kk, v in col.items()}
     h, xyz = apply_topography(col["lat_deg"], col["lon_deg"], col["h_m"], topography)
