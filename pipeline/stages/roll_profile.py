@@ -4,7 +4,9 @@ Inputs: ``predicted_ephemeris`` of D (GCRF states of the satellite; Hermite-inte
 [pointing] ``step_s`` grid over [D, D+1) unless already on it) and ``reference_track`` (all stored
 tracks). Track points: the ``vertex`` rows in (track_id, point_index) order — the order the satellite
 flies them; when the track carries time tags that overlap [D − 1 h, D + 1 + 1 h], only those points
-(that window) are used, otherwise all vertices (a reference track from an earlier repeat cycle).
+(that window, widened over the untagged vertices that continue the track — consecutive point_index —
+before its first and after its last tag, so that the roll is defined up to the track's final vertex) are
+used, otherwise all vertices (a reference track from an earlier repeat cycle).
 Heights: the track's own ``h_m``, or the [pointing] ``topography_file`` grid where it has data
 (``pipeline.topography``, memo's topography note). Output: ``roll_profile`` partition D.
 """
@@ -49,7 +51,20 @@ def track_points(t: pa.Table, window_tt_s: tuple[float, float] | None = None, to
         inwin = np.isfinite(et) & (et >= window_tt_s[0] - TRACK_MARGIN_S) & (et <= window_tt_s[1] + TRACK_MARGIN_S)
         if inwin.sum() >= 4:
             k = np.flatnonzero(inwin)
-            sl = slice(k[0], k[-1] + 1)          # keep untagged vertices between tagged ones
+            tid_o, pidx_o = tid[o], pidx[o]
+
+            def untagged_run(i: int, step: int) -> int:
+                # extend over the untagged vertices that follow (step +1) / precede (-1) vertex i on the same
+                # track with consecutive point_index: the vertices between the window's last tag and the
+                # track's final vertex (or before its first tag) are track too; a tagged row outside the
+                # window (or one filtered out by read_track: a point_index gap) ends the run
+                while 0 <= i + step < et.size and not np.isfinite(et[i + step]) and \
+                        tid_o[i + step] == tid_o[i] and pidx_o[i + step] == pidx_o[i] + step:
+                    i += step
+                return i
+
+            start, stop = untagged_run(int(k[0]), -1), untagged_run(int(k[-1]), 1)
+            sl = slice(start, stop + 1)          # keep untagged vertices between tagged ones
             col = {kk: v[sl] for kk, v in col.items()}
     h, xyz = apply_topography(col["lat_deg"], col["lon_deg"], col["h_m"], topography)
     return xyz, col["lat_deg"], col["lon_deg"], h, col["epoch_tt_s"]
