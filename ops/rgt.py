@@ -34,6 +34,7 @@ VELOCITY_WEIGHT_S = 1000.0       # closure weight of the velocity: 1 mm/s ↔ 1 
 FD_POS_M = 1.0                   # forward-difference steps of the Jacobian
 FD_VEL_MPS = 1.0e-3
 FD_T_S = 1.0
+NODE_RELEASE_M = 50.0            # closure below which the node longitude joins the unknowns
 
 
 @dataclass
@@ -145,9 +146,10 @@ def _closure(orbit: ReferenceOrbit, x: np.ndarray, propagate_fn) -> tuple[np.nda
     """Closure residuals (6,) for the unknowns x = (ρ, v_E, v_N, v_U, T) — node radius, ITRF node
     velocity, cycle — and their derivative in T (a second output 1 s later).
     ``propagate_fn(t0, r0, v0, t_out) -> (r, v)`` in the ideal inertial frame."""
-    lam = np.radians(orbit.lon1_deg)
+    lon = orbit.lon1_deg + (float(x[5]) if len(x) > 5 else 0.0)
+    lam = np.radians(lon)
     r0 = x[0] * np.array([np.cos(lam), np.sin(lam), 0.0])
-    v0 = _enu_basis(orbit.lon1_deg) @ _unpack(orbit, x)
+    v0 = _enu_basis(lon) @ _unpack(orbit, x)
     t1 = orbit.t1_tt_s
     rg, vg = fixed_to_inertial(t1, r0[None], v0[None])
     t_out = np.array([t1 + x[4], t1 + x[4] + FD_T_S])
@@ -159,47 +161,60 @@ def _closure(orbit: ReferenceOrbit, x: np.ndarray, propagate_fn) -> tuple[np.nda
 
 
 def solve_reference_orbit(guess: ReferenceOrbit, propagate_fn, *, max_iterations: int = 8,
-                          tol_pos_m: float = 0.05, tol_vel_mps: float = 5e-5, progress=None) -> ReferenceOrbit:
+                          tol_pos_m: float = 0.05, tol_vel_mps: float = 5e-5, progress=None,
+                          free_node: bool = True, lon_weight: float = 1e-2) -> ReferenceOrbit:
     """Gauss-Newton on the cycle closure (module docstring) from ``guess``; stops when the closure is
     below ``tol_pos_m`` and ``tol_vel_mps`` or no longer improves. Returns the solved orbit with the
     closure reached (never raises on a poor closure: the caller reports and judges it)."""
     say = progress or (lambda msg: None)
-    x = np.array([guess.node_radius_m, *guess.v_enu_mps, guess.cycle_s], float)
-    x_guess = x.copy()
-    steps = np.array([FD_POS_M, FD_VEL_MPS, FD_VEL_MPS, FD_VEL_MPS])
-    # column scales: 1 m, 1 mm/s (weighted like the residual), 1 ms of T ~ 7.5 m along track
-    scale = np.array([1.0, VELOCITY_WEIGHT_S, VELOCITY_WEIGHT_S, VELOCITY_WEIGHT_S, 1.0])
+    # unknowns (ρ, v_E, v_N, v_U, T, Δλ): the node longitude may move from the anchor by Δλ at the cost
+    # LON_WEIGHT per metre along the equator (a soft anchor: with it fixed the long cycles stall at metres)
+    x = np.array([guess.node_radius_m, *guess.v_enu_mps, guess.cycle_s, 0.0], float)
+    steps = np.array([FD_POS_M, FD_VEL_MPS, FD_VEL_MPS, FD_VEL_MPS, 0.0, 1e-5])
+    deg_m = np.radians(1.0) * 6378137.0
+    scale = np.array([1.0, VELOCITY_WEIGHT_S, VELOCITY_WEIGHT_S, VELOCITY_WEIGHT_S, 1.0, deg_m])
     history = []
 
-    def cost_of(res):
-        return float(res @ res)
+    def full(res, xx):
+        return np.concatenate([res, [lon_weight * xx[5] * deg_m]])
+
+    def cost_of(r):
+        return float(r @ r)
 
     res, dres_dt = _closure(guess, x, propagate_fn)
     mu = 1e-6                                   # Levenberg-Marquardt damping, relative to diag(JᵀJ)
     it = 0
-    J = None
     for it in range(max_iterations + 1):
         dpos = float(np.linalg.norm(res[:3]))
         dvel = float(np.linalg.norm(res[3:]) / VELOCITY_WEIGHT_S)
         history.append((dpos, dvel))
-        say(f"rgt design: iteration {it}: closure {dpos:.4g} m, {dvel * 1e3:.4g} mm/s")
+        say(f"rgt design: iteration {it}: closure {dpos:.4g} m, {dvel * 1e3:.4g} mm/s, node moved "
+            f"{x[5] * deg_m:.3g} m; state {x.tolist()!r}")
         if (dpos < tol_pos_m and dvel < tol_vel_mps) or it == max_iterations:
             break
-        J = np.empty((6, 5))
-        for k in range(4):
+        J = np.zeros((7, 6))
+        for k in (0, 1, 2, 3, 5):
             xk = x.copy()
             xk[k] += steps[k]
-            J[:, k] = (_closure(guess, xk, propagate_fn)[0] - res) / steps[k]
-        J[:, 4] = dres_dt
-        Js = J / scale                           # unknowns in scaled units
-        A, g = Js.T @ Js, Js.T @ res
+            J[:6, k] = (_closure(guess, xk, propagate_fn)[0] - res) / steps[k]
+        J[:6, 4] = dres_dt
+        J[6, 5] = lon_weight * deg_m
+        node_free = free_node and dpos < NODE_RELEASE_M       # the node moves only once the cycle nearly closes
+        if not node_free:
+            J[:, 5] = 0.0
+        Js = J / scale
+        rf = full(res, x)
+        A, g = Js.T @ Js, Js.T @ rf
         d = np.diag(A).copy()
+        d[d == 0] = 1.0
         accepted = False
         for _ in range(6):
             dz = -np.linalg.solve(A + mu * np.diag(d), g)
+            if not node_free:
+                dz[5] = 0.0
             xn = x + dz / scale
             rn, dn = _closure(guess, xn, propagate_fn)
-            if cost_of(rn) < cost_of(res):
+            if cost_of(full(rn, xn)) < cost_of(rf):
                 x, res, dres_dt = xn, rn, dn
                 mu = max(mu / 10.0, 1e-12)
                 accepted = True
@@ -211,7 +226,7 @@ def solve_reference_orbit(guess: ReferenceOrbit, propagate_fn, *, max_iterations
     dvel = float(np.linalg.norm(res[3:]) / VELOCITY_WEIGHT_S)
     best = (None, x, dpos, dvel, it)
     _, xb, dpos, dvel, it = best
-    return ReferenceOrbit(guess.t1_tt_s, guess.lon1_deg, float(xb[0]), _unpack(guess, xb), float(xb[4]), guess.revs,
+    return ReferenceOrbit(guess.t1_tt_s, guess.lon1_deg + float(xb[5]), float(xb[0]), _unpack(guess, xb), float(xb[4]), guess.revs,
                           guess.days, dpos, dvel, it, history)
 
 

@@ -6,7 +6,7 @@
   cycle ``node_cycle``; "" = ``orbit.reference_epoch_utc``);
 - the solved reference orbit (``node_radius_m``, ``node_v_east_mps``, ``node_v_north_mps``,
   ``node_v_up_mps``, ``cycle_length_s``), printed by ``rgtops design rgt --solve``; all 0 = solve it
-  (ops.rgt.solve_reference_orbit, a few minutes for a 91-day cycle);
+  (ops.rgt.solve_reference_orbit, a few a few minutes for a 25-day cycle, tens for 91 days);
 - ``step_s``: the sampling step of the RGT vertices.
 
 The design force model is the mission's gravity field (``[force_model]`` file/degree/order) on the ideal

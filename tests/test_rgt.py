@@ -48,7 +48,7 @@ def test_solver_closes_a_short_exact_repeat_to_a_centimetre(capsys):
     sets = ["orbit.repeat_revs=29", "orbit.repeat_days=2"]
     assert main(["design", "rgt", "--solve", "--format", "json"] + sum((["--set", s] for s in sets), [])) == 0
     sol = json.loads(capsys.readouterr().out)
-    cfg = load_mission(None, sets + [f"rgt.{k}={sol[k]!r}" for k in ("node_radius_m", "node_v_east_mps",
+    cfg = load_mission(None, sets + [f"rgt.{k}={sol[k]!r}" for k in ("node_lon_deg", "node_radius_m", "node_v_east_mps",
                                      "node_v_north_mps", "node_v_up_mps", "cycle_length_s")])
     orbit = prgt.reference_orbit(cfg)           # the stored solution, closure re-measured
     print(f"29/2 repeat: closure {orbit.closure_pos_m:.4f} m, {orbit.closure_vel_mps * 1e3:.4f} mm/s, "
@@ -67,7 +67,7 @@ def test_solver_closes_a_short_exact_repeat_to_a_centimetre(capsys):
 
 @pytest.mark.parametrize("mission", [None, "pipeline/missions/icesat2.toml"])
 def test_stored_reference_orbits_close(mission):
-    """The demo's and ICESat-2's stored solutions close after their 91-day cycles within 1 m, 1 mm/s
+    """The demo's and ICESat-2's stored solutions close after their 25-day and 91-day cycles within 1 m, 1 mm/s
     (measured by one full propagation of the stored state)."""
     cfg = load_mission(mission)
     orbit = prgt.stored_orbit(cfg)

@@ -93,7 +93,7 @@ def run_rgt(args) -> int:
     say(f"rgt design: closure after {orbit.revs} revolutions ({orbit.cycle_s:.6f} s): "
         f"{orbit.closure_pos_m:.4f} m, {orbit.closure_vel_mps * 1e3:.4f} mm/s (ITRF, ideal Earth)")
     _, _, set_cycle = prgt.anchor(cfg)
-    solution = {"node_radius_m": orbit.node_radius_m, "node_v_east_mps": float(orbit.v_enu_mps[0]),
+    solution = {"node_lon_deg": orbit.lon1_deg, "node_radius_m": orbit.node_radius_m, "node_v_east_mps": float(orbit.v_enu_mps[0]),
                 "node_v_north_mps": float(orbit.v_enu_mps[1]), "node_v_up_mps": float(orbit.v_enu_mps[2]),
                 "cycle_length_s": orbit.cycle_s}
     if args.solve and args.track is None and not args.out:

@@ -33,7 +33,8 @@ VERSION = 1
 OUTPUTS: list[str] = []
 REQUIRES: list[str] = []  # always report, failures included
 _WANTED = ["ingest_log", "ephemeris", "predicted_ephemeris", "orbit_fit", "ground_track_error", "node_crossings", "maneuver_plan",
-           "roll_profile", "roll_polynomials", "attitude_quaternions", "coverage_summary", "products"]
+           "roll_profile", "roll_polynomials", "attitude_quaternions", "coverage_summary", "products",
+           "reference_track"]
 # ``runs`` is read for the status line but is not an input: the report's own run record would
 # otherwise change its fingerprint on every invocation.
 HISTORY_DAYS = 30    # ground-track error history on the page: D-30 .. D
@@ -279,10 +280,12 @@ def build_context(ctx: StageContext) -> dict:
             title="polynomial fit error per segment", xlabel="hours (UTC), segment centre",
             ylabel="error [arcsec]", hbands=[(0.0, tol)]))
     sections.append(sec)
-    sections.append(ground_track_map_section(ctx, roll))
+    sections.append(ground_track_map_section(ctx, _columns(
+        wh, "roll_profile", date, ["epoch_tt_s", "target_lat_deg", "target_lon_deg", "target_x_itrf_m",
+                                   "target_y_itrf_m", "target_z_itrf_m"])))
 
     # attitude
-    att = _columns(wh, "attitude_quaternions", date, ["epoch_utc", "beta_prime_deg", "yaw_deg"])
+    att = _columns(wh, "attitude_quaternions", date, ["epoch_utc", "epoch_tt_s", "beta_prime_deg", "yaw_deg", "regime"])
     sec = _table_section("Yaw regime and Sun beta angle", [], empty="no attitude for this date")
     if att:
         h = _hours_np(att["epoch_utc"], day0)
@@ -362,7 +365,7 @@ def stage_problems(runs: dict) -> list[str]:
     return out
 
 
-def ground_track_map_section(ctx: StageContext, roll_rows: list[dict], step_s: float = 30.0) -> dict:
+def ground_track_map_section(ctx: StageContext, roll_rows: dict | None, step_s: float = 30.0) -> dict:
     """Section "Ground track": the day's sub-satellite track from ``predicted_ephemeris`` (ITRF → WGS84
     geodetic, ops.geodesy) and the reference track the laser points at (``roll_profile`` targets), every
     ``step_s`` over [D, D+1) UTC, on an equirectangular map; the note gives the largest distance between
@@ -391,14 +394,14 @@ def ground_track_map_section(ctx: StageContext, roll_rows: list[dict], step_s: f
     except Exception:  # no prediction for the day: the map shows the reference only
         sat = None
     ref = None
-    if roll_rows:
-        rt = np.array([r["epoch_tt_s"] for r in roll_rows], float)
+    if roll_rows:                    # the day's roll_profile columns as arrays (nulls are NaN)
+        def col(name):
+            return np.asarray(roll_rows[name], float)
+
+        rt = col("epoch_tt_s")
         keep = np.r_[True, np.diff(np.floor((rt - t0) / step_s)) > 0]
-        sel = [r for r, k in zip(roll_rows, keep) if k]
-        ref = (rt[keep], np.array([r["target_lat_deg"] if r["target_lat_deg"] is not None else np.nan for r in sel], float),
-               np.array([r["target_lon_deg"] if r["target_lon_deg"] is not None else np.nan for r in sel], float),
-               np.array([[r.get(f"target_{c}_itrf_m") if r.get(f"target_{c}_itrf_m") is not None else np.nan
-                          for c in "xyz"] for r in sel], float))
+        ref = (rt[keep], col("target_lat_deg")[keep], col("target_lon_deg")[keep],
+               np.stack([col(f"target_{c}_itrf_m")[keep] for c in "xyz"], axis=1))
     if sat is None and ref is None:
         return sec
     note = "1 px ≈ 55 km at this scale: the two tracks overlie; the roll section shows the pointing offset."
@@ -422,22 +425,33 @@ def ground_track_map_section(ctx: StageContext, roll_rows: list[dict], step_s: f
     return sec
 
 
-def day_digest(date: str, att: list[dict], polys: list[dict], man: list[dict], prods: list[dict],
+def _to_datetime(v):
+    """A numpy datetime64 (UTC) as a tz-aware datetime for ``_fmt`` (other values unchanged)."""
+    if isinstance(v, np.datetime64):
+        us = int(v.astype("datetime64[us]").astype(np.int64))
+        return dt.datetime(1970, 1, 1, tzinfo=dt.timezone.utc) + dt.timedelta(microseconds=us)
+    return v
+
+
+def day_digest(date: str, att: dict | None, polys: list[dict], man: list[dict], prods: list[dict],
                runs: dict) -> dict:
     """The day's aggregates for the mission page, from rows the daily page already read: β′ range [deg],
     yaw regimes and their changes, worst roll-fit error [arcsec], the planned burns, product counts."""
     d: dict = {"date": date}
-    if att:
-        order = np.argsort([r["epoch_tt_s"] for r in att])
-        beta = np.array([att[k]["beta_prime_deg"] for k in order], float)
-        reg = [att[k]["regime"] for k in order]
+    if att:                          # the day's attitude columns as arrays (``_columns``)
+        order = np.argsort(np.asarray(att["epoch_tt_s"], float), kind="stable")
+        beta = np.asarray(att["beta_prime_deg"], float)[order]
+        reg = np.asarray(att["regime"], dtype=object)[order]
+        yaw = np.asarray(att["yaw_deg"], float)[order]
+        ep = np.asarray(att["epoch_utc"])[order]
         d["beta_prime_min_deg"] = float(np.nanmin(beta))
         d["beta_prime_max_deg"] = float(np.nanmax(beta))
-        d["regime_first"], d["regime_last"] = reg[0], reg[-1]
-        d["yaw_first_deg"] = float(att[order[0]]["yaw_deg"])
-        d["yaw_last_deg"] = float(att[order[-1]]["yaw_deg"])
-        d["regime_changes"] = [{"epoch_utc": _fmt(att[order[k + 1]]["epoch_utc"]), "from": reg[k], "to": reg[k + 1]}
-                               for k in range(len(reg) - 1) if reg[k + 1] != reg[k]]
+        d["regime_first"], d["regime_last"] = str(reg[0]), str(reg[-1])
+        d["yaw_first_deg"] = float(yaw[0])
+        d["yaw_last_deg"] = float(yaw[-1])
+        ch = np.flatnonzero(reg[1:] != reg[:-1])
+        d["regime_changes"] = [{"epoch_utc": _fmt(_to_datetime(ep[k + 1])), "from": str(reg[k]), "to": str(reg[k + 1])}
+                               for k in ch]
     if polys:
         d["roll_fit_max_arcsec"] = float(max(r["max_error_arcsec"] for r in polys))
     d["burns"] = [{"maneuver_id": r.get("maneuver_id"), "burn_index": r.get("burn_index"),
