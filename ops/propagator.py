@@ -1,6 +1,6 @@
 """Numerical orbit propagator: selectable force model, DOP853, dense output, events, impulsive burns.
 
-Equations of motion in GCRF: r'' = a_grav + a_3body + a_drag, with
+Equations of motion in GCRF: r'' = a_grav + a_3body + a_drag + a_srp + a_tides, with
 
 - gravity (``ops.gravity``): two-body, J2, or a spherical-harmonic field N×M evaluated in ITRF at
   r_ITRF = W · R3(ERA) · Q · r_GCRF (IERS 2010 ch. 5, ``ops.frames``); Q (GCRF→CIRS) is tabulated hourly
@@ -10,6 +10,8 @@ Equations of motion in GCRF: r'' = a_grav + a_3body + a_drag, with
 - Sun and Moon point masses (``ops.thirdbody``: ERFA epv00/moon98 on a 1800 s grid, 8-point Lagrange),
   indirect term included;
 - drag (``ops.atmosphere``) with the co-rotating atmosphere, v_rel = v - ω⊕ × r, ω⊕ along the CIP.
+- solar radiation pressure (``ops.srp``: cannonball, conical Earth shadow, C_R from ``Spacecraft.cr``)
+  and solid Earth tides (``ops.tides``: IERS 2010 eq. 6.6 step 1, degree 2, Sun and Moon), optional.
 
 Integrator: Dormand-Prince 8(5,3) (Hairer, Nørsett & Wanner, *Solving ODEs I*, sect. II.10; the
 coefficients are scipy's ``dop853_coefficients``) compiled with numba (fast path), and scipy
@@ -48,7 +50,7 @@ from numba import njit
 from scipy.integrate._ivp import dop853_coefficients as _dc
 
 from ops import atmosphere as atm
-from ops import frames, gravity, thirdbody
+from ops import frames, gravity, srp, thirdbody, tides
 from ops import timescales as ts
 
 __all__ = ["ForceModel", "Spacecraft", "ImpulsiveBurn", "EventHit", "Trajectory", "propagate",
@@ -65,7 +67,11 @@ _BG_STEP_S = 1800.0
 _GRAVITY_KEYS = {"model", "file", "degree", "order", "j2", "re_m", "mu_m3ps2"}
 _DRAG_KEYS = {"model", "hp_n", "f107_sfu", "density_kgpm3", "space_weather"}
 _SW_KEYS = {"f107_sfu", "f107a_sfu", "ap"}
-_TOP_KEYS = {"gravity", "drag", "third_body"}
+_TOP_KEYS = {"gravity", "drag", "third_body", "srp", "solid_tides"}
+_SRP_KEYS = {"model"}
+_TIDE_KEYS = {"model", "tide_system"}
+SRP_MODELS = ("none", "cannonball")
+TIDE_MODELS = ("none", "iers2010_step1")
 GRAVITY_MODELS = ("two_body", "j2", "field")
 DRAG_MODELS = ("none", "harris_priester", "tmla_exponential", "nrlmsise00", "constant")
 
@@ -99,6 +105,9 @@ class ForceModel:
     space_weather: object = "warehouse"      # "warehouse" | {"f107_sfu", "f107a_sfu", "ap"}
     third_body: tuple = ()
     hp_height: str = "geodetic"              # not a MODEL.json key: "geocentric_ellipsoid" = Orekit's H-P height
+    srp_model: str = "none"                  # none | cannonball (ops.srp; C_R and area from Spacecraft)
+    solid_tides: str = "none"                # none | iers2010_step1 (ops.tides, Sun and Moon)
+    tide_system: str = "tide_free"           # of the gravity file: tide_free | zero_tide
 
     def __post_init__(self):
         if self.hp_height not in ("geodetic", "geocentric_ellipsoid"):
@@ -117,6 +126,12 @@ class ForceModel:
             _check_keys(self.space_weather, _SW_KEYS, "drag.space_weather")
         elif self.space_weather not in ("warehouse", "constants"):
             raise ValueError("drag.space_weather must be \"warehouse\" or {\"f107_sfu\", \"f107a_sfu\", \"ap\"}")
+        if self.srp_model not in SRP_MODELS:
+            raise ValueError(f"srp.model {self.srp_model!r}; valid: {', '.join(SRP_MODELS)}")
+        if self.solid_tides not in TIDE_MODELS:
+            raise ValueError(f"solid_tides.model {self.solid_tides!r}; valid: {', '.join(TIDE_MODELS)}")
+        if self.tide_system not in tides.TIDE_SYSTEMS:
+            raise ValueError(f"solid_tides.tide_system {self.tide_system!r}; valid: {', '.join(tides.TIDE_SYSTEMS)}")
         if self.degree < 0 or self.order < 0 or self.order > self.degree:
             raise ValueError(f"gravity degree/order {self.degree}x{self.order} invalid (need 0 <= order <= degree)")
 
@@ -152,6 +167,16 @@ class ForceModel:
         if isinstance(tb, str):
             tb = [tb]
         kw["third_body"] = tuple(tb)
+        sr = d.get("srp", {}) or {}
+        ti = d.get("solid_tides", {}) or {}
+        _check_keys(sr, _SRP_KEYS, "srp")
+        _check_keys(ti, _TIDE_KEYS, "solid_tides")
+        if "model" in sr:
+            kw["srp_model"] = sr["model"]
+        if "model" in ti:
+            kw["solid_tides"] = ti["model"]
+        if "tide_system" in ti:
+            kw["tide_system"] = ti["tide_system"]
         return cls(**kw)
 
     @classmethod
@@ -169,7 +194,8 @@ class ForceModel:
                    drag_model=fm.get("drag_model", "none"), hp_n=float(at.get("hp_n", 6.0)),
                    f107_sfu=float(at.get("f107_sfu", 150.0)),
                    density_kgpm3=float(at.get("density_kgpm3", 1e-13)), space_weather=sw,
-                   third_body=tuple(fm.get("third_body", ())))
+                   third_body=tuple(fm.get("third_body", ())), srp_model=fm.get("srp", "none"),
+                   solid_tides=fm.get("solid_tides", "none"), tide_system=fm.get("tide_system", "tide_free"))
 
     def to_dict(self) -> dict:
         g = {"model": self.gravity_model}
@@ -187,7 +213,12 @@ class ForceModel:
             dr["density_kgpm3"] = self.density_kgpm3
         elif self.drag_model == "nrlmsise00":
             dr["space_weather"] = self.space_weather
-        return {"gravity": g, "drag": dr, "third_body": list(self.third_body)}
+        out = {"gravity": g, "drag": dr, "third_body": list(self.third_body)}
+        if self.srp_model != "none":
+            out["srp"] = {"model": self.srp_model}
+        if self.solid_tides != "none":
+            out["solid_tides"] = {"model": self.solid_tides, "tide_system": self.tide_system}
+        return out
 
     def field(self, epoch_tt_s: float | None = None) -> gravity.GravityField:
         """The gravity field used (file resolved as a path, then a packaged name; a name
@@ -207,13 +238,21 @@ class ForceModel:
 @dataclass
 class Spacecraft:
     """Mass [kg], drag reference area [m²], drag coefficient, drag scale factor (estimated by the fit),
-    optional specific impulse [s] for burn mass bookkeeping."""
+    optional specific impulse [s] for burn mass bookkeeping, radiation-pressure coefficient C_R
+    (estimated by the fit when the force model has SRP) and SRP cross-section [m²] (None = area_m2)."""
 
     mass_kg: float
     area_m2: float
     cd: float
     drag_scale: float = 1.0
     isp_s: float | None = None
+    cr: float = 1.0
+    srp_area_m2: float | None = None
+
+    def srp_k(self, mass_kg: float | None = None) -> float:
+        """P☉·AU²·C_R·A/m [m³/s²] (ops.srp)."""
+        a = self.area_m2 if self.srp_area_m2 is None else self.srp_area_m2
+        return srp.srp_coefficient(self.cr, a, self.mass_kg if mass_kg is None else mass_kg)
 
 
 @dataclass
@@ -280,8 +319,10 @@ class Trajectory:
 # Compiled force model
 # ----------------------------------------------------------------------------------------------
 # par:  0 mu, 1 re, 2 bc (Cd A/m * scale), 3 rho_const, 4 tmla_a, 5 tmla_b, 6 hp_n, 7 eo_t0, 8 eo_step,
-#       9 bg_t0, 10 bg_step, 11 msis_scale, 12 gm_sun, 13 gm_moon, 14 msis_scale slope, 15 its t_ref
-# ipar: 0 nmax, 1 mmax, 2 drag model, 3 sun, 4 moon, 5 n_eo, 6 n_bg, 7 two_body, 8 H-P height mode
+#       9 bg_t0, 10 bg_step, 11 msis_scale, 12 gm_sun, 13 gm_moon, 14 msis_scale slope, 15 its t_ref,
+#       16 SRP k = P☉ AU² C_R A/m (ops.srp), 17 permanent ΔC̄20 removed from the tides (ops.tides)
+# ipar: 0 nmax, 1 mmax, 2 drag model, 3 sun, 4 moon, 5 n_eo, 6 n_bg, 7 two_body, 8 H-P height mode,
+#       9 SRP on, 10 solid tides on
 
 @njit(cache=True)
 def _lag4(u, n):
@@ -417,7 +458,7 @@ def _itrf_hp_many(tq, r, par, ipar, eo_q, eo_w, eo_era, bg, hp_tab, r_itrf, rho_
 def _accel(t, y, out, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw, qtab):
     """Total acceleration [m/s²] GCRF at TT t for state y (6,) [m, m/s]; writes out (3,)."""
     rx, ry, rz = y[0], y[1], y[2]
-    if ipar[7] == 1 and ipar[2] == 0 and ipar[3] == 0 and ipar[4] == 0:
+    if ipar[7] == 1 and ipar[2] == 0 and ipar[3] == 0 and ipar[4] == 0 and ipar[9] == 0 and ipar[10] == 0:
         r2 = rx * rx + ry * ry + rz * rz
         r3 = r2 * math.sqrt(r2)
         out[0] = -par[0] * rx / r3
@@ -439,12 +480,17 @@ def _accel(t, y, out, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw,
         ae[2] = -par[0] * ze / r3
     else:
         gravity.accel_field_tab(xe, ye, ze, par[0], par[1], c, s, ipar[0], ipar[1], gtab, vw, ae)
+    sm = np.empty(6)
+    need_bodies = ipar[3] == 1 or ipar[4] == 1 or ipar[2] == atm.DRAG_HP or ipar[2] == atm.DRAG_MSIS
+    if need_bodies or ipar[9] == 1 or ipar[10] == 1:
+        _bodies(t, par, ipar, bg, sm)
+    if ipar[10] == 1:
+        _tides_itrf(xe, ye, ze, m, sm, par, ae)
     a = np.empty(3)
     for k in range(3):
         a[k] = m[0, k] * ae[0] + m[1, k] * ae[1] + m[2, k] * ae[2]
-    sm = np.empty(6)
-    if ipar[3] == 1 or ipar[4] == 1 or ipar[2] == atm.DRAG_HP or ipar[2] == atm.DRAG_MSIS:
-        _bodies(t, par, ipar, bg, sm)
+    if ipar[9] == 1:
+        srp.srp_accel(rx, ry, rz, sm[0], sm[1], sm[2], par[16], a)
     if ipar[3] == 1:
         _tb(rx, ry, rz, sm[0], sm[1], sm[2], par[12], a)
     if ipar[4] == 1:
@@ -473,6 +519,17 @@ def _accel(t, y, out, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw,
     out[0] = a[0]
     out[1] = a[1]
     out[2] = a[2]
+
+
+@njit(cache=True)
+def _tides_itrf(xe, ye, ze, m, sm, par, ae):
+    """Solid-tide acceleration (ops.tides) added to the ITRF acceleration ``ae``: Sun/Moon to ITRF."""
+    s_e = np.empty(3)
+    m_e = np.empty(3)
+    for k in range(3):
+        s_e[k] = m[k, 0] * sm[0] + m[k, 1] * sm[1] + m[k, 2] * sm[2]
+        m_e[k] = m[k, 0] * sm[3] + m[k, 1] * sm[4] + m[k, 2] * sm[5]
+    tides.tide_accel_itrf(xe, ye, ze, s_e, m_e, par[0], par[1], par[12], par[13], par[17], ae)
 
 
 @njit(cache=True)
@@ -777,8 +834,8 @@ class _Context:
 
 
 def _build_context(force: ForceModel, sc: Spacecraft, t_lo: float, t_hi: float, space_weather=None) -> _Context:
-    par = np.zeros(16)
-    ipar = np.zeros(9, dtype=np.int64)
+    par = np.zeros(18)
+    ipar = np.zeros(11, dtype=np.int64)
     if force.gravity_model == "field":
         fld = force.field(0.5 * (t_lo + t_hi))
         c, s = np.ascontiguousarray(fld.c), np.ascontiguousarray(fld.s)
@@ -810,6 +867,10 @@ def _build_context(force: ForceModel, sc: Spacecraft, t_lo: float, t_hi: float, 
     ipar[8] = 1 if force.hp_height == "geocentric_ellipsoid" else 0
     ipar[3] = 1 if "sun" in force.third_body else 0
     ipar[4] = 1 if "moon" in force.third_body else 0
+    ipar[9] = 1 if force.srp_model == "cannonball" else 0
+    par[16] = sc.srp_k() if ipar[9] else 0.0
+    ipar[10] = 1 if force.solid_tides == "iers2010_step1" else 0
+    par[17] = tides.permanent_dc20_norm() if force.tide_system == "zero_tide" else 0.0
     # Earth orientation grid
     t0 = math.floor(t_lo / _EO_STEP_S) * _EO_STEP_S - 3 * _EO_STEP_S
     ne = int(math.ceil((t_hi - t0) / _EO_STEP_S)) + 4
@@ -1169,6 +1230,8 @@ def propagate(t0_tt_s: float, r0_gcrf_m, v0_gcrf_mps, t_out_tt_s, force: ForceMo
             if spacecraft.isp_s:
                 m1 = mass * math.exp(-np.linalg.norm(dv) / (spacecraft.isp_s * G0_MPS2))
                 ctx.par[2] = spacecraft.cd * spacecraft.area_m2 / m1 * spacecraft.drag_scale
+                if ctx.ipar[9]:
+                    ctx.par[16] = spacecraft.srp_k(m1)
             burn_records.append(BurnRecord(t, tuple(burn_now.dv_rtn_mps), dv, mass, m1))
             mass = m1
             y = y.copy()
