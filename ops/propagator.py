@@ -821,6 +821,7 @@ class _Context:
     vw: np.ndarray = None
     qtab: np.ndarray = field(default_factory=lambda: np.ones(1))
     sw: object = None
+    srp_split: bool = True        # split arcs at the shadow-boundary kinks (_integrate_srp)
 
     def args(self):
         return (self.par, self.ipar, self.c, self.s, self.eo_q, self.eo_w, self.eo_era, self.bg,
@@ -1079,8 +1080,74 @@ def _msis_ratio_many(ctx: _Context, tq: np.ndarray, r_gcrf: np.ndarray) -> np.nd
     return np.where(rho_hp > 0, rho / np.where(rho_hp > 0, rho_hp, 1.0), 0.0)
 
 
+_SRP_CHUNK_S = 900.0
+
+
+def _shadow_kinks(ctx: _Context, seg: _Segment) -> np.ndarray:
+    """Epochs in ``seg`` where the SRP shadow factor leaves 1 or reaches 0 (c = a + b or c = b − a,
+    ops.srp): there the acceleration's time derivative jumps."""
+    sm = np.empty(6)
+
+    def geom(t, r):
+        _bodies(float(t), ctx.par, ctx.ipar, ctx.bg, sm)
+        d = sm[:3] - r
+        dn, rn = np.linalg.norm(d), np.linalg.norm(r)
+        a = math.asin(srp.R_SUN_M / dn)
+        b = math.asin(srp.R_EARTH_SHADOW_M / rn)
+        c = math.acos(max(-1.0, min(1.0, -float(r @ d) / (rn * dn))))
+        return a, b, c
+
+    def g_pen(t, r, v):
+        a, b, c = geom(t, r)
+        return c - (a + b)
+
+    def g_umb(t, r, v):
+        a, b, c = geom(t, r)
+        return c - (b - a)
+
+    roots = [_events_python(seg, ctx, ("shadow", g, 0.0, 0), 1e-7) for g in (g_pen, g_umb)]
+    return np.concatenate(roots) if roots else np.empty(0)
+
+
+def _integrate_srp(ctx: _Context, t0, y0, t1, rtol, atol, max_step_s, integrator, h_init):
+    """SRP on: integrate in chunks of ≤ 900 s and end a chunk exactly at the next shadow-boundary kink
+    (found on a first integration of the chunk, then the chunk re-integrated up to it). A Runge-Kutta
+    step across the kink would carry an error ~ Δ(da/dt)·h² into the velocity at every crossing —
+    ~1 m of along-track error after a day at A/m = 0.01 m²/kg (tests/test_srp_tides_orekit.py)."""
+    ctx.srp_split = False
+    try:
+        sgn = 1.0 if t1 >= t0 else -1.0
+        segs = []
+        t, y, h = float(t0), np.asarray(y0, float), h_init
+        while (t1 - t) * sgn > 1e-9:
+            stop = t + sgn * min(_SRP_CHUNK_S, abs(t1 - t))
+            if abs(t1 - stop) < 1.0:
+                stop = t1
+            seg, h2 = _integrate(ctx, t, y, stop, rtol, atol, max_step_s, integrator, h)
+            k = _shadow_kinks(ctx, seg)
+            k = k[(k - t) * sgn > 1e-3]
+            if k.size:
+                tk = float(k[np.argmin((k - t) * sgn)])
+                if (stop - tk) * sgn > 1e-6:
+                    seg, h2 = _integrate(ctx, t, y, tk, rtol, atol, max_step_s, integrator, h)
+            segs.append(seg)
+            t = seg.t_end
+            y = seg.states([t])[0]
+            h = h2
+        if len(segs) == 1:
+            return segs[0], h
+        return _Segment(np.concatenate([segs[0].ts] + [g.ts[1:] for g in segs[1:]]),
+                        np.concatenate([segs[0].ys] + [g.ys[1:] for g in segs[1:]]),
+                        np.concatenate([segs[0].fs] + [g.fs[1:] for g in segs[1:]]),
+                        np.concatenate([g.Fs for g in segs])), h
+    finally:
+        ctx.srp_split = True
+
+
 def _integrate(ctx: _Context, t0, y0, t1, rtol, atol, max_step_s, integrator, h_init):
     """One continuous arc t0 → t1. Returns a _Segment and the next step size."""
+    if ctx.ipar[9] == 1 and ctx.srp_split and integrator != "scipy":
+        return _integrate_srp(ctx, t0, y0, t1, rtol, atol, max_step_s, integrator, h_init)
     args = ctx.args()
     if integrator == "numba_hp":
         integrator = "numba"

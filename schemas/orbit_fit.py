@@ -2,7 +2,7 @@
 
 ``orbit_fit`` — one row per (date D, satellite): batch least squares (``ops.orbit_fit``) of the GPS-derived
 positions in [D − fit.span_s, D): the fitted GCRF state at ``epoch_utc`` (the last observation), the drag
-scale factor, residual RMS per GCRF axis and radial/along-track/cross-track, iterations, points used
+scale factor, C_R (v2), the maneuver found in the span (v2), residual RMS per GCRF axis and radial/along-track/cross-track, iterations, points used
 and rejected, ``status`` (``converged`` | ``failed``) and ``message``. Partition: D.
 
 ``predicted_ephemeris`` — states propagated from day D's fitted state over [D, D + prediction.days) at
@@ -12,7 +12,7 @@ prediction issued for D; it extends into the following day(s)).
 """
 from schemas.base import BOOL, F64, I64, STR, TS_UTC, col, table
 
-ORBIT_FIT = table("orbit_fit", 1, [
+ORBIT_FIT = table("orbit_fit", 2, [
     col("object_id", STR, doc="satellite id", nullable=False),
     col("date", STR, doc="product date D (YYYY-MM-DD)", nullable=False),
     col("epoch_utc", TS_UTC, "s", scale="UTC", doc="epoch of the fitted state"),
@@ -25,6 +25,9 @@ ORBIT_FIT = table("orbit_fit", 1, [
     col("vz_mps", F64, frame="GCRF"),
     col("drag_scale", F64, doc="estimated density scale factor (1 = model density)"),
     col("drag_scale_estimated", BOOL, doc="false when the force model has no drag or the fit did not estimate it"),
+    col("cr", F64, doc="radiation-pressure coefficient C_R (cannonball SRP; fitted when cr_estimated)"),
+    col("cr_estimated", BOOL, doc="false when the force model has no SRP or the fit did not estimate C_R"),
+    col("maneuver_note", STR, doc="maneuver found in the fit span (SP3 flag or detected jump) and how the arc was cut; '' = none"),
     col("rms_m", F64, doc="3-D RMS of the accepted position residuals"),
     col("rms_x_m", F64, frame="GCRF"), col("rms_y_m", F64, frame="GCRF"), col("rms_z_m", F64, frame="GCRF"),
     col("rms_radial_m", F64, doc="RMS radial residual (RTN of the fitted orbit)"),

@@ -31,7 +31,7 @@ from pipeline.stages.nodes import _round_us
 from schemas import base as schemas
 
 NAME = "orbit_fit"
-VERSION = 2
+VERSION = 3
 INPUTS = ["ephemeris", "space_weather"]
 OUTPUTS = ["orbit_fit"]
 INPUT_DAYS = {"ephemeris": (-2, -1)}
@@ -43,7 +43,8 @@ def mission_force_and_spacecraft(cfg: dict, warehouse=None):
     force = prop.ForceModel.from_mission(cfg)
     sc = cfg["spacecraft"]
     craft = prop.Spacecraft(float(sc["mass_kg"]), float(sc["area_m2"]), float(sc["cd"]),
-                            isp_s=float(sc["isp_s"]))
+                            isp_s=float(sc["isp_s"]), cr=float(sc.get("cr", 1.0)),
+                            srp_area_m2=float(sc.get("srp_area_m2", 0.0)) or None)
     sw = None
     if force.drag_model == "nrlmsise00":
         from pipeline.spaceweather_io import series_from_config
@@ -100,7 +101,8 @@ def run(ctx: StageContext) -> StageResult:
                          estimate_drag_scale=estimate_drag,
                          max_iterations=int(fc["max_iterations"]), outlier_sigma=float(fc["outlier_sigma"]),
                          convergence_m=float(fc["convergence_m"]), min_points=int(fc["min_points"]),
-                         space_weather=sw, partials_force=prop.ForceModel(gravity_model="j2"))
+                         space_weather=sw, partials_force=prop.ForceModel(gravity_model="j2"),
+                         estimate_cr=bool(fc.get("estimate_cr", True)) and estimate_drag)
     except of.OrbitFitError as exc:
         row.update(status="failed", message=str(exc))
         p = wh.write("orbit_fit", _one_row(row), date=ctx.date)
@@ -110,6 +112,7 @@ def run(ctx: StageContext) -> StageResult:
         "x_m": f.r_gcrf_m[0], "y_m": f.r_gcrf_m[1], "z_m": f.r_gcrf_m[2],
         "vx_mps": f.v_gcrf_mps[0], "vy_mps": f.v_gcrf_mps[1], "vz_mps": f.v_gcrf_mps[2],
         "drag_scale": f.drag_scale, "drag_scale_estimated": f.estimate_drag_scale, "rms_m": f.rms_m,
+        "cr": f.cr, "cr_estimated": f.estimate_cr,
         "rms_x_m": f.rms_xyz_m[0], "rms_y_m": f.rms_xyz_m[1], "rms_z_m": f.rms_xyz_m[2],
         "rms_radial_m": f.rms_rtn_m[0], "rms_along_m": f.rms_rtn_m[1], "rms_cross_m": f.rms_rtn_m[2],
         "iterations": f.iterations, "n_used": f.n_used, "n_rejected": f.n_rejected, "status": "converged",
@@ -121,7 +124,8 @@ def run(ctx: StageContext) -> StageResult:
                        warnings=[arc_note] if arc_partial else [],
                        message=f"fit of {f.n_used}/{f.n_points} positions: RMS {f.rms_m:.2f} m "
                                f"(R/T/N {f.rms_rtn_m[0]:.2f}/{f.rms_rtn_m[1]:.2f}/{f.rms_rtn_m[2]:.2f}), "
-                               f"drag scale {f.drag_scale:.3f}, {f.iterations} iterations"
+                               f"drag scale {f.drag_scale:.3f}" + (f", C_R {f.cr:.3f}" if f.estimate_cr else "")
+                               + f", {f.iterations} iterations"
                                + (f"; {arc_note}" if arc_note else ""))
 
 

@@ -23,7 +23,7 @@ from pipeline.stages.orbit_fit import mission_force_and_spacecraft
 from schemas import base as schemas
 
 NAME = "prediction"
-VERSION = 1
+VERSION = 2
 INPUTS = ["orbit_fit", "space_weather"]
 OUTPUTS = ["predicted_ephemeris"]
 INPUT_DAYS = {"orbit_fit": (0, 0)}
@@ -52,6 +52,8 @@ def run(ctx: StageContext) -> StageResult:
     except refdata.StaleReferenceError as exc:
         return StageResult("failed", message=str(exc), warnings=[f"refused: {exc}"])
     craft = replace(craft, drag_scale=float(f["drag_scale"]))
+    if f.get("cr") is not None and np.isfinite(f["cr"]):
+        craft = replace(craft, cr=float(f["cr"]))
     r0 = np.array([f["x_m"], f["y_m"], f["z_m"]])
     v0 = np.array([f["vx_mps"], f["vy_mps"], f["vz_mps"]])
     tr = prop.propagate(float(f["epoch_tt_s"]), r0, v0, t_out, force, craft, space_weather=sw)
