@@ -200,3 +200,19 @@ def initial_state_from_ephemeris(t_tt_s, r_gcrf_m, v_gcrf_mps, epoch_tt_s: float
         _, v = lagrange(t, r_gcrf_m, t[k:k + 1], min(9, t.size))
         return float(t[k]), np.asarray(r_gcrf_m)[k], v[0]
     return float(t[k]), np.asarray(r_gcrf_m)[k], np.asarray(v_gcrf_mps)[k]
+
+
+def prediction_error_rtn(t_pred_tt_s, r_pred_gcrf_m, v_pred_gcrf_mps, t_obs_tt_s, r_obs_gcrf_m):
+    """Observed − predicted position differences (N, 3) [m] in the RTN frame of the predicted state at
+    the observation epochs (TT s). The prediction is interpolated with 6-point Hermite (positions and
+    velocities; ~µm at 1-60 s steps), observation epochs outside it are dropped. Returns (t, d_rtn)."""
+    from ops.interpolation import hermite
+
+    tp = np.asarray(t_pred_tt_s, float)
+    to = np.asarray(t_obs_tt_s, float)
+    ok = (to >= tp[0]) & (to <= tp[-1])
+    to = to[ok]
+    if to.size == 0:
+        return to, np.empty((0, 3))
+    rp, vp = hermite(tp, np.asarray(r_pred_gcrf_m, float), np.asarray(v_pred_gcrf_mps, float), to)
+    return to, to_rtn(np.asarray(r_obs_gcrf_m, float)[ok] - rp, rp, vp)

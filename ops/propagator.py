@@ -1080,7 +1080,7 @@ def _msis_ratio_many(ctx: _Context, tq: np.ndarray, r_gcrf: np.ndarray) -> np.nd
     return np.where(rho_hp > 0, rho / np.where(rho_hp > 0, rho_hp, 1.0), 0.0)
 
 
-_SRP_CHUNK_S = 900.0
+_SRP_CHUNK_S = 2700.0
 
 
 def _shadow_kinks(ctx: _Context, seg: _Segment) -> np.ndarray:
@@ -1110,10 +1110,11 @@ def _shadow_kinks(ctx: _Context, seg: _Segment) -> np.ndarray:
 
 
 def _integrate_srp(ctx: _Context, t0, y0, t1, rtol, atol, max_step_s, integrator, h_init):
-    """SRP on: integrate in chunks of ≤ 900 s and end a chunk exactly at the next shadow-boundary kink
-    (found on a first integration of the chunk, then the chunk re-integrated up to it). A Runge-Kutta
-    step across the kink would carry an error ~ Δ(da/dt)·h² into the velocity at every crossing —
-    ~1 m of along-track error after a day at A/m = 0.01 m²/kg (tests/test_srp_tides_orekit.py)."""
+    """SRP on: integrate in chunks of ≤ 2700 s; where a chunk holds shadow-boundary kinks (found on its
+    first integration), keep its steps up to the last node before the first kink and re-integrate from
+    there with every kink as an arc end (the integrator lands exactly on it). A Runge-Kutta step across
+    a kink would carry an error ~ Δ(da/dt)·h² into the velocity at every crossing — ~1 m of along-track
+    error after a day at A/m = 0.01 m²/kg (tests/test_srp_tides_orekit.py)."""
     ctx.srp_split = False
     try:
         sgn = 1.0 if t1 >= t0 else -1.0
@@ -1121,18 +1122,23 @@ def _integrate_srp(ctx: _Context, t0, y0, t1, rtol, atol, max_step_s, integrator
         t, y, h = float(t0), np.asarray(y0, float), h_init
         while (t1 - t) * sgn > 1e-9:
             stop = t + sgn * min(_SRP_CHUNK_S, abs(t1 - t))
-            if abs(t1 - stop) < 1.0:
+            if abs(t1 - stop) < 60.0:
                 stop = t1
             seg, h2 = _integrate(ctx, t, y, stop, rtol, atol, max_step_s, integrator, h)
             k = _shadow_kinks(ctx, seg)
-            k = k[(k - t) * sgn > 1e-3]
-            if k.size:
-                tk = float(k[np.argmin((k - t) * sgn)])
-                if (stop - tk) * sgn > 1e-6:
-                    seg, h2 = _integrate(ctx, t, y, tk, rtol, atol, max_step_s, integrator, h)
-            segs.append(seg)
-            t = seg.t_end
-            y = seg.states([t])[0]
+            k = np.sort(k[((k - t) * sgn > 1e-3) & ((stop - k) * sgn > 1e-3)] * sgn) * sgn
+            if k.size and seg.Fs is not None:
+                j = int(np.sum((seg.ts - k[0]) * sgn < 0)) - 1          # last node before the first kink
+                if j >= 1:
+                    segs.append(_Segment(seg.ts[: j + 1], seg.ys[: j + 1], seg.fs[: j + 1], seg.Fs[:j]))
+                    t, y = float(seg.ts[j]), seg.ys[j].copy()
+                for tk in list(k) + [stop]:
+                    seg, h2 = _integrate(ctx, t, y, float(tk), rtol, atol, max_step_s, integrator, h)
+                    segs.append(seg)
+                    t, y = seg.t_end, seg.ys[-1].copy()
+            else:
+                segs.append(seg)
+                t, y = seg.t_end, seg.ys[-1].copy()
             h = h2
         if len(segs) == 1:
             return segs[0], h

@@ -2,7 +2,7 @@
 
 Stage order (each a module of ``pipeline/stages/`` following ``pipeline/stages/base.py``)::
 
-    nodes → orbit_fit → prediction → roll_profile → roll_polynomials → attitude → maneuver_plan
+    nodes → orbit_fit → prediction → prediction_check → roll_profile → roll_polynomials → attitude → maneuver_plan
           → coverage → products → report
 
 For every (date, stage) the runner computes a fingerprint: the stage's name and ``VERSION``, the
@@ -46,7 +46,7 @@ from pipeline.stages.base import StageContext, StageResult
 from pipeline.warehouse import CorruptPartitionError, Warehouse
 from schemas import base as schemas
 
-STAGES = ["nodes", "orbit_fit", "prediction", "roll_profile", "roll_polynomials", "attitude",
+STAGES = ["nodes", "orbit_fit", "prediction", "prediction_check", "roll_profile", "roll_polynomials", "attitude",
           "maneuver_plan", "coverage", "products", "report"]
 DEFAULT_INPUT_DAYS = (-1, 1)
 
