@@ -216,3 +216,44 @@ def prediction_error_rtn(t_pred_tt_s, r_pred_gcrf_m, v_pred_gcrf_mps, t_obs_tt_s
         return to, np.empty((0, 3))
     rp, vp = hermite(tp, np.asarray(r_pred_gcrf_m, float), np.asarray(v_pred_gcrf_mps, float), to)
     return to, to_rtn(np.asarray(r_obs_gcrf_m, float)[ok] - rp, rp, vp)
+
+
+@dataclass
+class VelocityJump:
+    """An impulsive velocity change found in a residual series: epoch (TT s, midpoint of the interval
+    holding it), Δv estimate (3,) [m/s] in the frame of the residuals, its norm, and the detection
+    statistic (|Δv| over the robust noise of the series)."""
+
+    t_tt_s: float
+    dv_mps: np.ndarray
+    dv_norm_mps: float
+    snr: float
+    noise_mps: float
+
+
+def detect_velocity_jump(t_tt_s, res_m, min_dv_mps: float = 5e-4, k_sigma: float = 10.0):
+    """The largest impulsive velocity change in position residuals (observed − fitted smooth orbit).
+
+    A burn Δv at t_b between samples leaves a kink in the residuals: the second divided difference
+    a_k = 2[(r_{k+1} − r_k)/(t_{k+1} − t_k) − (r_k − r_{k−1})/(t_k − t_{k−1})]/(t_{k+1} − t_{k−1}) is
+    ~0 along a smooth arc (force-model error × step: ~1e-5 m/s at 60 s) and Δv·2/(t_{k+1} − t_{k−1})
+    at the two samples around t_b. ``u_k = a_k (t_{k+1} − t_{k−1})/2`` is a velocity; the jump is where
+    u_k + u_{k+1} is largest, accepted when its norm exceeds ``min_dv_mps`` and ``k_sigma`` times the
+    series' robust σ (1.4826 · median absolute deviation of |u|). Returns :class:`VelocityJump` or None."""
+    t = np.asarray(t_tt_s, float)
+    r = np.asarray(res_m, float)
+    if t.size < 8:
+        return None
+    h1 = np.diff(t)[:-1]
+    h2 = np.diff(t)[1:]
+    a = 2.0 * ((r[2:] - r[1:-1]) / h2[:, None] - (r[1:-1] - r[:-2]) / h1[:, None]) / (h1 + h2)[:, None]
+    u = a * (0.5 * (h1 + h2))[:, None]                     # (N−2, 3) velocity-like, at samples 1..N−2
+    pair = u[:-1] + u[1:]                                   # a burn between samples k and k+1
+    mag = np.linalg.norm(pair, axis=1)
+    un = np.linalg.norm(u, axis=1)
+    noise = 1.4826 * float(np.median(np.abs(un - np.median(un)))) + 1e-12
+    k = int(np.argmax(mag))
+    if mag[k] < min_dv_mps or mag[k] < k_sigma * noise:
+        return None
+    # u_k sits at sample k+1, u_{k+1} at sample k+2: the burn is in (t[k+1], t[k+2])
+    return VelocityJump(0.5 * (t[k + 1] + t[k + 2]), pair[k].copy(), float(mag[k]), float(mag[k] / noise), noise)

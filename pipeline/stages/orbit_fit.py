@@ -15,6 +15,13 @@ this one) split the span; the fit uses the positions after the last flagged epoc
 ``fit.min_arc_s`` (the drag scale is then estimated only if that arc is at least half of ``fit.span_s``).
 When the arc after the maneuver is shorter, the positions before the first flagged epoch are fitted
 instead and the stage is ``partial``: its prediction does not contain the maneuver.
+
+Unflagged maneuvers (``fit.detect_maneuvers``): after the fit, the full-rate residuals of the arc
+(positions − the fitted orbit) are searched for an impulsive velocity jump
+(``ops.orbit_fit.detect_velocity_jump``: second divided differences, ≥ ``fit.maneuver_min_dv_mps`` and
+≥ ``fit.maneuver_k_sigma`` × the robust noise). A jump is treated as an 'M' flag at the first epoch after
+it: the arc is cut there by the rule above and fitted again; the ``orbit_fit.maneuver_note`` column, the
+row message and the stage message (and a run warning) say when, how large and which arc was fitted.
 """
 from __future__ import annotations
 
@@ -81,32 +88,53 @@ def run(ctx: StageContext) -> StageResult:
     if idx.size < int(fc["min_points"]):
         return StageResult("no_input", message=f"{idx.size} GPS positions of {sat} in the fit span "
                                                f"(need {fc['min_points']})")
-    idx, arc_note, arc_partial = maneuver_arc(e.t_tt_s, e.maneuver, idx, float(fc["min_arc_s"]))
-    if idx.size < int(fc["min_points"]):
-        return StageResult("no_input", message=f"{idx.size} GPS positions of {sat} in the fit arc "
-                                               f"(need {fc['min_points']}); {arc_note}")
-    estimate_drag = bool(fc["estimate_drag_scale"])
-    if arc_note and e.t_tt_s[idx[-1]] - e.t_tt_s[idx[0]] < 0.5 * float(fc["span_s"]):
-        estimate_drag = False
-        arc_note += "; drag scale not estimated on this short arc"
-    stride = int(np.ceil(idx.size / int(fc["max_points"])))
-    use = idx[::-1][::stride][::-1]          # keep the last point (the fit epoch)
-    t, r = e.t_tt_s[use], e.r_gcrf_m[use]
-    epoch, r0, v0 = float(t[-1]), e.r_gcrf_m[use[-1]], e.v_gcrf_mps[use[-1]]
+    span_idx = idx
+    flags = e.maneuver
     force, craft, sw = mission_force_and_spacecraft(cfg, wh)
-    row = {"object_id": sat, "date": ctx.date, "force_model": json.dumps(force.to_dict(), sort_keys=True),
-           "fit_start_utc": _ts(t[0]), "fit_end_utc": _ts(t[-1]), "n_points": int(t.size)}
-    try:
-        f = of.fit_orbit(t, r, epoch, r0, v0, force, craft,
-                         estimate_drag_scale=estimate_drag,
-                         max_iterations=int(fc["max_iterations"]), outlier_sigma=float(fc["outlier_sigma"]),
-                         convergence_m=float(fc["convergence_m"]), min_points=int(fc["min_points"]),
-                         space_weather=sw, partials_force=prop.ForceModel(gravity_model="j2"),
-                         estimate_cr=bool(fc.get("estimate_cr", True)) and estimate_drag)
-    except of.OrbitFitError as exc:
-        row.update(status="failed", message=str(exc))
+    detected = None
+    for _pass in range(2):
+        idx, arc_note, arc_partial = maneuver_arc(e.t_tt_s, flags, span_idx, float(fc["min_arc_s"]))
+        if detected is not None:
+            arc_note = detected + "; " + arc_note
+        if idx.size < int(fc["min_points"]):
+            return StageResult("no_input", message=f"{idx.size} GPS positions of {sat} in the fit arc "
+                                                   f"(need {fc['min_points']}); {arc_note}")
+        estimate_drag = bool(fc["estimate_drag_scale"])
+        if arc_note and e.t_tt_s[idx[-1]] - e.t_tt_s[idx[0]] < 0.5 * float(fc["span_s"]):
+            estimate_drag = False
+            arc_note += "; drag scale not estimated on this short arc"
+        stride = int(np.ceil(idx.size / int(fc["max_points"])))
+        use = idx[::-1][::stride][::-1]          # keep the last point (the fit epoch)
+        t, r = e.t_tt_s[use], e.r_gcrf_m[use]
+        epoch, r0, v0 = float(t[-1]), e.r_gcrf_m[use[-1]], e.v_gcrf_mps[use[-1]]
+        row = {"object_id": sat, "date": ctx.date, "force_model": json.dumps(force.to_dict(), sort_keys=True),
+               "fit_start_utc": _ts(t[0]), "fit_end_utc": _ts(t[-1]), "n_points": int(t.size),
+               "maneuver_note": arc_note}
+        try:
+            f = of.fit_orbit(t, r, epoch, r0, v0, force, craft,
+                             estimate_drag_scale=estimate_drag,
+                             max_iterations=int(fc["max_iterations"]), outlier_sigma=float(fc["outlier_sigma"]),
+                             convergence_m=float(fc["convergence_m"]), min_points=int(fc["min_points"]),
+                             space_weather=sw, partials_force=prop.ForceModel(gravity_model="j2"),
+                             estimate_cr=bool(fc.get("estimate_cr", True)) and estimate_drag)
+        except of.OrbitFitError as exc:
+            f, fail = None, exc
+        if detected is not None or not bool(fc.get("detect_maneuvers", True)):
+            break
+        jump = _unflagged_maneuver(e, idx, f, force, craft, sw, fc)
+        if jump is None:
+            break
+        lab = timescales.format_iso_utc(timescales.tt_s_to_utc(np.array([jump.t_tt_s])), 0)[0]
+        rtn = of.to_rtn(jump.dv_mps[None, :], *_state_near(e, jump.t_tt_s))[0] if e.v_gcrf_mps is not None \
+            else jump.dv_mps
+        detected = (f"unflagged maneuver detected at {lab} (residual velocity jump {jump.dv_norm_mps * 1e3:.2f} mm/s, "
+                    f"R/T/N {rtn[0] * 1e3:+.2f}/{rtn[1] * 1e3:+.2f}/{rtn[2] * 1e3:+.2f} mm/s, {jump.snr:.0f}× the noise)")
+        flags = np.zeros(e.t_tt_s.size, bool) if flags is None else flags.copy()
+        flags[np.searchsorted(e.t_tt_s, jump.t_tt_s)] = True
+    if f is None:
+        row.update(status="failed", message=str(fail))
         p = wh.write("orbit_fit", _one_row(row), date=ctx.date)
-        return StageResult("failed", rows=1, message=f"orbit fit failed: {exc}", outputs=[str(p)])
+        return StageResult("failed", rows=1, message=f"orbit fit failed: {fail}", outputs=[str(p)])
     row.update({
         "epoch_utc": _ts(f.epoch_tt_s), "epoch_tt_s": f.epoch_tt_s,
         "x_m": f.r_gcrf_m[0], "y_m": f.r_gcrf_m[1], "z_m": f.r_gcrf_m[2],
@@ -120,13 +148,38 @@ def run(ctx: StageContext) -> StageResult:
                    + (f"; {sw.status_note()}" if sw is not None else "") + (f"; {arc_note}" if arc_note else "")})
     tab = _one_row(row)
     p = wh.write("orbit_fit", tab, date=ctx.date)
+    warn = [arc_note] if (arc_partial or detected) else []
     return StageResult("partial" if arc_partial else "ok", rows=1, outputs=[str(p)],
-                       warnings=[arc_note] if arc_partial else [],
+                       warnings=warn,
                        message=f"fit of {f.n_used}/{f.n_points} positions: RMS {f.rms_m:.2f} m "
                                f"(R/T/N {f.rms_rtn_m[0]:.2f}/{f.rms_rtn_m[1]:.2f}/{f.rms_rtn_m[2]:.2f}), "
                                f"drag scale {f.drag_scale:.3f}" + (f", C_R {f.cr:.3f}" if f.estimate_cr else "")
                                + f", {f.iterations} iterations"
                                + (f"; {arc_note}" if arc_note else ""))
+
+
+def _state_near(e, t_tt_s):
+    k = int(np.clip(np.searchsorted(e.t_tt_s, t_tt_s), 0, e.t_tt_s.size - 1))
+    return e.r_gcrf_m[k:k + 1], e.v_gcrf_mps[k:k + 1]
+
+
+def _unflagged_maneuver(e, idx, f, force, craft, sw, fc):
+    """A velocity jump in the full-rate residuals of the arc ``idx`` against the fitted orbit
+    (``ops.orbit_fit.detect_velocity_jump``); when the fit failed, against the orbit propagated from the
+    last tabulated state (its smooth error only raises the noise floor). None without velocities."""
+    from dataclasses import replace
+
+    t = e.t_tt_s[idx]
+    if f is not None:
+        epoch, r0, v0 = f.epoch_tt_s, f.r_gcrf_m, f.v_gcrf_mps
+        craft = replace(craft, drag_scale=f.drag_scale, cr=f.cr)
+    elif e.v_gcrf_mps is not None:
+        epoch, r0, v0 = float(t[-1]), e.r_gcrf_m[idx[-1]], e.v_gcrf_mps[idx[-1]]
+    else:
+        return None
+    tr = prop.propagate(epoch, r0, v0, t, force, craft, space_weather=sw)
+    return of.detect_velocity_jump(t, e.r_gcrf_m[idx] - tr.r_m, float(fc.get("maneuver_min_dv_mps", 5e-4)),
+                                   float(fc.get("maneuver_k_sigma", 10.0)))
 
 
 def maneuver_arc(t_tt_s: np.ndarray, maneuver: np.ndarray | None, idx: np.ndarray,
