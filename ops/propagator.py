@@ -1085,28 +1085,37 @@ _SRP_CHUNK_S = 2700.0
 
 def _shadow_kinks(ctx: _Context, seg: _Segment) -> np.ndarray:
     """Epochs in ``seg`` where the SRP shadow factor leaves 1 or reaches 0 (c = a + b or c = b − a,
-    ops.srp): there the acceleration's time derivative jumps."""
+    ops.srp): there the acceleration's time derivative jumps. g evaluated at the step nodes (vectorized),
+    roots refined with Brent on the dense output to 1e-7 s."""
+    from scipy.optimize import brentq
+
     sm = np.empty(6)
 
-    def geom(t, r):
+    def sun(t):
         _bodies(float(t), ctx.par, ctx.ipar, ctx.bg, sm)
-        d = sm[:3] - r
-        dn, rn = np.linalg.norm(d), np.linalg.norm(r)
-        a = math.asin(srp.R_SUN_M / dn)
-        b = math.asin(srp.R_EARTH_SHADOW_M / rn)
-        c = math.acos(max(-1.0, min(1.0, -float(r @ d) / (rn * dn))))
-        return a, b, c
+        return sm[:3].copy()
 
-    def g_pen(t, r, v):
-        a, b, c = geom(t, r)
-        return c - (a + b)
+    def g2(r, s_):
+        d = s_ - r
+        dn = np.linalg.norm(d, axis=-1)
+        rn = np.linalg.norm(r, axis=-1)
+        a = np.arcsin(srp.R_SUN_M / dn)
+        b = np.arcsin(srp.R_EARTH_SHADOW_M / rn)
+        c = np.arccos(np.clip(-np.sum(r * d, axis=-1) / (rn * dn), -1.0, 1.0))
+        return np.stack([c - (a + b), c - (b - a)], axis=-1)
 
-    def g_umb(t, r, v):
-        a, b, c = geom(t, r)
-        return c - (b - a)
-
-    roots = [_events_python(seg, ctx, ("shadow", g, 0.0, 0), 1e-7) for g in (g_pen, g_umb)]
-    return np.concatenate(roots) if roots else np.empty(0)
+    ts_ = seg.ts
+    S = np.array([sun(t) for t in ts_])
+    G = g2(seg.ys[:, :3], S)
+    out = []
+    for j in range(2):
+        sc = np.nonzero(np.sign(G[:-1, j]) != np.sign(G[1:, j]))[0]
+        for i in sc:
+            def g(t, j=j):
+                return float(g2(seg.states([t])[0][:3], sun(t))[j])
+            lo, hi = sorted((ts_[i], ts_[i + 1]))
+            out.append(brentq(g, lo, hi, xtol=1e-7, rtol=1e-15))
+    return np.array(out)
 
 
 def _integrate_srp(ctx: _Context, t0, y0, t1, rtol, atol, max_step_s, integrator, h_init):

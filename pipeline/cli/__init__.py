@@ -13,7 +13,7 @@ import sys
 # verb modules, in the order `rgtops --help` lists them
 COMMAND_MODULES = [
     "demo", "ingest", "export", "sql", "propagate", "nodes", "roll", "attitude", "plan", "design",
-    "coverage", "simulate", "run", "verify", "campaign",
+    "coverage", "simulate", "run", "verify", "campaign", "replay",
 ]
 
 

@@ -42,7 +42,7 @@ def check_rows(date: str, sat: str, pred: dict, t_obs, r_obs, horizons_s) -> lis
         rms = np.sqrt(np.mean(dh ** 2, axis=0))
         mx = np.abs(dh).max(axis=0)
         rows.append({"date": date, "satellite": sat, "prediction_date": pred["prediction_date"],
-                     "horizon_s": float(h), "start_utc": _ts(t[m][0]), "end_utc": _ts(t[m][-1]),
+                     "horizon_s": float(h), "start_utc": _ts(t[m][0])[0].as_py(), "end_utc": _ts(t[m][-1])[0].as_py(),
                      "n_points": int(m.sum()), "rms_radial_m": float(rms[0]), "rms_along_m": float(rms[1]),
                      "rms_cross_m": float(rms[2]), "max_abs_radial_m": float(mx[0]),
                      "max_abs_along_m": float(mx[1]), "max_abs_cross_m": float(mx[2]),
@@ -66,7 +66,7 @@ def run(ctx: StageContext) -> StageResult:
     t0, _ = timescales.utc_day_bounds_tt_s(prev)
     pred = {"t_tt_s": p.column("epoch_tt_s").to_numpy(zero_copy_only=False), "r_m": col("x_m", "y_m", "z_m"),
             "v_mps": col("vx_mps", "vy_mps", "vz_mps"), "start_tt_s": t0, "prediction_date": prev,
-            "fit_epoch_utc": p.column("fit_epoch_utc").slice(0, 1)}
+            "fit_epoch_utc": p.column("fit_epoch_utc")[0].as_py()}
     horizons = [float(h) for h in cfg["prediction_check"]["horizons_s"]]
     try:
         e = load_ephemeris(wh, sat, t0, t0 + max(horizons))
@@ -75,9 +75,8 @@ def run(ctx: StageContext) -> StageResult:
     rows = check_rows(ctx.date, sat, pred, e.t_tt_s, e.r_gcrf_m, horizons)
     if not rows:
         return StageResult("no_input", message=f"no ephemeris of {sat} inside the {prev} prediction")
-    tab = pa.Table.from_pylist([{k: (v[0].as_py() if isinstance(v, pa.Array) else v) for k, v in r.items()}
-                                for r in rows])
-    tab = schemas.get("prediction_check").conform(tab)
+    sch = schemas.get("prediction_check")
+    tab = sch.conform(pa.Table.from_pylist(rows, schema=sch.schema))
     path = wh.write("prediction_check", tab, date=ctx.date)
     last = rows[-1]
     return StageResult("ok", rows=len(rows), outputs=[str(path)],
