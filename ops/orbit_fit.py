@@ -231,29 +231,48 @@ class VelocityJump:
     noise_mps: float
 
 
-def detect_velocity_jump(t_tt_s, res_m, min_dv_mps: float = 5e-4, k_sigma: float = 10.0):
-    """The largest impulsive velocity change in position residuals (observed − fitted smooth orbit).
+def detect_velocity_jump(t_tt_s, res_m, min_dv_mps: float = 5e-4, k_sigma: float = 20.0, half_window: int = 8,
+                         degree: int = 4):
+    """The largest impulsive velocity change in position residuals (observed − fitted orbit).
 
-    A burn Δv at t_b between samples leaves a kink in the residuals: the second divided difference
-    a_k = 2[(r_{k+1} − r_k)/(t_{k+1} − t_k) − (r_k − r_{k−1})/(t_k − t_{k−1})]/(t_{k+1} − t_{k−1}) is
-    ~0 along a smooth arc (force-model error × step: ~1e-5 m/s at 60 s) and Δv·2/(t_{k+1} − t_{k−1})
-    at the two samples around t_b. ``u_k = a_k (t_{k+1} − t_{k−1})/2`` is a velocity; the jump is where
-    u_k + u_{k+1} is largest, accepted when its norm exceeds ``min_dv_mps`` and ``k_sigma`` times the
-    series' robust σ (1.4826 · median absolute deviation of |u|). Returns :class:`VelocityJump` or None."""
+    A burn Δv at t_b leaves a kink in the residuals: continuous position, derivative jumping by Δv.
+    For every interval (t_k, t_k+1) the ``2·half_window`` residuals around it are fitted (least squares,
+    per axis) with a polynomial of ``degree`` in t − t_m plus a kink term Δv·max(t − t_m, 0), t_m the
+    interval's midpoint; the kink coefficient is the Δv estimate. The polynomial absorbs what is smooth
+    over the window (±8 min at 60 s): a misfit of amplitude A at the orbital rate ω leaks
+    ~A·ω·(ωT)⁴/4! into it (≈ 5e-5 m/s for A = 13 m), where plain second differences would leak A·ω²·Δt
+    (≈ 1 mm/s). Accepted when |Δv| ≥ ``min_dv_mps`` and ≥ ``k_sigma`` × the robust σ (1.4826 · MAD) of
+    the |Δv| series. Returns :class:`VelocityJump` or None."""
     t = np.asarray(t_tt_s, float)
     r = np.asarray(res_m, float)
-    if t.size < 8:
+    w = int(half_window)
+    n = t.size
+    if n < 2 * w + 2:
         return None
-    h1 = np.diff(t)[:-1]
-    h2 = np.diff(t)[1:]
-    a = 2.0 * ((r[2:] - r[1:-1]) / h2[:, None] - (r[1:-1] - r[:-2]) / h1[:, None]) / (h1 + h2)[:, None]
-    u = a * (0.5 * (h1 + h2))[:, None]                     # (N−2, 3) velocity-like, at samples 1..N−2
-    pair = u[:-1] + u[1:]                                   # a burn between samples k and k+1
-    mag = np.linalg.norm(pair, axis=1)
-    un = np.linalg.norm(u, axis=1)
-    noise = 1.4826 * float(np.median(np.abs(un - np.median(un)))) + 1e-12
-    k = int(np.argmax(mag))
-    if mag[k] < min_dv_mps or mag[k] < k_sigma * noise:
+    est = np.zeros((n - 1, 3))
+    tm_all = 0.5 * (t[:-1] + t[1:])
+    dt = np.diff(t)
+    uniform = np.allclose(dt, dt[0], rtol=1e-6, atol=1e-6)
+
+    def kink_row(tt, tm):
+        x = tt - tm
+        scale = max(float(np.abs(x).max()), 1.0)
+        A = np.column_stack([(x / scale) ** j for j in range(degree + 1)] + [np.maximum(x, 0.0)])
+        return np.linalg.pinv(A)[-1]
+
+    ks = np.arange(w - 1, n - w)                   # interval (k, k+1) with w samples each side
+    if uniform:
+        c = kink_row(t[:2 * w] - t[0], 0.5 * (t[w - 1] + t[w]) - t[0])
+        for ax in range(3):
+            est[ks, ax] = np.convolve(r[:, ax], c[::-1], mode="valid")[: ks.size]
+    else:
+        for k in ks:
+            sl = slice(k - w + 1, k + w + 1)
+            est[k] = kink_row(t[sl], tm_all[k]) @ r[sl]
+    mag = np.linalg.norm(est[ks], axis=1)
+    noise = 1.4826 * float(np.median(np.abs(mag - np.median(mag)))) + 1e-12
+    j = int(np.argmax(mag))
+    k = int(ks[j])
+    if mag[j] < min_dv_mps or mag[j] < k_sigma * noise:
         return None
-    # u_k sits at sample k+1, u_{k+1} at sample k+2: the burn is in (t[k+1], t[k+2])
-    return VelocityJump(0.5 * (t[k + 1] + t[k + 2]), pair[k].copy(), float(mag[k]), float(mag[k] / noise), noise)
+    return VelocityJump(float(tm_all[k]), est[k].copy(), float(mag[j]), float(mag[j] / noise), noise)

@@ -100,11 +100,11 @@ def test_no_maneuver_flag_in_the_three_real_files():
         assert e.t_tt_s.size > 5000
 
 
-@pytest.mark.slow
-def test_inserted_maneuver_is_detected_and_the_arc_cut(tmp_path):
-    """A 2 mm/s along-track burn inserted at 2018-12-26 06:00:30 UTC into the real Sentinel-3A positions:
-    after the burn every state gets the difference of two propagations from the real state at the burn
-    (with and without the Δv), the file is re-written as SP3 with no 'M' flag and ingested."""
+BURN_DV_MPS = 2e-3
+
+
+def _sp3_with_burn(path: Path) -> Path:
+    """The real 2018-12-26 positions (and 10 min before) with a 2 mm/s along-track Δv at 06:00:30 UTC."""
     from products.sp3 import write_sp3d
 
     e = read_ephemeris_file(_need(S3A), "L74")
@@ -116,7 +116,7 @@ def test_inserted_maneuver_is_detected_and_the_arc_cut(tmp_path):
     from ops.interpolation import hermite
 
     rb, vb = hermite(t, r, v, np.array([t_b]))
-    dv = 2e-3 * vb[0] / np.linalg.norm(vb[0])
+    dv = BURN_DV_MPS * vb[0] / np.linalg.norm(vb[0])
     after = t[kb:]
     f20 = P.ForceModel(degree=20, order=20, third_body=("sun", "moon"))
     sc = P.Spacecraft(1150.0, 10.0, 2.2)
@@ -125,25 +125,35 @@ def test_inserted_maneuver_is_detected_and_the_arc_cut(tmp_path):
     r[kb:] += with_dv.r_m - without.r_m
     v[kb:] += with_dv.v_mps - without.v_mps
     ri, vi = frames.transform_state(t, r, v, "GCRF", "ITRF")
-    path = tmp_path / "s3a_with_burn.sp3"
     path.write_text(write_sp3d("L74", t, ri, vi, time_system="TAI", coord_sys="ITRF"))
+    return path
+
+
+@pytest.mark.slow
+def test_inserted_maneuver_is_detected_and_the_arc_cut(tmp_path):
+    """A 2 mm/s along-track burn inserted at 2018-12-26 06:00:30 UTC into the real Sentinel-3A positions:
+    after the burn every state gets the difference of two propagations from the real state at the burn
+    (with and without the Δv), the file is re-written as SP3 with no 'M' flag and ingested."""
+    path = _sp3_with_burn(tmp_path / "s3a_with_burn.sp3")
     wh = Warehouse(tmp_path / "wh")
     outs = ingest_files(wh, [_need(SW)], IngestOptions()) + ingest_files(wh, [path], IngestOptions(satellite="L74"))
     assert [o.status for o in outs] == ["accepted", "accepted"], [o.reason for o in outs]
-    # faster model for this test (20x20, Harris-Priester): detection needs a smooth fitted orbit, not the best one
-    fast = ["force_model.degree=20", "force_model.order=20", "force_model.drag_model=\"harris_priester\""]
+    # Harris-Priester instead of NRLMSISE-00 (half the cost): detection needs a fitted orbit, not the best one
+    fast = ["force_model.drag_model=\"harris_priester\""]
     res = orbit_fit.run(_ctx(wh, "2018-12-27", fast))
     print(res.message)
     row = {k: v[0] for k, v in _row(wh, "orbit_fit", "2018-12-27").items()}
     note = row["maneuver_note"]
     assert res.status == "ok" and "unflagged maneuver detected at 2018-12-26T06:00" in note, note
     assert note in res.message and res.warnings == [note]
-    # the Δv estimate from the residual kink: 2.00 mm/s inserted, measured within 2 %
+    # the Δv estimate from the residual kink: 2.00 mm/s inserted, 2.00 measured (noise ~0.015 mm/s)
     dv_est = float(note.split("velocity jump ")[1].split(" mm/s")[0])
-    assert abs(dv_est - 2.0) < 0.1, note
-    # the arc after the burn (18 h) was fitted: its start is the first epoch after 06:00:30
+    assert abs(dv_est - 2.0) < 0.05, note
+    # the arc after the burn (18 h) was fitted: it starts at the first epoch after 06:00:30 (06:01:23), or
+    # one 60-s sample later after the thinning to fit.max_points (every 2nd point, counted from the end)
     start = np.datetime64(row["fit_start_utc"].replace(tzinfo=None), "ns")
-    assert np.datetime64("2018-12-26T06:00:30") < start <= np.datetime64("2018-12-26T06:03:00"), start
+    assert np.datetime64("2018-12-26T06:00:30") < start <= np.datetime64("2018-12-26T06:03:23"), start
+    assert "(residual velocity jump 2.00 mm/s, R/T/N +0.0" in note and "/+2.00/" in note   # along-track
     rms_cut = row["rms_m"]
     # the same day fitted across the burn (detection off): the Δv spreads over the residuals
     res2 = orbit_fit.run(_ctx(wh, "2018-12-27", fast + ["fit.detect_maneuvers=false"]))

@@ -18,8 +18,8 @@ instead and the stage is ``partial``: its prediction does not contain the maneuv
 
 Unflagged maneuvers (``fit.detect_maneuvers``): after the fit, the full-rate residuals of the arc
 (positions − the fitted orbit) are searched for an impulsive velocity jump
-(``ops.orbit_fit.detect_velocity_jump``: second divided differences, ≥ ``fit.maneuver_min_dv_mps`` and
-≥ ``fit.maneuver_k_sigma`` × the robust noise). A jump is treated as an 'M' flag at the first epoch after
+(``ops.orbit_fit.detect_velocity_jump``: a polynomial-plus-kink fit over ±8 samples around every
+interval, ≥ ``fit.maneuver_min_dv_mps`` and ≥ ``fit.maneuver_k_sigma`` × the robust noise). A jump is treated as an 'M' flag at the first epoch after
 it: the arc is cut there by the rule above and fitted again; the ``orbit_fit.maneuver_note`` column, the
 row message and the stage message (and a run warning) say when, how large and which arc was fitted.
 """
@@ -179,7 +179,7 @@ def _unflagged_maneuver(e, idx, f, force, craft, sw, fc):
         return None
     tr = prop.propagate(epoch, r0, v0, t, force, craft, space_weather=sw)
     return of.detect_velocity_jump(t, e.r_gcrf_m[idx] - tr.r_m, float(fc.get("maneuver_min_dv_mps", 5e-4)),
-                                   float(fc.get("maneuver_k_sigma", 10.0)))
+                                   float(fc.get("maneuver_k_sigma", 20.0)))
 
 
 def maneuver_arc(t_tt_s: np.ndarray, maneuver: np.ndarray | None, idx: np.ndarray,
