@@ -90,7 +90,7 @@ def summary(warehouse, dates: list[str], sat: str) -> list[dict]:
             return None
         t = wh.read(table, [d])
         col = "object_id" if "object_id" in t.column_names else "satellite"
-        return t.filter(np.array([x == sat for x in t.column(col).to_pylist()]))
+        return t.filter(np.array([x == sat for x in t.column(col).to_pylist()], dtype=bool))
 
     for d in dates:
         r = {"date": d}
