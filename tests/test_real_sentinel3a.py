@@ -83,7 +83,7 @@ def test_sentinel3a_fit_and_24h_prediction_on_real_days(s3a_warehouse):
         # empirical accelerations). Limits ~1.5x the worst day measured.
         assert f["rms_radial_m"] < 0.2 and f["rms_along_m"] < 0.75 and f["rms_cross_m"] < 0.5, f
         assert 0.3 < f["drag_scale"] < 3.0 and 1.0 < f["cr"] < 3.0, f      # physical, not absorbing junk
-        assert f["maneuver_note"] == ""             # no maneuver in these days (none in the file at all)
+        assert f["maneuver_note"] == ""             # no maneuver in these days (none found in the whole file)
     # 24-h prediction error of the 2018-12-27 prediction against the real 2018-12-27 orbit: measured
     # max along-track 2.97 m, 3-D 2.98 m (the goal is ≤ 5 m); the limit is the goal itself — the day
     # pairs of the replay range 1.5-7.3 m (README), so this asserts the good case stays good.
@@ -92,7 +92,8 @@ def test_sentinel3a_fit_and_24h_prediction_on_real_days(s3a_warehouse):
 
 
 def test_no_maneuver_flag_in_the_three_real_files():
-    """Issue 16: these precise orbits carry no SP3 'M' flag — the detection test below has to insert one."""
+    """Issue 16: these precise orbits carry no SP3 'M' flag, so a maneuver in them is only found by the
+    detection (SPOT-5 holds one on 2010-06-28, README); the test below inserts one into Sentinel-3A."""
     for name, sat in (("ssas3a20.b18358.e19003.DG_.sp3", "L74"), ("ssasp501.b10170.e10181.D__.sp3", "L94"),
                       ("grgja203.b08243.e08247.D_S.sp3", "L27")):
         e = read_ephemeris_file(_need(SP3_DIR / name), sat)
