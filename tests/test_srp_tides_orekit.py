@@ -143,7 +143,7 @@ def test_srp_one_day_orbit_vs_orekit():
     print(f"1 day with SRP (A/m 0.01 m²/kg, C_R 1.3): SRP moves the orbit by {effect.max():.2f} m; "
           f"ours vs Orekit {d.max() * 1e3:.1f} mm, the SRP effect itself differs by {d_eff.max() * 1e3:.2f} mm")
     assert effect.max() > 5.0
-    # Measured: the SRP effect is 15.4 m after a day and ours differs from Orekit's by 0.19 m (1.2 %),
+    # Measured: the SRP effect is 15.6 m after a day and ours differs from Orekit's by 0.19 m (1.2 %),
     # growing ~t². Not the integration: ours (arcs ended at every shadow kink) agrees with scipy DOP853 at a
     # 5-s maximum step to 0.2 mm over the day, and without the kink splitting it was 1.2 m off; not the
     # acceleration either (3e-8 sunlit, 1e-6 in ν, test above). Left open (Orekit's eclipse-event
@@ -201,8 +201,9 @@ def test_solid_tides_one_day_orbit_vs_orekit():
     print(f"1 day with solid tides: the tides move the orbit by {effect.max():.2f} m (Orekit, full step 1); "
           f"our degree-2 step 1 reproduces that within {d_eff.max() * 1e3:.1f} mm")
     assert effect.max() > 1.0
-    # the omitted degree-3/k+ terms, ~1 % of the effect (test above): measured ~1 %; 3 % allowed
-    assert d_eff.max() < 0.03 * effect.max()
+    # the omitted degree-3/k+ terms (the acceleration test above: 0.65 %): the 28.6-m effect is reproduced
+    # within 10.3 cm (0.36 %); limit 2x that
+    assert d_eff.max() < 0.0075 * effect.max()
 
 
 def test_tides_closed_form_matches_eq_6_6_spherical_harmonics():
