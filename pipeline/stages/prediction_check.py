@@ -4,8 +4,9 @@ batch received — the real prediction error, per day, in RTN (``schemas/predict
 The ``predicted_ephemeris`` partition D − 1 (propagated from the fit to the positions before
 D − 1 00:00) is interpolated at the ingested ``ephemeris`` epochs in [D − 1 00:00, D − 1 00:00 +
 horizon] (``ops.orbit_fit.prediction_error_rtn``) for every ``prediction_check.horizons_s``; one row per
-horizon with RMS and largest differences per axis and the largest 3-D difference. No prediction for
-D − 1 (the first day of a replay) or no ephemeris in its span: ``no_input`` with the reason.
+horizon with RMS and largest differences per axis and the largest 3-D difference. The first day of
+the record (no prediction issued before D): ``ok``, no rows, and the message says so; no prediction for
+D − 1 after earlier ones, or no ephemeris in its span: ``no_input`` with the reason.
 """
 from __future__ import annotations
 
@@ -56,7 +57,13 @@ def run(ctx: StageContext) -> StageResult:
 
     cfg, wh, sat = ctx.config, ctx.warehouse, ctx.satellite
     prev = (dt.date.fromisoformat(ctx.date) - dt.timedelta(days=1)).isoformat()
-    if prev not in wh.dates("predicted_ephemeris"):
+    have = wh.dates("predicted_ephemeris")
+    if prev not in have:
+        if not any(d < ctx.date for d in have):
+            # the first day of the record: there is no earlier prediction to check, by construction
+            path = wh.write("prediction_check", schemas.get("prediction_check").empty(), date=ctx.date)
+            return StageResult("ok", rows=0, outputs=[str(path)],
+                               message=f"nothing to check yet: no prediction was issued before {ctx.date}")
         return StageResult("no_input", message=f"no predicted_ephemeris for {prev} (yesterday) to check")
     p = wh.read("predicted_ephemeris", [prev], filter=pc.field("object_id") == sat)
     if p.num_rows < 2:
