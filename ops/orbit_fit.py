@@ -1,15 +1,16 @@
 """Batch least-squares orbit determination from GPS-derived positions (ops.propagator dynamics).
 
 Estimated parameters: the GCRF state (r, v) at ``epoch_tt_s`` and, when the force model has drag,
-a drag scale factor k (density multiplied by k, ``Spacecraft.drag_scale``). Observations: GCRF positions
-[m] at TT epochs, equal weights.
+a drag scale factor k (density multiplied by k, ``Spacecraft.drag_scale``) and, when it has solar
+radiation pressure (``ops.srp``), the radiation-pressure coefficient C_R (``Spacecraft.cr``).
+Observations: GCRF positions [m] at TT epochs, equal weights.
 
 Algorithm (Gauss-Newton, Montenbruck & Gill, *Satellite Orbits*, sect. 8.1, eqs. 8.15-8.22 without a
 priori information; Tapley, Schutz & Born, *Statistical Orbit Determination*, sect. 4.3):
 
 1. propagate the current estimate to every observation epoch (both sides of the epoch);
 2. the design matrix H = ∂r(t_j)/∂x by one-sided finite differences — one extra propagation per
-   parameter (δr = 1 m, δv = 1 mm/s, δk = 0.05);
+   parameter (δr = 1 m, δv = 1 mm/s, δk = 0.05, δC_R = 0.05);
 3. solve the column-scaled linear least-squares problem H Δx = y − r(x) (numpy lstsq, SVD);
 4. edit: after the first iteration, a point is rejected when one of its x/y/z residuals exceeds
    ``outlier_sigma`` times that axis's RMS over the accepted points (re-evaluated every iteration, so
@@ -60,6 +61,8 @@ class OrbitFitResult:
     status: str = "converged"
     history: list = field(default_factory=list)   # RMS per iteration [m]
     covariance: np.ndarray | None = None          # formal covariance of the parameters (scaled by σ²)
+    cr: float = float("nan")                      # radiation-pressure coefficient (fitted or given)
+    estimate_cr: bool = False
 
 
 def rtn_basis(r_m, v_mps) -> np.ndarray:
@@ -79,8 +82,10 @@ def to_rtn(d_gcrf, r_ref_m, v_ref_mps) -> np.ndarray:
     return np.einsum("nij,nj->ni", B, np.atleast_2d(d_gcrf))
 
 
-def _positions(epoch, x, t_obs, force, sc, space_weather, with_drag, integrator):
+def _positions(epoch, x, t_obs, force, sc, space_weather, with_drag, integrator, i_cr=None):
     s = replace(sc, drag_scale=float(x[6])) if with_drag else sc
+    if i_cr is not None:
+        s = replace(s, cr=float(x[i_cr]))
     tr = prop.propagate(epoch, x[:3], x[3:6], t_obs, force, s, space_weather=space_weather,
                         integrator=integrator)
     return tr.r_m, tr.v_mps
@@ -90,8 +95,9 @@ def fit_orbit(t_obs_tt_s, r_obs_gcrf_m, epoch_tt_s: float, r0_gcrf_m, v0_gcrf_mp
               force: "prop.ForceModel", spacecraft: "prop.Spacecraft", *, estimate_drag_scale: bool = True,
               max_iterations: int = 10, outlier_sigma: float = 4.0, convergence_m: float = 1e-3,
               min_points: int = 20, space_weather=None, integrator: str = "numba",
-              partials_force: "prop.ForceModel | None" = None) -> OrbitFitResult:
-    """Fit the GCRF state at ``epoch_tt_s`` (initial guess r0, v0) and optionally the drag scale.
+              partials_force: "prop.ForceModel | None" = None, estimate_cr: bool = True) -> OrbitFitResult:
+    """Fit the GCRF state at ``epoch_tt_s`` (initial guess r0, v0) and optionally the drag scale and
+    (``estimate_cr`` with ``force.srp_model`` set) C_R, starting from ``spacecraft.cr``.
 
     t_obs_tt_s (N,) TT s; r_obs_gcrf_m (N, 3) m. ``outlier_sigma`` ≤ 0 disables editing.
     ``partials_force``: a cheaper force model (J2 only) for the six state partials — the Jacobian
@@ -104,18 +110,22 @@ def fit_orbit(t_obs_tt_s, r_obs_gcrf_m, epoch_tt_s: float, r0_gcrf_m, v0_gcrf_mp
     ok = np.all(np.isfinite(y), axis=1) & np.isfinite(t)
     t, y = t[ok], y[ok]
     with_drag = bool(estimate_drag_scale) and force.drag_model != "none"
-    n_par = 7 if with_drag else 6
+    with_cr = bool(estimate_cr) and force.srp_model != "none"
+    n_par = 6 + int(with_drag) + int(with_cr)
+    i_cr = n_par - 1 if with_cr else None
     if t.size < max(min_points, 2 * n_par):
         raise OrbitFitError(f"too few observations for an orbit fit: {t.size} (need {max(min_points, 2 * n_par)})")
     x = np.concatenate([np.asarray(r0_gcrf_m, float).reshape(3), np.asarray(v0_gcrf_mps, float).reshape(3),
-                        [float(spacecraft.drag_scale)]])
-    steps = np.array([1.0, 1.0, 1.0, 1e-3, 1e-3, 1e-3, 0.05])
+                        [float(spacecraft.drag_scale)]] + ([[float(spacecraft.cr)]] if with_cr else []))
+    if with_cr and not with_drag:
+        x = np.delete(x, 6)
+    steps = np.array([1.0, 1.0, 1.0, 1e-3, 1e-3, 1e-3] + [0.05] * (n_par - 6))
     used = np.ones(t.size, bool)
     history: list[float] = []
     prev_rms = np.inf
     cov = None
     for it in range(1, max_iterations + 1):
-        rc, _ = _positions(epoch_tt_s, x, t, force, spacecraft, space_weather, with_drag, integrator)
+        rc, _ = _positions(epoch_tt_s, x, t, force, spacecraft, space_weather, with_drag, integrator, i_cr)
         res = y - rc
         if it > 1 and outlier_sigma and outlier_sigma > 0:
             ax_rms = np.sqrt(np.mean(res[used] ** 2, axis=0))
@@ -137,7 +147,7 @@ def fit_orbit(t_obs_tt_s, r_obs_gcrf_m, epoch_tt_s: float, r0_gcrf_m, v0_gcrf_mp
                 rk, _ = _positions(epoch_tt_s, xk, t, partials_force, spacecraft, space_weather, pw, integrator)
                 H[:, :, k] = (rk - rbase) / steps[k]
             else:
-                rk, _ = _positions(epoch_tt_s, xk, t, force, spacecraft, space_weather, with_drag, integrator)
+                rk, _ = _positions(epoch_tt_s, xk, t, force, spacecraft, space_weather, with_drag, integrator, i_cr)
                 H[:, :, k] = (rk - rc) / steps[k]
         A = H[used].reshape(-1, n_par)
         b = res[used].reshape(-1)
@@ -158,7 +168,7 @@ def fit_orbit(t_obs_tt_s, r_obs_gcrf_m, epoch_tt_s: float, r0_gcrf_m, v0_gcrf_mp
         raise OrbitFitError(f"orbit fit did not converge in {max_iterations} iterations "
                             f"(RMS history {', '.join(f'{h:.4g}' for h in history)} m)", history)
     # final residuals at the solution
-    rc, vc = _positions(epoch_tt_s, x, t, force, spacecraft, space_weather, with_drag, integrator)
+    rc, vc = _positions(epoch_tt_s, x, t, force, spacecraft, space_weather, with_drag, integrator, i_cr)
     res = y - rc
     rtn = to_rtn(res, rc, vc)
     r_used = res[used]
@@ -169,7 +179,8 @@ def fit_orbit(t_obs_tt_s, r_obs_gcrf_m, epoch_tt_s: float, r0_gcrf_m, v0_gcrf_mp
         rms_m=float(np.sqrt(np.mean(np.sum(r_used ** 2, axis=1)))),
         rms_xyz_m=np.sqrt(np.mean(r_used ** 2, axis=0)), rms_rtn_m=np.sqrt(np.mean(rtn[used] ** 2, axis=0)),
         residuals_gcrf_m=res, residuals_rtn_m=rtn, used=used, estimate_drag_scale=with_drag,
-        history=history, covariance=cov)
+        history=history, covariance=cov, cr=float(x[i_cr]) if with_cr else float(spacecraft.cr),
+        estimate_cr=with_cr)
 
 
 def initial_state_from_ephemeris(t_tt_s, r_gcrf_m, v_gcrf_mps, epoch_tt_s: float):
@@ -189,3 +200,79 @@ def initial_state_from_ephemeris(t_tt_s, r_gcrf_m, v_gcrf_mps, epoch_tt_s: float
         _, v = lagrange(t, r_gcrf_m, t[k:k + 1], min(9, t.size))
         return float(t[k]), np.asarray(r_gcrf_m)[k], v[0]
     return float(t[k]), np.asarray(r_gcrf_m)[k], np.asarray(v_gcrf_mps)[k]
+
+
+def prediction_error_rtn(t_pred_tt_s, r_pred_gcrf_m, v_pred_gcrf_mps, t_obs_tt_s, r_obs_gcrf_m):
+    """Observed − predicted position differences (N, 3) [m] in the RTN frame of the predicted state at
+    the observation epochs (TT s). The prediction is interpolated with 6-point Hermite (positions and
+    velocities; ~µm at 1-60 s steps), observation epochs outside it are dropped. Returns (t, d_rtn)."""
+    from ops.interpolation import hermite
+
+    tp = np.asarray(t_pred_tt_s, float)
+    to = np.asarray(t_obs_tt_s, float)
+    ok = (to >= tp[0]) & (to <= tp[-1])
+    to = to[ok]
+    if to.size == 0:
+        return to, np.empty((0, 3))
+    rp, vp = hermite(tp, np.asarray(r_pred_gcrf_m, float), np.asarray(v_pred_gcrf_mps, float), to)
+    return to, to_rtn(np.asarray(r_obs_gcrf_m, float)[ok] - rp, rp, vp)
+
+
+@dataclass
+class VelocityJump:
+    """An impulsive velocity change found in a residual series: epoch (TT s, midpoint of the interval
+    holding it), Δv estimate (3,) [m/s] in the frame of the residuals, its norm, and the detection
+    statistic (|Δv| over the robust noise of the series)."""
+
+    t_tt_s: float
+    dv_mps: np.ndarray
+    dv_norm_mps: float
+    snr: float
+    noise_mps: float
+
+
+def detect_velocity_jump(t_tt_s, res_m, min_dv_mps: float = 5e-4, k_sigma: float = 20.0, half_window: int = 8,
+                         degree: int = 4):
+    """The largest impulsive velocity change in position residuals (observed − fitted orbit).
+
+    A burn Δv at t_b leaves a kink in the residuals: continuous position, derivative jumping by Δv.
+    For every interval (t_k, t_k+1) the ``2·half_window`` residuals around it are fitted (least squares,
+    per axis) with a polynomial of ``degree`` in t − t_m plus a kink term Δv·max(t − t_m, 0), t_m the
+    interval's midpoint; the kink coefficient is the Δv estimate. The polynomial absorbs what is smooth
+    over the window (±8 min at 60 s): a misfit of amplitude A at the orbital rate ω leaks
+    ~A·ω·(ωT)⁴/4! into it (≈ 5e-5 m/s for A = 13 m), where plain second differences would leak A·ω²·Δt
+    (≈ 1 mm/s). Accepted when |Δv| ≥ ``min_dv_mps`` and ≥ ``k_sigma`` × the robust σ (1.4826 · MAD) of
+    the |Δv| series. Returns :class:`VelocityJump` or None."""
+    t = np.asarray(t_tt_s, float)
+    r = np.asarray(res_m, float)
+    w = int(half_window)
+    n = t.size
+    if n < 2 * w + 2:
+        return None
+    est = np.zeros((n - 1, 3))
+    tm_all = 0.5 * (t[:-1] + t[1:])
+    dt = np.diff(t)
+    uniform = np.allclose(dt, dt[0], rtol=1e-6, atol=1e-6)
+
+    def kink_row(tt, tm):
+        x = tt - tm
+        scale = max(float(np.abs(x).max()), 1.0)
+        A = np.column_stack([(x / scale) ** j for j in range(degree + 1)] + [np.maximum(x, 0.0)])
+        return np.linalg.pinv(A)[-1]
+
+    ks = np.arange(w - 1, n - w)                   # interval (k, k+1) with w samples each side
+    if uniform:
+        c = kink_row(t[:2 * w] - t[0], 0.5 * (t[w - 1] + t[w]) - t[0])
+        for ax in range(3):
+            est[ks, ax] = np.convolve(r[:, ax], c[::-1], mode="valid")[: ks.size]
+    else:
+        for k in ks:
+            sl = slice(k - w + 1, k + w + 1)
+            est[k] = kink_row(t[sl], tm_all[k]) @ r[sl]
+    mag = np.linalg.norm(est[ks], axis=1)
+    noise = 1.4826 * float(np.median(np.abs(mag - np.median(mag)))) + 1e-12
+    j = int(np.argmax(mag))
+    k = int(ks[j])
+    if mag[j] < min_dv_mps or mag[j] < k_sigma * noise:
+        return None
+    return VelocityJump(float(tm_all[k]), est[k].copy(), float(mag[j]), float(mag[j] / noise), noise)

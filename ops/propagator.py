@@ -1,6 +1,6 @@
 """Numerical orbit propagator: selectable force model, DOP853, dense output, events, impulsive burns.
 
-Equations of motion in GCRF: r'' = a_grav + a_3body + a_drag, with
+Equations of motion in GCRF: r'' = a_grav + a_3body + a_drag + a_srp + a_tides, with
 
 - gravity (``ops.gravity``): two-body, J2, or a spherical-harmonic field N×M evaluated in ITRF at
   r_ITRF = W · R3(ERA) · Q · r_GCRF (IERS 2010 ch. 5, ``ops.frames``); Q (GCRF→CIRS) is tabulated hourly
@@ -10,6 +10,8 @@ Equations of motion in GCRF: r'' = a_grav + a_3body + a_drag, with
 - Sun and Moon point masses (``ops.thirdbody``: ERFA epv00/moon98 on a 1800 s grid, 8-point Lagrange),
   indirect term included;
 - drag (``ops.atmosphere``) with the co-rotating atmosphere, v_rel = v - ω⊕ × r, ω⊕ along the CIP.
+- solar radiation pressure (``ops.srp``: cannonball, conical Earth shadow, C_R from ``Spacecraft.cr``)
+  and solid Earth tides (``ops.tides``: IERS 2010 eq. 6.6 step 1, degree 2, Sun and Moon), optional.
 
 Integrator: Dormand-Prince 8(5,3) (Hairer, Nørsett & Wanner, *Solving ODEs I*, sect. II.10; the
 coefficients are scipy's ``dop853_coefficients``) compiled with numba (fast path), and scipy
@@ -51,7 +53,7 @@ from numba import njit
 from scipy.integrate._ivp import dop853_coefficients as _dc
 
 from ops import atmosphere as atm
-from ops import frames, gravity, thirdbody
+from ops import frames, gravity, srp, thirdbody, tides
 from ops import timescales as ts
 
 __all__ = ["ForceModel", "Spacecraft", "ImpulsiveBurn", "EventHit", "Trajectory", "propagate",
@@ -68,7 +70,11 @@ _BG_STEP_S = 1800.0
 _GRAVITY_KEYS = {"model", "file", "degree", "order", "j2", "re_m", "mu_m3ps2"}
 _DRAG_KEYS = {"model", "hp_n", "f107_sfu", "density_kgpm3", "space_weather"}
 _SW_KEYS = {"f107_sfu", "f107a_sfu", "ap"}
-_TOP_KEYS = {"gravity", "drag", "third_body"}
+_TOP_KEYS = {"gravity", "drag", "third_body", "srp", "solid_tides"}
+_SRP_KEYS = {"model"}
+_TIDE_KEYS = {"model", "tide_system"}
+SRP_MODELS = ("none", "cannonball")
+TIDE_MODELS = ("none", "iers2010_step1")
 GRAVITY_MODELS = ("two_body", "j2", "field")
 DRAG_MODELS = ("none", "harris_priester", "tmla_exponential", "nrlmsise00", "constant")
 
@@ -103,6 +109,9 @@ class ForceModel:
     third_body: tuple = ()
     hp_height: str = "geodetic"              # not a MODEL.json key: "geocentric_ellipsoid" = Orekit's H-P height
     earth_rotation: str = "iers"             # not a MODEL.json key: "uniform" = the RGT design's ideal Earth (ops.rgt)
+    srp_model: str = "none"                  # none | cannonball (ops.srp; C_R and area from Spacecraft)
+    solid_tides: str = "none"                # none | iers2010_step1 (ops.tides, Sun and Moon)
+    tide_system: str = "tide_free"           # of the gravity file: tide_free | zero_tide
 
     def __post_init__(self):
         if self.hp_height not in ("geodetic", "geocentric_ellipsoid"):
@@ -123,6 +132,12 @@ class ForceModel:
             _check_keys(self.space_weather, _SW_KEYS, "drag.space_weather")
         elif self.space_weather not in ("warehouse", "constants"):
             raise ValueError("drag.space_weather must be \"warehouse\" or {\"f107_sfu\", \"f107a_sfu\", \"ap\"}")
+        if self.srp_model not in SRP_MODELS:
+            raise ValueError(f"srp.model {self.srp_model!r}; valid: {', '.join(SRP_MODELS)}")
+        if self.solid_tides not in TIDE_MODELS:
+            raise ValueError(f"solid_tides.model {self.solid_tides!r}; valid: {', '.join(TIDE_MODELS)}")
+        if self.tide_system not in tides.TIDE_SYSTEMS:
+            raise ValueError(f"solid_tides.tide_system {self.tide_system!r}; valid: {', '.join(tides.TIDE_SYSTEMS)}")
         if self.degree < 0 or self.order < 0 or self.order > self.degree:
             raise ValueError(f"gravity degree/order {self.degree}x{self.order} invalid (need 0 <= order <= degree)")
 
@@ -158,6 +173,16 @@ class ForceModel:
         if isinstance(tb, str):
             tb = [tb]
         kw["third_body"] = tuple(tb)
+        sr = d.get("srp", {}) or {}
+        ti = d.get("solid_tides", {}) or {}
+        _check_keys(sr, _SRP_KEYS, "srp")
+        _check_keys(ti, _TIDE_KEYS, "solid_tides")
+        if "model" in sr:
+            kw["srp_model"] = sr["model"]
+        if "model" in ti:
+            kw["solid_tides"] = ti["model"]
+        if "tide_system" in ti:
+            kw["tide_system"] = ti["tide_system"]
         return cls(**kw)
 
     @classmethod
@@ -175,7 +200,8 @@ class ForceModel:
                    drag_model=fm.get("drag_model", "none"), hp_n=float(at.get("hp_n", 6.0)),
                    f107_sfu=float(at.get("f107_sfu", 150.0)),
                    density_kgpm3=float(at.get("density_kgpm3", 1e-13)), space_weather=sw,
-                   third_body=tuple(fm.get("third_body", ())))
+                   third_body=tuple(fm.get("third_body", ())), srp_model=fm.get("srp", "none"),
+                   solid_tides=fm.get("solid_tides", "none"), tide_system=fm.get("tide_system", "tide_free"))
 
     def to_dict(self) -> dict:
         g = {"model": self.gravity_model}
@@ -193,7 +219,12 @@ class ForceModel:
             dr["density_kgpm3"] = self.density_kgpm3
         elif self.drag_model == "nrlmsise00":
             dr["space_weather"] = self.space_weather
-        return {"gravity": g, "drag": dr, "third_body": list(self.third_body)}
+        out = {"gravity": g, "drag": dr, "third_body": list(self.third_body)}
+        if self.srp_model != "none":
+            out["srp"] = {"model": self.srp_model}
+        if self.solid_tides != "none":
+            out["solid_tides"] = {"model": self.solid_tides, "tide_system": self.tide_system}
+        return out
 
     def field(self, epoch_tt_s: float | None = None) -> gravity.GravityField:
         """The gravity field used (file resolved as a path, then a packaged name; a name
@@ -213,13 +244,21 @@ class ForceModel:
 @dataclass
 class Spacecraft:
     """Mass [kg], drag reference area [m²], drag coefficient, drag scale factor (estimated by the fit),
-    optional specific impulse [s] for burn mass bookkeeping."""
+    optional specific impulse [s] for burn mass bookkeeping, radiation-pressure coefficient C_R
+    (estimated by the fit when the force model has SRP) and SRP cross-section [m²] (None = area_m2)."""
 
     mass_kg: float
     area_m2: float
     cd: float
     drag_scale: float = 1.0
     isp_s: float | None = None
+    cr: float = 1.0
+    srp_area_m2: float | None = None
+
+    def srp_k(self, mass_kg: float | None = None) -> float:
+        """P☉·AU²·C_R·A/m [m³/s²] (ops.srp)."""
+        a = self.area_m2 if self.srp_area_m2 is None else self.srp_area_m2
+        return srp.srp_coefficient(self.cr, a, self.mass_kg if mass_kg is None else mass_kg)
 
 
 @dataclass
@@ -286,8 +325,10 @@ class Trajectory:
 # Compiled force model
 # ----------------------------------------------------------------------------------------------
 # par:  0 mu, 1 re, 2 bc (Cd A/m * scale), 3 rho_const, 4 tmla_a, 5 tmla_b, 6 hp_n, 7 eo_t0, 8 eo_step,
-#       9 bg_t0, 10 bg_step, 11 msis_scale, 12 gm_sun, 13 gm_moon, 14 msis_scale slope, 15 its t_ref
-# ipar: 0 nmax, 1 mmax, 2 drag model, 3 sun, 4 moon, 5 n_eo, 6 n_bg, 7 two_body, 8 H-P height mode
+#       9 bg_t0, 10 bg_step, 11 msis_scale, 12 gm_sun, 13 gm_moon, 14 msis_scale slope, 15 its t_ref,
+#       16 SRP k = P☉ AU² C_R A/m (ops.srp), 17 permanent ΔC̄20 removed from the tides (ops.tides)
+# ipar: 0 nmax, 1 mmax, 2 drag model, 3 sun, 4 moon, 5 n_eo, 6 n_bg, 7 two_body, 8 H-P height mode,
+#       9 SRP on, 10 solid tides on
 
 @njit(cache=True)
 def _lag4(u, n):
@@ -423,7 +464,7 @@ def _itrf_hp_many(tq, r, par, ipar, eo_q, eo_w, eo_era, bg, hp_tab, r_itrf, rho_
 def _accel(t, y, out, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw, qtab):
     """Total acceleration [m/s²] GCRF at TT t for state y (6,) [m, m/s]; writes out (3,)."""
     rx, ry, rz = y[0], y[1], y[2]
-    if ipar[7] == 1 and ipar[2] == 0 and ipar[3] == 0 and ipar[4] == 0:
+    if ipar[7] == 1 and ipar[2] == 0 and ipar[3] == 0 and ipar[4] == 0 and ipar[9] == 0 and ipar[10] == 0:
         r2 = rx * rx + ry * ry + rz * rz
         r3 = r2 * math.sqrt(r2)
         out[0] = -par[0] * rx / r3
@@ -445,12 +486,17 @@ def _accel(t, y, out, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw,
         ae[2] = -par[0] * ze / r3
     else:
         gravity.accel_field_tab(xe, ye, ze, par[0], par[1], c, s, ipar[0], ipar[1], gtab, vw, ae)
+    sm = np.empty(6)
+    need_bodies = ipar[3] == 1 or ipar[4] == 1 or ipar[2] == atm.DRAG_HP or ipar[2] == atm.DRAG_MSIS
+    if need_bodies or ipar[9] == 1 or ipar[10] == 1:
+        _bodies(t, par, ipar, bg, sm)
+    if ipar[10] == 1:
+        _tides_itrf(xe, ye, ze, m, sm, par, ae)
     a = np.empty(3)
     for k in range(3):
         a[k] = m[0, k] * ae[0] + m[1, k] * ae[1] + m[2, k] * ae[2]
-    sm = np.empty(6)
-    if ipar[3] == 1 or ipar[4] == 1 or ipar[2] == atm.DRAG_HP or ipar[2] == atm.DRAG_MSIS:
-        _bodies(t, par, ipar, bg, sm)
+    if ipar[9] == 1:
+        srp.srp_accel(rx, ry, rz, sm[0], sm[1], sm[2], par[16], a)
     if ipar[3] == 1:
         _tb(rx, ry, rz, sm[0], sm[1], sm[2], par[12], a)
     if ipar[4] == 1:
@@ -479,6 +525,17 @@ def _accel(t, y, out, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw,
     out[0] = a[0]
     out[1] = a[1]
     out[2] = a[2]
+
+
+@njit(cache=True)
+def _tides_itrf(xe, ye, ze, m, sm, par, ae):
+    """Solid-tide acceleration (ops.tides) added to the ITRF acceleration ``ae``: Sun/Moon to ITRF."""
+    s_e = np.empty(3)
+    m_e = np.empty(3)
+    for k in range(3):
+        s_e[k] = m[k, 0] * sm[0] + m[k, 1] * sm[1] + m[k, 2] * sm[2]
+        m_e[k] = m[k, 0] * sm[3] + m[k, 1] * sm[4] + m[k, 2] * sm[5]
+    tides.tide_accel_itrf(xe, ye, ze, s_e, m_e, par[0], par[1], par[12], par[13], par[17], ae)
 
 
 @njit(cache=True)
@@ -770,6 +827,7 @@ class _Context:
     vw: np.ndarray = None
     qtab: np.ndarray = field(default_factory=lambda: np.ones(1))
     sw: object = None
+    srp_split: bool = True        # split arcs at the shadow-boundary kinks (_integrate_srp)
 
     def args(self):
         return (self.par, self.ipar, self.c, self.s, self.eo_q, self.eo_w, self.eo_era, self.bg,
@@ -783,8 +841,8 @@ class _Context:
 
 
 def _build_context(force: ForceModel, sc: Spacecraft, t_lo: float, t_hi: float, space_weather=None) -> _Context:
-    par = np.zeros(16)
-    ipar = np.zeros(9, dtype=np.int64)
+    par = np.zeros(18)
+    ipar = np.zeros(11, dtype=np.int64)
     if force.gravity_model == "field":
         fld = force.field(0.5 * (t_lo + t_hi))
         c, s = np.ascontiguousarray(fld.c), np.ascontiguousarray(fld.s)
@@ -816,6 +874,10 @@ def _build_context(force: ForceModel, sc: Spacecraft, t_lo: float, t_hi: float, 
     ipar[8] = 1 if force.hp_height == "geocentric_ellipsoid" else 0
     ipar[3] = 1 if "sun" in force.third_body else 0
     ipar[4] = 1 if "moon" in force.third_body else 0
+    ipar[9] = 1 if force.srp_model == "cannonball" else 0
+    par[16] = sc.srp_k() if ipar[9] else 0.0
+    ipar[10] = 1 if force.solid_tides == "iers2010_step1" else 0
+    par[17] = tides.permanent_dc20_norm() if force.tide_system == "zero_tide" else 0.0
     # Earth orientation grid
     t0 = math.floor(t_lo / _EO_STEP_S) * _EO_STEP_S - 3 * _EO_STEP_S
     ne = int(math.ceil((t_hi - t0) / _EO_STEP_S)) + 4
@@ -1045,8 +1107,89 @@ def _msis_ratio_many(ctx: _Context, tq: np.ndarray, r_gcrf: np.ndarray) -> np.nd
     return np.where(rho_hp > 0, rho / np.where(rho_hp > 0, rho_hp, 1.0), 0.0)
 
 
+_SRP_CHUNK_S = 2700.0
+
+
+def _shadow_kinks(ctx: _Context, seg: _Segment) -> np.ndarray:
+    """Epochs in ``seg`` where the SRP shadow factor leaves 1 or reaches 0 (c = a + b or c = b − a,
+    ops.srp): there the acceleration's time derivative jumps. g evaluated at the step nodes (vectorized),
+    roots refined with Brent on the dense output to 1e-7 s."""
+    from scipy.optimize import brentq
+
+    sm = np.empty(6)
+
+    def sun(t):
+        _bodies(float(t), ctx.par, ctx.ipar, ctx.bg, sm)
+        return sm[:3].copy()
+
+    def g2(r, s_):
+        d = s_ - r
+        dn = np.linalg.norm(d, axis=-1)
+        rn = np.linalg.norm(r, axis=-1)
+        a = np.arcsin(srp.R_SUN_M / dn)
+        b = np.arcsin(srp.R_EARTH_SHADOW_M / rn)
+        c = np.arccos(np.clip(-np.sum(r * d, axis=-1) / (rn * dn), -1.0, 1.0))
+        return np.stack([c - (a + b), c - (b - a)], axis=-1)
+
+    ts_ = seg.ts
+    S = np.array([sun(t) for t in ts_])
+    G = g2(seg.ys[:, :3], S)
+    out = []
+    for j in range(2):
+        sc = np.nonzero(np.sign(G[:-1, j]) != np.sign(G[1:, j]))[0]
+        for i in sc:
+            def g(t, j=j):
+                return float(g2(seg.states([t])[0][:3], sun(t))[j])
+            lo, hi = sorted((ts_[i], ts_[i + 1]))
+            out.append(brentq(g, lo, hi, xtol=1e-7, rtol=1e-15))
+    return np.array(out)
+
+
+def _integrate_srp(ctx: _Context, t0, y0, t1, rtol, atol, max_step_s, integrator, h_init):
+    """SRP on: integrate in chunks of ≤ 2700 s; where a chunk holds shadow-boundary kinks (found on its
+    first integration), keep its steps up to the last node before the first kink and re-integrate from
+    there with every kink as an arc end (the integrator lands exactly on it). A Runge-Kutta step across
+    a kink would carry an error ~ Δ(da/dt)·h² into the velocity at every crossing — ~1 m of along-track
+    error after a day at A/m = 0.01 m²/kg (tests/test_srp_tides_orekit.py)."""
+    ctx.srp_split = False
+    try:
+        sgn = 1.0 if t1 >= t0 else -1.0
+        segs = []
+        t, y, h = float(t0), np.asarray(y0, float), h_init
+        while (t1 - t) * sgn > 1e-9:
+            stop = t + sgn * min(_SRP_CHUNK_S, abs(t1 - t))
+            if abs(t1 - stop) < 60.0:
+                stop = t1
+            seg, h2 = _integrate(ctx, t, y, stop, rtol, atol, max_step_s, integrator, h)
+            k = _shadow_kinks(ctx, seg)
+            k = np.sort(k[((k - t) * sgn > 1e-3) & ((stop - k) * sgn > 1e-3)] * sgn) * sgn
+            if k.size and seg.Fs is not None:
+                j = int(np.sum((seg.ts - k[0]) * sgn < 0)) - 1          # last node before the first kink
+                if j >= 1:
+                    segs.append(_Segment(seg.ts[: j + 1], seg.ys[: j + 1], seg.fs[: j + 1], seg.Fs[:j]))
+                    t, y = float(seg.ts[j]), seg.ys[j].copy()
+                for tk in list(k) + [stop]:
+                    seg, h2 = _integrate(ctx, t, y, float(tk), rtol, atol, max_step_s, integrator, h)
+                    segs.append(seg)
+                    t, y = seg.t_end, seg.ys[-1].copy()
+            else:
+                segs.append(seg)
+                t, y = seg.t_end, seg.ys[-1].copy()
+            h = h2
+        if len(segs) == 1:
+            return segs[0], h
+        return _Segment(np.concatenate([segs[0].ts] + [g.ts[1:] for g in segs[1:]]),
+                        np.concatenate([segs[0].ys] + [g.ys[1:] for g in segs[1:]]),
+                        np.concatenate([segs[0].fs] + [g.fs[1:] for g in segs[1:]]),
+                        np.concatenate([g.Fs for g in segs])), h
+    finally:
+        ctx.srp_split = True
+
+
 def _integrate(ctx: _Context, t0, y0, t1, rtol, atol, max_step_s, integrator, h_init):
     """One continuous arc t0 → t1. Returns a _Segment and the next step size."""
+    if ctx.ipar[9] == 1 and ctx.srp_split and integrator != "scipy":
+        return _integrate_srp(ctx, t0, y0, t1, rtol, atol, max_step_s, integrator, h_init)
     args = ctx.args()
     if integrator == "numba_hp":
         integrator = "numba"
@@ -1196,6 +1339,8 @@ def propagate(t0_tt_s: float, r0_gcrf_m, v0_gcrf_mps, t_out_tt_s, force: ForceMo
             if spacecraft.isp_s:
                 m1 = mass * math.exp(-np.linalg.norm(dv) / (spacecraft.isp_s * G0_MPS2))
                 ctx.par[2] = spacecraft.cd * spacecraft.area_m2 / m1 * spacecraft.drag_scale
+                if ctx.ipar[9]:
+                    ctx.par[16] = spacecraft.srp_k(m1)
             burn_records.append(BurnRecord(t, tuple(burn_now.dv_rtn_mps), dv, mass, m1))
             mass = m1
             y = y.copy()

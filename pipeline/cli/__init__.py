@@ -18,7 +18,7 @@ from pathlib import Path
 # verb modules, in the order `rgtops --help` lists them
 COMMAND_MODULES = [
     "demo", "ingest", "export", "sql", "propagate", "nodes", "roll", "attitude", "plan", "design",
-    "coverage", "simulate", "run", "verify", "campaign",
+    "coverage", "simulate", "run", "verify", "campaign", "replay",
 ]
 DEFAULT_WAREHOUSE = "./warehouse"
 
