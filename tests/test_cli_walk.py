@@ -64,6 +64,7 @@ BASE = {
     "plan acquisition": ["plan", "acquisition", "--mission", "{ACQ}"],
     "design repeat": ["design", "repeat", "--swath-km", "6", "--overlap-km", "0.4", "--alt-km", "300:600",
                       "--revs", "40:100", "--no-coverage"],
+    "replay": ["replay", "--mission", "{MISSING}", "--warehouse", "{NEW}"],
     "design rgt": ["design", "rgt", "--track", "1", "--set", "orbit.repeat_revs=29", "--set", "orbit.repeat_days=2"],
     "coverage": ["coverage", "--ephemeris", "{DAY}"],
     "simulate control": ["simulate", "control", "--mission", "{RUN8}", "--set", "control.n_orbits=20",
@@ -76,8 +77,8 @@ BASE = {
 WAREHOUSE_READERS = [BASE["export ephemeris"], BASE["sql"], BASE["run"], BASE["verify"],
                      ["nodes", "--warehouse", "{WH}", "--satellite", "{SAT}"],
                      ["coverage", "--warehouse", "{WH}", "--satellite", "{SAT}"]]
-CREATORS = {"demo", "ingest", "campaign"}   # make their warehouse (DESIGN.md / README)
-SLOW = {"demo", "roll onboard", "design rgt"}   # never run to completion here (demo: minutes; the memo scenario: ~10 s; design rgt: a cycle's propagation)
+CREATORS = {"demo", "ingest", "campaign", "replay"}   # make their warehouse (DESIGN.md / README)
+SLOW = {"demo", "roll onboard", "design rgt", "replay"}   # never run to completion here (demo: minutes; the memo scenario: ~10 s; design rgt: a cycle's propagation)
 
 E, O = "elsewhere", "diff"
 RUNF = ["--format", "csv"]
@@ -90,6 +91,16 @@ FLAG_CASES = {
     ("demo", "--set"): (O, ["demo", "--set", "mission.nosuch=1"], ["demo", "--set", "mission.days=x"]),
     ("demo", "--ingest-only"): (E, "tests/test_mission_year.py::test_late_dates_of_a_long_demo_hold",
                                 ["demo", "--ingest-only", "--days", "0"], ["demo", "--ingest-only", "--days", "-1"]),
+    # replay (minutes a run: ingest and the batch over real days; the runs are tests/test_real_sentinel3a.py):
+    # refused values reach its checks — a weak proof for --warehouse/--force/--quiet/--format, said in the README
+    ("replay", "--mission"): (O, ["replay", "--mission", "{MISSING}"], ["replay", "--mission", "{GARBAGE}"]),
+    ("replay", "--set"): (O, ["replay", "--mission", "{MISSING}", "--set", "rgt.nosuch=1"],
+                          ["replay", "--mission", "{GARBAGE}", "--set", "rgt.step_s=x"]),
+    ("replay", "--warehouse"): (O, ["replay", "--warehouse", "{NEW}r1", "--mission", "{MISSING}"],
+                                ["replay", "--warehouse", "{NEW}r2", "--mission", "{GARBAGE}"]),
+    ("replay", "--force"): (O, ["replay", "--force", "--mission", "{MISSING}"], ["replay", "--force", "--mission", "{GARBAGE}"]),
+    ("replay", "--quiet"): (O, ["replay", "--quiet", "--mission", "{MISSING}"], ["replay", "--quiet", "--mission", "{GARBAGE}"]),
+    ("replay", "--format"): (O, ["replay", "--format", "json", "--mission", "{MISSING}"], ["replay", "--format", "bogus"]),
     # design rgt (a 91-day propagation a run): refused values reach its checks; the runs are tests/test_rgt*.py
     ("design rgt", "--mission"): (O, ["design", "rgt", "--track", "1", "--mission", "{MISSING}"],
                                   ["design", "rgt", "--track", "1", "--mission", "{GARBAGE}"]),
