@@ -26,7 +26,10 @@ def late_warehouse(tmp_path_factory):
     wh = tmp_path_factory.mktemp("year") / "wh"
     assert main(["demo", "--warehouse", str(wh), "--days", str(DAYS), "--ingest-only"]) == 0
     for d in LATE:
-        assert main(["run", "--warehouse", str(wh), "--date", d, "--quiet"]) in (0, 3)
+        # the record starts at D (mission.start_date = D): the earlier days were never run, and the
+        # runner's order rule (README, Airflow) would otherwise defer D's cross-day stages until they are
+        assert main(["run", "--warehouse", str(wh), "--date", d, "--quiet",
+                     "--set", f'mission.start_date="{d}"']) in (0, 3)
     return wh
 
 
