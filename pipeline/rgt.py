@@ -147,24 +147,25 @@ def track_kml(s: ops_rgt.RGTSet, track: int, cycle: int, cycle_shift_s: float = 
     k = np.flatnonzero(s.track == track)
     t = s.t_tt_s[k] + cycle_shift_s
     lat, lon = s.lat_deg[k], s.lon_deg[k]
-    coords = " ".join(f"{lon[i]!r},{lat[i]!r},0" for i in range(k.size))
+    coords = " ".join(f"{float(lon[i])!r},{float(lat[i])!r},0" for i in range(k.size))
     out = ['<?xml version="1.0" encoding="utf-8"?>',
            '<kml xmlns="http://www.opengis.net/kml/2.2">', "<Document>",
            f"<name>IS2-layout RGT {track} cycle {cycle} (rgtops design rgt)</name>",
            f"<Placemark><name>RGT {track}</name><LineString><altitudeMode>clampToGround</altitudeMode>"
            f"<coordinates>{coords}</coordinates></LineString></Placemark>"]
     labels = _labels(t)
-    # whole seconds UTC: tag the vertices that fall on a whole second, one a tag_every_s from the node
+    # one tag a tag_every_s from the node, on a vertex; the layout's descriptions carry whole UTC seconds,
+    # so the tag's time is the vertex epoch rounded to the second (the CSV keeps microseconds)
     last = -np.inf
     for i in range(k.size):
-        ns = np.asarray(labels[i], "datetime64[ns]").astype(np.int64)
-        if ns % 1_000_000_000 != 0 or t[i] - last < tag_every_s - 1e-6:
+        if t[i] - last < tag_every_s - 1e-6:
             continue
         last = t[i]
-        when, doy = _kml_time(labels[i])
+        lab = (np.asarray(labels[i], "datetime64[ns]") + np.timedelta64(500, "ms")).astype("datetime64[s]")
+        when, doy = _kml_time(lab)
         desc = f"RGT {track}\n{when}\nDOY {doy:03d}\nCycle {cycle}"
         out.append(f"<Folder><Placemark><description>{escape(desc)}</description><Point>"
-                   f"<altitudeMode>clampToGround</altitudeMode><coordinates>{lon[i]!r},{lat[i]!r},0</coordinates>"
+                   f"<altitudeMode>clampToGround</altitudeMode><coordinates>{float(lon[i])!r},{float(lat[i])!r},0</coordinates>"
                    f"</Point></Placemark><name>RGT {track} DOY-{doy:03d} {when}</name></Folder>")
     out += ["</Document>", "</kml>"]
     return ("\n".join(out) + "\n").encode()
@@ -173,7 +174,7 @@ def track_kml(s: ops_rgt.RGTSet, track: int, cycle: int, cycle_shift_s: float = 
 def index_csv(s: ops_rgt.RGTSet, cycle: int, cycle_shift_s: float = 0.0) -> bytes:
     """RGT index: track, node longitude, node epoch (UTC, cycle ``cycle``), cycle, cycle length."""
     lab = ts.format_iso_utc(_labels(s.node_t_tt_s + cycle_shift_s), 6)
-    rows = [INDEX_COLUMNS] + [f"{k + 1},{s.node_lon_deg[k]!r},{lab[k]},{cycle},{s.cycle_s!r}"
+    rows = [INDEX_COLUMNS] + [f"{k + 1},{float(s.node_lon_deg[k])!r},{lab[k]},{cycle},{float(s.cycle_s)!r}"
                               for k in range(s.node_t_tt_s.size)]
     return ("\n".join(rows) + "\n").encode()
 

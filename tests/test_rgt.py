@@ -93,18 +93,19 @@ def test_design_rgt_cli_prints_and_writes(tmp_path, capsys):
     rows34 = capsys.readouterr().out.splitlines()
     assert main(["design", "rgt", "--mission", mission, "--track", "2", "--cycle", "35", "--step-s", "60"]) == 0
     rows35 = capsys.readouterr().out.splitlines()
-    assert rows34[0] == "# rgtops reference track v1" and rows34[2] == "track_id,epoch_utc,lat_deg,lon_deg,h_m"
-    e34 = np.array([r.split(",")[1].rstrip("Z") for r in rows34[3:]], "datetime64[us]")
-    e35 = np.array([r.split(",")[1].rstrip("Z") for r in rows35[3:]], "datetime64[us]")
+    assert rows34[0] == "# rgtops reference track v1" and rows34[1] == "track_id,epoch_utc,lat_deg,lon_deg,h_m"
+    rows34, rows35 = rows34[2:], rows35[2:]
+    e34 = np.array([r.split(",")[1].rstrip("Z") for r in rows34], "datetime64[us]")
+    e35 = np.array([r.split(",")[1].rstrip("Z") for r in rows35], "datetime64[us]")
     shift_s = (e35 - e34).astype(np.int64) / 1e6
     assert np.all(np.abs(shift_s - T) < 2e-6), shift_s[:3]       # 1 µs label rounding; no leap second in 2026-27
-    assert [r.split(",")[2:] for r in rows34[3:]] == [r.split(",")[2:] for r in rows35[3:]]
+    assert [r.split(",")[2:] for r in rows34] == [r.split(",")[2:] for r in rows35]
     assert main(["design", "rgt", "--mission", mission, "--track", "2", "--cycle", "34", "--step-s", "60",
                  "--format", "json"]) == 0
     import json
 
     js = json.loads(capsys.readouterr().out)
-    assert len(js) == len(rows34) - 3 and js[0]["track_id"] == 2
+    assert len(js) == len(rows34) and js[0]["track_id"] == 2
     out = tmp_path / "set"
     assert main(["design", "rgt", "--mission", mission, "--out", str(out), "--step-s", "60"]) == 0
     capsys.readouterr()
