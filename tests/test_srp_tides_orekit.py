@@ -122,21 +122,29 @@ def test_srp_acceleration_and_shadow_vs_orekit():
     assert np.all(nu_ours[nu_ok < 1e-6] == 0.0)
 
 
-@pytest.mark.slow
-def test_srp_one_day_orbit_vs_orekit():
-    from oracle import orekit
+def _one_day_with_and_without(ok, orekit_force, ours_model):
+    """Positions (GCRF m, every 30 min over a day) of Orekit without and with ``orekit_force`` and of
+    ours with BASE and with ``ours_model`` — the one-day effect of one force, compared like with like."""
     from orekit_prop import orekit_propagator, run
 
-    ok = orekit()
     r0, v0 = _state()
     tq = T0 + np.arange(0.0, DAY + 1, 1800.0)
     prop, _mu = orekit_propagator(ok, T0, r0, v0, third_body=("sun", "moon"), mass_kg=SC.mass_kg)
     base_ok, _ = run(ok, prop, tq)
     prop, _mu = orekit_propagator(ok, T0, r0, v0, third_body=("sun", "moon"), mass_kg=SC.mass_kg)
-    prop.addForceModel(_orekit_srp(ok))
-    srp_ok, _ = run(ok, prop, tq)
-    srp_ours = P.propagate(T0, r0, v0, tq, WITH_SRP, SC).r_m
+    prop.addForceModel(orekit_force)
+    with_ok, _ = run(ok, prop, tq)
     base_ours = P.propagate(T0, r0, v0, tq, BASE, SC).r_m
+    with_ours = P.propagate(T0, r0, v0, tq, ours_model, SC).r_m
+    return base_ok, with_ok, base_ours, with_ours
+
+
+@pytest.mark.slow
+def test_srp_one_day_orbit_vs_orekit():
+    from oracle import orekit
+
+    ok = orekit()
+    base_ok, srp_ok, base_ours, srp_ours = _one_day_with_and_without(ok, _orekit_srp(ok), WITH_SRP)
     effect = np.linalg.norm(srp_ok - base_ok, axis=1)
     d = np.linalg.norm(srp_ours - srp_ok, axis=1)
     d_eff = np.linalg.norm((srp_ours - base_ours) - (srp_ok - base_ok), axis=1)
@@ -183,19 +191,11 @@ def test_solid_tides_acceleration_vs_orekit():
 @pytest.mark.slow
 def test_solid_tides_one_day_orbit_vs_orekit():
     from oracle import orekit
-    from orekit_prop import orekit_propagator, run
 
     ok = orekit()
-    r0, v0 = _state()
-    tq = T0 + np.arange(0.0, DAY + 1, 1800.0)
-    prop, mu = orekit_propagator(ok, T0, r0, v0, third_body=("sun", "moon"), mass_kg=SC.mass_kg)
-    base_ok, _ = run(ok, prop, tq)
     fld = BASE.field()
-    prop, mu = orekit_propagator(ok, T0, r0, v0, third_body=("sun", "moon"), mass_kg=SC.mass_kg)
-    prop.addForceModel(_orekit_tides(ok, fld.mu_m3ps2, fld.re_m, False)[0])
-    tid_ok, _ = run(ok, prop, tq)
-    tid_ours = P.propagate(T0, r0, v0, tq, WITH_TIDES, SC).r_m
-    base_ours = P.propagate(T0, r0, v0, tq, BASE, SC).r_m
+    base_ok, tid_ok, base_ours, tid_ours = _one_day_with_and_without(
+        ok, _orekit_tides(ok, fld.mu_m3ps2, fld.re_m, False)[0], WITH_TIDES)
     effect = np.linalg.norm(tid_ok - base_ok, axis=1)
     d_eff = np.linalg.norm((tid_ours - base_ours) - (tid_ok - base_ok), axis=1)
     print(f"1 day with solid tides: the tides move the orbit by {effect.max():.2f} m (Orekit, full step 1); "
