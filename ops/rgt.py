@@ -137,19 +137,14 @@ def mean_repeat_guess(t1_tt_s: float, lon1_deg: float, revs: int, days: int, inc
                           float(revs * period), int(revs), int(days))
 
 
-def _unpack(orbit: ReferenceOrbit, x: np.ndarray) -> np.ndarray:
-    """ITRF (v_E, v_N, v_U) at the node from the unknowns x = (ρ, v_E, v_N, v_U, T)."""
-    return np.asarray(x[1:4], float)
-
-
 def _closure(orbit: ReferenceOrbit, x: np.ndarray, propagate_fn) -> tuple[np.ndarray, np.ndarray]:
-    """Closure residuals (6,) for the unknowns x = (ρ, v_E, v_N, v_U, T) — node radius, ITRF node
-    velocity, cycle — and their derivative in T (a second output 1 s later).
+    """Closure residuals (6,) for the unknowns x = (ρ, v_E, v_N, v_U, T[, Δλ]) — node radius, ITRF node
+    velocity, cycle, node-longitude shift (deg) — and their derivative in T (a second output 1 s later).
     ``propagate_fn(t0, r0, v0, t_out) -> (r, v)`` in the ideal inertial frame."""
     lon = orbit.lon1_deg + (float(x[5]) if len(x) > 5 else 0.0)
     lam = np.radians(lon)
     r0 = x[0] * np.array([np.cos(lam), np.sin(lam), 0.0])
-    v0 = _enu_basis(lon) @ _unpack(orbit, x)
+    v0 = _enu_basis(lon) @ np.asarray(x[1:4], float)
     t1 = orbit.t1_tt_s
     rg, vg = fixed_to_inertial(t1, r0[None], v0[None])
     t_out = np.array([t1 + x[4], t1 + x[4] + FD_T_S])
@@ -163,15 +158,15 @@ def _closure(orbit: ReferenceOrbit, x: np.ndarray, propagate_fn) -> tuple[np.nda
 def solve_reference_orbit(guess: ReferenceOrbit, propagate_fn, *, max_iterations: int = 8,
                           tol_pos_m: float = 0.05, tol_vel_mps: float = 5e-5, progress=None,
                           free_node: bool = True, lon_weight: float = 1e-2) -> ReferenceOrbit:
-    """Gauss-Newton on the cycle closure (module docstring) from ``guess``; stops when the closure is
-    below ``tol_pos_m`` and ``tol_vel_mps`` or no longer improves. Returns the solved orbit with the
+    """Levenberg-Marquardt on the cycle closure (module docstring) from ``guess``; stops when the
+    closure is below ``tol_pos_m`` and ``tol_vel_mps`` or no longer improves. Returns the solved orbit with the
     closure reached (never raises on a poor closure: the caller reports and judges it)."""
     say = progress or (lambda msg: None)
     # unknowns (ρ, v_E, v_N, v_U, T, Δλ): the node longitude may move from the anchor by Δλ at the cost
-    # LON_WEIGHT per metre along the equator (a soft anchor: with it fixed the long cycles stall at metres)
+    # lon_weight per metre along the equator (a soft anchor: with it fixed the long cycles stall at metres)
     x = np.array([guess.node_radius_m, *guess.v_enu_mps, guess.cycle_s, 0.0], float)
     steps = np.array([FD_POS_M, FD_VEL_MPS, FD_VEL_MPS, FD_VEL_MPS, 0.0, 1e-5])
-    deg_m = np.radians(1.0) * 6378137.0
+    deg_m = np.radians(1.0) * geodesy.WGS84_A_M          # metres of equator per degree
     scale = np.array([1.0, VELOCITY_WEIGHT_S, VELOCITY_WEIGHT_S, VELOCITY_WEIGHT_S, 1.0, deg_m])
     history = []
 
@@ -224,10 +219,8 @@ def solve_reference_orbit(guess: ReferenceOrbit, propagate_fn, *, max_iterations
             break                                  # the least-squares floor
     dpos = float(np.linalg.norm(res[:3]))
     dvel = float(np.linalg.norm(res[3:]) / VELOCITY_WEIGHT_S)
-    best = (None, x, dpos, dvel, it)
-    _, xb, dpos, dvel, it = best
-    return ReferenceOrbit(guess.t1_tt_s, guess.lon1_deg + float(xb[5]), float(xb[0]), _unpack(guess, xb), float(xb[4]), guess.revs,
-                          guess.days, dpos, dvel, it, history)
+    return ReferenceOrbit(guess.t1_tt_s, guess.lon1_deg + float(x[5]), float(x[0]), x[1:4].copy(), float(x[4]),
+                          guess.revs, guess.days, dpos, dvel, it, history)
 
 
 def closure_of(orbit: ReferenceOrbit, propagate_fn) -> tuple[float, float]:
@@ -283,11 +276,6 @@ def sample_rgt_set(orbit: ReferenceOrbit, trajectory_fn, step_s: float, tracks: 
     rni = inertial_to_fixed(node_t, np.concatenate([[r0], rn[1:]]))
     node_lon = (np.degrees(np.arctan2(rni[:, 1], rni[:, 0])) + 180.0) % 360.0 - 180.0
     return RGTSet(track.astype(np.int64), t_all, np.degrees(lat), lon_deg, node_t, node_lon, float(T))
-
-
-def cycle_index(t_tt_s, first_node_tt_s: float, cycle_s: float) -> np.ndarray:
-    """Cycle number k (0 = the set's own cycle) of epochs t: floor((t − t₁)/T)."""
-    return np.floor((np.asarray(t_tt_s, float) - first_node_tt_s) / cycle_s).astype(np.int64)
 
 
 @dataclass
@@ -360,13 +348,3 @@ class ReferenceGrid:
         pos = np.clip(pos, 0, self.track_id.size - 1)
         hit = self.track_id[pos] == tr
         return np.where(hit, self.node_lon_deg[pos], np.nan)
-
-    def cycle_of_rev(self, rev) -> np.ndarray:
-        return np.asarray(rev, np.int64) // self.revs + 1
-
-    def track_of_rev(self, rev) -> np.ndarray:
-        return np.asarray(rev, np.int64) % self.revs + 1
-
-    def shift_to_cycle(self, t_tt_s, cycle: int) -> np.ndarray:
-        """Epochs of the stored cycle mapped into mission cycle ``cycle`` (t + (cycle − stored)·T)."""
-        return np.asarray(t_tt_s, float) + (int(cycle) - self.cycle) * self.cycle_s

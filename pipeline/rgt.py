@@ -275,6 +275,22 @@ def read_grid_rows(wh):
     return wh.read("reference_track", filter=(f <= 1) | ((f <= 200) & tagged))
 
 
+_GRID_MEMO: dict = {}
+
+
 def grid_from_warehouse(wh, cfg: dict) -> ops_rgt.ReferenceGrid | None:
-    """The mission's control grid from the stored RGT set (None when no time-tagged set is stored)."""
-    return grid_from_table(read_grid_rows(wh), cfg)
+    """The mission's control grid from the stored RGT set (None when no time-tagged set is stored).
+
+    Four stages of a day ask for it (nodes, maneuver_plan, roll_profile, report): it is built once per
+    process while the ``reference_track`` files (path, size, mtime, inode) and the config values it
+    depends on are unchanged. Callers must not modify the returned grid."""
+    files = wh.files("reference_track")
+    if not files:
+        return None
+    stats = tuple((str(p.resolve()), st.st_size, st.st_mtime_ns, st.st_ino) for p in files for st in [p.stat()])
+    key = (stats, int(cfg["orbit"]["repeat_revs"]), cycle_length_s(cfg), int(cfg["rgt"]["set_cycle"]))
+    if key not in _GRID_MEMO:
+        if len(_GRID_MEMO) > 64:
+            _GRID_MEMO.clear()
+        _GRID_MEMO[key] = grid_from_table(read_grid_rows(wh), cfg)
+    return _GRID_MEMO[key]

@@ -111,8 +111,6 @@ def run_rgt(args) -> int:
         say(f"wrote {len(files)} files to {out}")
     if args.track is not None:
         if fmt == "json":
-            import numpy as np
-
             from ops import timescales as ts
 
             k = rset.track == args.track
