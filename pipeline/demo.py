@@ -56,23 +56,22 @@ class DemoInputs:
     reference_state: tuple[float, np.ndarray, np.ndarray]
 
 
-def reference_orbit_state(cfg: dict) -> tuple[float, np.ndarray, np.ndarray]:
-    """Osculating GCRF state at the reference epoch from the repeat orbit's mean elements.
+def reference_start(cfg: dict, progress=None):
+    """The mission's RGT reference: ((t0, r0, v0) the reference orbit on RGT 1's node in the real GCRF —
+    the set's Earth-fixed state is ITRF —, the control grid of its RGT set, the set itself)."""
+    from ops.rgt import ReferenceGrid
+    from pipeline import rgt as prgt
 
-    Mean SMA from the repeat condition DLONG = 360°·days/revs (TMLA eqs. 1-4, ``ops.repeat``), frozen
-    e and ω from the config, the reference epoch on the ascending node (u = 0)."""
-    from ops import elements, repeat
-
-    orb = cfg["orbit"]
-    i = np.deg2rad(orb["inclination_deg"])
-    e, w = orb["eccentricity"], np.deg2rad(orb["argp_deg"])
-    dl = 360.0 * orb["repeat_days"] / orb["repeat_revs"]
-    a = repeat.sma_for_dlong_m(dl, e, i)
-    t0 = float(ts.utc_to_tt_s(np.array([ts.parse_iso(orb["reference_epoch_utc"])]))[0])
-    mean = elements.Nonsingular(a_m=a, ex=e * np.cos(w), ey=e * np.sin(w), i_rad=i,
-                                raan_rad=np.deg2rad(orb["raan_deg"]), u_rad=0.0)
-    r, v = elements.mean_to_osculating(mean)
-    return t0, np.asarray(r, float).reshape(3), np.asarray(v, float).reshape(3)
+    say = progress or (lambda msg: None)
+    orbit = prgt.reference_orbit(cfg, progress=say)
+    say(f"demo: reference orbit closes to {orbit.closure_pos_m:.3f} m, {orbit.closure_vel_mps * 1e3:.3f} mm/s "
+        f"after {orbit.revs} revolutions ({orbit.cycle_s:.3f} s)")
+    rset = prgt.rgt_set(cfg, orbit)
+    grid = ReferenceGrid(np.arange(1, orbit.revs + 1), rset.node_t_tt_s, rset.node_lon_deg, orbit.revs,
+                         orbit.cycle_s, 1)
+    t0 = orbit.t1_tt_s
+    rg, vg = frames.transform_state(np.array([t0]), orbit.r_itrf_m[None], orbit.v_itrf_mps[None], "ITRF", "GCRF")
+    return (t0, rg[0], vg[0]), grid, rset
 
 
 def _displaced_state(cfg, t0, r0, v0):
@@ -165,21 +164,11 @@ def generate_inputs(folder: Path, cfg: dict, progress=None) -> DemoInputs:
                                  str(start + np.timedelta64(max(90, days + horizon + 30), "D")))))
 
     say("demo: reference ground track set (rgtops design rgt: the exact-repeat reference orbit, one cycle)")
-    from ops.rgt import ReferenceGrid
     from pipeline import rgt as prgt
 
-    orbit = prgt.reference_orbit(cfg, progress=say)
-    say(f"demo: reference orbit closes to {orbit.closure_pos_m:.3f} m, {orbit.closure_vel_mps * 1e3:.3f} mm/s "
-        f"after {orbit.revs} revolutions ({orbit.cycle_s:.3f} s)")
-    rset = prgt.rgt_set(cfg, orbit)
+    (t0, r0, v0), grid, rset = reference_start(cfg, progress=say)
     files += prgt.write_set(folder / "rgt", rset, cycle=1, set_cycle=1, mission=cfg["mission"]["name"],
-                            per_track=False)[:1]
-    grid = ReferenceGrid(np.arange(1, orbit.revs + 1), rset.node_t_tt_s, rset.node_lon_deg, orbit.revs,
-                         orbit.cycle_s, 1)
-    # the reference state on RGT 1's node in the real GCRF (the RGT set's Earth-fixed state is ITRF)
-    t0 = orbit.t1_tt_s
-    rg, vg = frames.transform_state(np.array([t0]), orbit.r_itrf_m[None], orbit.v_itrf_mps[None], "ITRF", "GCRF")
-    r0, v0 = rg[0], vg[0]
+                            per_track=False, with_index=False)      # demo_inputs holds inputs only
 
     say("demo: actual orbit (drag from NRLMSISE-00 and the real flux, maintenance burns) as daily SP3-d files")
     ra, va = _displaced_state(cfg, t0, r0, v0)

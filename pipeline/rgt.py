@@ -9,7 +9,8 @@
   (ops.rgt.solve_reference_orbit, a few a few minutes for a 25-day cycle, tens for 91 days);
 - ``step_s``: the sampling step of the RGT vertices.
 
-The design force model is the mission's gravity field (``[force_model]`` file/degree/order) on the ideal
+The design force model is the mission's gravity field (``[force_model]`` file, ``[rgt]`` degree/order —
+the reference is designed once, whatever field the daily batch runs with) on the ideal
 Earth of ``ops.rgt`` (uniform rotation, fixed pole), no drag and no third bodies: the part of the
 dynamics that repeats in the Earth-fixed frame. The RGT set (``ops.rgt.RGTSet``) is written as CSV (the
 rgtops reference-track CSV v1, one file per RGT and one file with the whole set), KML in the ICESat-2
@@ -35,10 +36,10 @@ def design_force(cfg: dict):
     """ForceModel of the RGT design (module docstring)."""
     from ops.propagator import ForceModel
 
-    fm = cfg["force_model"]
+    fm, r = cfg["force_model"], cfg["rgt"]
     f = ForceModel.from_dict({
-        "gravity": {"model": fm["gravity_model"], "file": fm["gravity_file"], "degree": fm["degree"],
-                    "order": fm["order"]},
+        "gravity": {"model": fm["gravity_model"], "file": fm["gravity_file"], "degree": r["degree"],
+                    "order": r["order"]},
         "drag": {"model": "none"}, "third_body": []})
     f.earth_rotation = "uniform"
     return f
@@ -180,10 +181,10 @@ def index_csv(s: ops_rgt.RGTSet, cycle: int, cycle_shift_s: float = 0.0) -> byte
 
 
 def write_set(out: Path, s: ops_rgt.RGTSet, cycle: int, set_cycle: int, mission: str,
-              per_track: bool = True) -> list[Path]:
+              per_track: bool = True, with_index: bool = True) -> list[Path]:
     """Write the set's files under ``out`` (epochs of mission cycle ``cycle``; the set's own epochs are
     of ``set_cycle``): ``rgt_set.csv`` (every RGT), ``rgt_index.csv``, and per RGT ``RGT_nnnn.csv`` and
-    ``RGT_nnnn.kml`` when ``per_track``. Atomic writes."""
+    ``RGT_nnnn.kml`` when ``per_track`` (the index only ``with_index``). Atomic writes."""
     from pipeline.warehouse import atomic_write_bytes
 
     out.mkdir(parents=True, exist_ok=True)
@@ -194,9 +195,10 @@ def write_set(out: Path, s: ops_rgt.RGTSet, cycle: int, set_cycle: int, mission:
     p = out / "rgt_set.csv"
     atomic_write_bytes(p, track_csv(s, range(1, s.node_t_tt_s.size + 1), shift, note))
     files.append(p)
-    p = out / "rgt_index.csv"
-    atomic_write_bytes(p, index_csv(s, cycle, shift))
-    files.append(p)
+    if with_index:
+        p = out / "rgt_index.csv"
+        atomic_write_bytes(p, index_csv(s, cycle, shift))
+        files.append(p)
     if per_track:
         for k in range(1, s.node_t_tt_s.size + 1):
             p = out / f"RGT_{k:04d}.csv"

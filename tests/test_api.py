@@ -219,6 +219,8 @@ def test_run_stage_is_rgtops_run(demo_run, tmp_path):
     again = api.run_stage(wh, "coverage", dates[-1], cfg)
     assert again["status"].tolist() == ["skipped"]
     day = api.run_day(wh, dates[-1], cfg)
-    assert len(day) == 10 and set(day["status"]) <= {"ok", "skipped"}
+    from pipeline import runner
+
+    assert len(day) == len(runner.STAGES) and set(day["status"]) <= {"ok", "skipped"}
     with pytest.raises(ValueError, match="unknown stage"):
         api.run_stage(wh, "roll", dates[-1], cfg)

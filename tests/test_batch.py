@@ -80,7 +80,7 @@ def test_late_gps_file_reruns_and_says_why(demo_ingested, tmp_path):
     wh = Warehouse(tmp_path / "wh")
     opts = IngestOptions(satellite=cfg["mission"]["satellite"])
     late = src / "demo_inputs" / f"gps_{dates[0].replace('-', '')}.sp3"  # the fit day of dates[1]
-    early = [str(p) for p in sorted((src / "demo_inputs").iterdir()) if p.name != late.name]
+    early = [str(p) for p in sorted((src / "demo_inputs").rglob("*")) if p.is_file() and p.name != late.name]
     assert all(o.status == "accepted" for o in ingest_files(wh, early, opts))
     first = runner.run_batch(wh.root, dates[1:2], cfg)
     fit = next(o for o in first if o.stage == "orbit_fit")

@@ -28,7 +28,7 @@ def _csv(out: str) -> tuple[list[str], list[list[str]]]:
 @pytest.fixture(scope="module")
 def small_inputs(demo_ingested):
     src, cfg, dates = demo_ingested
-    return src / "demo_inputs" / f"gps_{dates[0].replace('-', '')}.sp3", src / "demo_inputs" / "reference_track.csv", src
+    return src / "demo_inputs" / f"gps_{dates[0].replace('-', '')}.sp3", src / "demo_inputs" / "rgt" / "rgt_set.csv", src
 
 
 def test_sql_and_export(small_inputs):

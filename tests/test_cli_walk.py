@@ -64,7 +64,7 @@ BASE = {
     "plan acquisition": ["plan", "acquisition", "--mission", "{ACQ}"],
     "design repeat": ["design", "repeat", "--swath-km", "6", "--overlap-km", "0.4", "--alt-km", "300:600",
                       "--revs", "40:100", "--no-coverage"],
-    "replay": ["replay", "--mission", "{MISSING}", "--warehouse", "{NEW}"],
+    "replay": ["replay", "--mission", str(ROOT / "pipeline" / "missions" / "sentinel3a.toml"), "--warehouse", "{NEW}"],
     "design rgt": ["design", "rgt", "--track", "1", "--set", "orbit.repeat_revs=29", "--set", "orbit.repeat_days=2"],
     "coverage": ["coverage", "--ephemeris", "{DAY}"],
     "simulate control": ["simulate", "control", "--mission", "{RUN8}", "--set", "control.n_orbits=20",

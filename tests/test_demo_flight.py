@@ -12,9 +12,8 @@ import pytest
 from ops import timescales as ts
 from ops.nodes import find_nodes
 from pipeline import config as cfgmod
-from pipeline.demo import _displaced_state, fly_with_maintenance, reference_orbit_state
+from pipeline.demo import _displaced_state, fly_with_maintenance, reference_start
 from pipeline.spaceweather_io import builtin_series
-from pipeline.stages import nodes as nodes_stage
 
 DAYS = 40
 
@@ -22,10 +21,10 @@ DAYS = 40
 @pytest.fixture(scope="module")
 def flown():
     cfg = cfgmod.load_mission(None, [f"mission.days={DAYS}"])
-    t0, r0, v0 = reference_orbit_state(cfg)
+    (t0, r0, v0), grid, _ = reference_start(cfg)            # as the demo flies: from RGT 1's node, on its grid
     ra, va = _displaced_state(cfg, t0, r0, v0)
     t_out = t0 - 86400.0 + 60.0 * np.arange(int((DAYS + 1) * 1440))
-    return cfg, fly_with_maintenance(cfg, t0, ra, va, t_out, space_weather=builtin_series())
+    return cfg, fly_with_maintenance(cfg, t0, ra, va, t_out, space_weather=builtin_series(), grid=grid), grid
 
 
 def test_burns_are_spaced_maintenance_pairs(flown):
@@ -33,7 +32,7 @@ def test_burns_are_spaced_maintenance_pairs(flown):
     maneuvers come a maintenance cycle apart (about 11 days for ±1 km at 590 km), not every day: a replan
     the day after a burn, past the restart point but already drifting west, must not add a burn
     (ops.plan_verify: the east edge needs an eastward drift)."""
-    cfg, f = flown
+    cfg, f, grid = flown
     t = np.array([b[0] for b in f.burns])
     dv_t = np.array([b[1][1] for b in f.burns])
     # the README's figure: 4 maneuvers (8 burns) in 40 days, one a cycle of ~11 days (measured 4)
@@ -50,22 +49,20 @@ def test_burns_are_spaced_maintenance_pairs(flown):
 
 
 def test_flown_ground_track_stays_near_the_band(flown):
-    """Ground-track error of the flown orbit at every ascending node of the 40 days, on the nodes stage's
-    grid (rev 0 = first ascending node of the data, DLONG from the repeat orbit). Bound: the ±1 km band
+    """Ground-track error of the flown orbit at every ascending node of the 40 days, on the RGT grid the
+    nodes stage uses (each node against its RGT's node longitude). Bound: the ±1 km band
     the README claims (the planner keeps the periodic node-longitude variations of the 20×20 field
-    inside it with its margin; measured −914 .. +785 m, so the 1 % burn execution errors fit inside
+    inside it with its margin; measured −907 .. +861 m, so the 1 % burn execution errors fit inside
     it). Without the maneuvers the offset leaves the band in about two weeks (~20 m/day of decay at
     590 km)."""
-    cfg, f = flown
+    cfg, f, grid = flown
     from ops.nodes import ground_track_error
 
     nc = find_nodes(f.t_tt_s, f.r_m, f.v_mps)
     asc = np.flatnonzero(nc.ascending)
-    dlong = nodes_stage.grid_dlong_deg(cfg)
-    period = nodes_stage.nominal_nodal_period_s(cfg, dlong)
     tn, lon = nc.t_tt_s[asc], nc.lon_deg[asc]
-    rev = np.floor((tn - tn[0]) / period + 0.25).astype(np.int64)
-    err = ground_track_error(lon, rev, float(lon[0]), dlong).error_m
+    rev = grid.rev_of(tn)
+    err = ground_track_error(lon, rev, grid).error_m
     print(f"flown ground-track error over {DAYS} days: {err.min():.0f} .. {err.max():.0f} m, "
           f"{len(f.burns) // 2} maneuvers")
     assert np.abs(err).max() < 1000.0, (err.min(), err.max())

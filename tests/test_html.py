@@ -80,7 +80,10 @@ def test_demo_pages_in_browser(demo_run):
     assert 'href="../mission.html"' in html
     index = (reports / "index.html").read_text(encoding="utf-8")
     assert render.check_html(index) == [] and 'href="mission.html"' in index
-    assert f">10/10<" in index                      # every stage of the graph ok on these days
+    from pipeline import runner
+
+    n = len(runner.STAGES)
+    assert f">{n}/{n}<" in index                    # every stage of the graph ok on these days
     mission = reports / "mission.html"
     mhtml = mission.read_text(encoding="utf-8")
     assert render.check_html(mhtml) == []
@@ -161,5 +164,6 @@ def test_index_page_names_the_missing_stage(tmp_path):
     cfg = cfgmod.load_mission()
     html = report._index(StageContext("2025-10-02", cfg, wh, "L99"))
     assert render.check_html(html) == []
-    assert ">9/10<" in html and "coverage did not run" in html
+    n = len(runner.STAGES)
+    assert f">{n - 1}/{n}<" in html and "coverage did not run" in html
     assert "campaigns" not in html

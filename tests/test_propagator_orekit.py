@@ -46,8 +46,10 @@ def test_one_day_j2_vs_orekit():
     d = np.linalg.norm(tr.r_m - ro, axis=1)
     dv = np.linalg.norm(tr.v_mps - vo, axis=1)
     print(f"1 day, J2 only (EGM2008 C̄20, same μ, Re): max |Δr| = {d.max():.2e} m, max |Δv| = {dv.max():.2e} m/s")
-    # issue: < 1 m. Measured 3.09e-5 m (both integrators at their set tolerances): limit 7e-5 m (~2x)
-    assert d.max() < 7e-5
+    # issue: < 1 m. Measured 3.09e-5 m before the sub-daily EOP terms (issue 17) entered both frames; with
+    # them 1.27e-4 m (0.13 mm: the two EOP interpolations and Orekit's missing libration, which move the
+    # J2 axis by ~1e-9 rad, as in tests/test_frames_orekit.py): limit 2.5e-4 m (~2x the present figure)
+    assert d.max() < 2.5e-4
 
 
 @pytest.mark.oracle
