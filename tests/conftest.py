@@ -37,7 +37,7 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(pytest.mark.xdist_group("fuzz"))
 
 
-DEMO_DAYS = 2
+DEMO_DAYS = 3   # the demo plans its first maintenance maneuver on day 3 (the mission page shows burns)
 
 
 def _demo_cfg():

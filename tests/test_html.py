@@ -63,7 +63,7 @@ def _assert_fits(page: Path, width: int, *, must_fit: bool) -> dict:
 @pytest.mark.slow
 @pytest.mark.xdist_group("demo")
 def test_demo_pages_in_browser(demo_run):
-    """The daily page, the index and the mission overview of a two-day demo run, in headless Chromium at
+    """The daily page, the index and the mission overview of a three-day demo run, in headless Chromium at
     1400 px: self-contained (no script, no network), every table's last column on screen (before issue 18
     the daily page was 1695 px wide at 1400 px and the orbit-fit and maneuver tables lost their last
     columns), at 800 px the wide tables scroll inside their section; the daily page has the ground-track

@@ -41,13 +41,13 @@ def test_late_dates_of_a_long_demo_hold(late_warehouse, date):
     of the day within ±1000 m of its RGT node (``control.band_m``)."""
     con = duckdb.connect()
     root = str(late_warehouse)
-    prod = con.sql(f"SELECT kind, verified, released FROM read_parquet('{root}/products/date={date}/*.parquet')").fetchall()
+    prod = con.execute(f"SELECT kind, verified, released FROM read_parquet('{root}/products/date={date}/*.parquet')").fetchall()
     kinds = {k: (v, r) for k, v, r in prod}
     for k in ("roll_load", "quaternion_load", "aem"):
         match = [v for kk, v in kinds.items() if k in kk]
         assert match and all(v == (True, True) for v in match), (k, prod)
-    worst = con.sql(f"SELECT max(max_error_arcsec) FROM read_parquet('{root}/roll_polynomials/date={date}/*.parquet')").fetchone()[0]
-    emin, emax = con.sql(f"SELECT min(error_m), max(error_m) FROM read_parquet('{root}/ground_track_error/date={date}/*.parquet')").fetchone()
+    worst = con.execute(f"SELECT max(max_error_arcsec) FROM read_parquet('{root}/roll_polynomials/date={date}/*.parquet')").fetchone()[0]
+    emin, emax = con.execute(f"SELECT min(error_m), max(error_m) FROM read_parquet('{root}/ground_track_error/date={date}/*.parquet')").fetchone()
     print(f"{date}: roll fit worst {worst:.3f} arcsec; ground-track error {emin:.0f}..{emax:.0f} m")
     assert worst < 5.0
     assert -1000.0 < emin and emax < 1000.0
