@@ -186,9 +186,9 @@ def test_forecast_decay_scale(scenario):
 
 def test_failed_check_moves_the_aim_point_inward_by_the_excess():
     """pipeline.stages.maneuver_plan.corrected_plan: a plan whose propagation check shows the track
-    1164 m east (band ±1000 m) is redone with its restart point moved 1.1 × 164 m inward and checked
-    again; the passing plan is kept and its message says what was done. A plan that failed only its
-    e-vector check is left alone (moving the band edges would not help)."""
+    1164 m east (band ±1000 m) is redone with its restart point moved 1.2 × 164 m + 10 m inward and
+    checked again; the passing plan is kept and its message says what was done. A plan that failed
+    only its e-vector check is left alone (moving the band edges would not help)."""
     from types import SimpleNamespace as NS
 
     from pipeline.stages.maneuver_plan import corrected_plan
@@ -206,10 +206,38 @@ def test_failed_check_moves_the_aim_point_inward_by_the_excess():
         return NS(passed=True, sim_offset_min_m=-637.0, sim_offset_max_m=751.0)
 
     pp, ver = corrected_plan(first, failing, p, plan, check)
-    assert asked == [(pytest.approx(571.0 - 1.1 * 164.0), -571.0)]
-    assert ver.passed and pp.message.startswith("plan B") and "restart 571 -> 391 m" in pp.message
+    assert asked == [(pytest.approx(571.0 - 1.2 * 164.0 - 10.0), -571.0)]
+    assert ver.passed and pp.message.startswith("plan B") and "restart 571 -> 364 m" in pp.message
     # a failure that is not the band (e-vector): untouched
     asked.clear()
     evec = NS(passed=False, sim_offset_min_m=-600.0, sim_offset_max_m=700.0)
     pp, ver = corrected_plan(first, evec, p, plan, check)
     assert asked == [] and pp is first and ver is evec
+
+
+def test_corrections_accumulate_until_the_check_passes():
+    """Seen on 2026-04-08 of the 200-day demo (day 190): the check 11.6 m east of the band, a first
+    correction that left it 0.09 m east, and a second attempt that started again from 800 m and
+    replayed the first failure. Here the propagated extreme follows the aim point at 0.6:1 (measured
+    that day: 13 m inward gave 11.5 m), 40 m east at first: the second attempt must move on from the
+    first one's aim point."""
+    from types import SimpleNamespace as NS
+
+    from pipeline.stages.maneuver_plan import corrected_plan
+
+    p = NS(band_m=1000.0, restart_m=800.0, west_turn_m=None)
+    first = NS(margin_m=42.0, burns=[1, 2], message="plan A")
+    failing = NS(passed=False, sim_offset_min_m=-944.0, sim_offset_max_m=1040.0)
+    asked = []
+
+    def plan(restart_m, west_m):
+        asked.append(restart_m)
+        return NS(margin_m=42.0, burns=[1, 2], message=f"plan {restart_m:.1f}")
+
+    def check(q):
+        top = 1040.0 - 0.6 * (800.0 - asked[-1])
+        return NS(passed=top <= 1000.0, sim_offset_min_m=-944.0, sim_offset_max_m=top)
+
+    pp, ver = corrected_plan(first, failing, p, plan, check)
+    assert len(asked) == 2 and asked[1] < asked[0] < 800.0
+    assert ver.passed and ver.sim_offset_max_m <= 1000.0

@@ -105,34 +105,37 @@ def _utc(t_tt_s: float) -> np.datetime64:
     return np.datetime64(int((lab + 500) // 1000) * 1000, "ns")
 
 
-CORRECTION_ATTEMPTS = 2
-CORRECTION_FACTOR = 1.1
+CORRECTION_ATTEMPTS = 4
+CORRECTION_FACTOR = 1.2
+CORRECTION_PAD_M = 10.0
 
 
 def corrected_plan(pp, ver, p, plan, check):
     """An operator's correction of a plan whose propagation check left the band: the restart point
     (east) or the west turn point the plan aims at is moved inward by ``CORRECTION_FACTOR`` times the
-    excess the propagation showed, the plan is redone (``plan(restart_m, west_m)``) and checked again
-    (``check(plan)``), at most ``CORRECTION_ATTEMPTS`` times. The periodic node-longitude terms of the
-    weeks ahead can exceed the margin taken from the prediction's fit residuals; this uses the
-    propagated truth instead. Returns the first passing plan, else the one with the smallest excess
-    (its message says what was done)."""
+    excess the propagation showed plus ``CORRECTION_PAD_M`` (10 m: an aim point that only just
+    reaches the edge is not a plan), the plan is redone (``plan(restart_m, west_m)``) and checked
+    again (``check(plan)``), at most ``CORRECTION_ATTEMPTS`` times; each attempt moves on from the
+    previous attempt's aim points (the corrections accumulate). The periodic node-longitude terms of
+    the weeks ahead, and a cycle's drift acceleration a few per cent off the horizon's, can exceed the
+    margin taken from the prediction's fit residuals; this uses the propagated truth instead. Returns
+    the first passing plan, else the one with the smallest excess (its message says what was done)."""
     best = (pp, ver)
 
     def excess(v):
         return max(v.sim_offset_max_m - p.band_m, -p.band_m - v.sim_offset_min_m, 0.0)
 
     notes = []
+    r_cur = min(p.restart_m, p.band_m - pp.margin_m)
+    w_cur = -r_cur if p.west_turn_m is None else max(p.west_turn_m, -(p.band_m - pp.margin_m))
     for _ in range(CORRECTION_ATTEMPTS):
         if ver.passed:
             break
         east, west = ver.sim_offset_max_m - p.band_m, -p.band_m - ver.sim_offset_min_m
         if east <= 0 and west <= 0:          # failed on the e-vector, not the band: nothing to move
             break
-        r_used = min(p.restart_m, p.band_m - pp.margin_m)
-        w_used = -r_used if p.west_turn_m is None else max(p.west_turn_m, -(p.band_m - pp.margin_m))
-        r_new = r_used - CORRECTION_FACTOR * east if east > 0 else r_used
-        w_new = w_used + CORRECTION_FACTOR * west if west > 0 else w_used
+        r_new = r_cur - (CORRECTION_FACTOR * east + CORRECTION_PAD_M) if east > 0 else r_cur
+        w_new = w_cur + (CORRECTION_FACTOR * west + CORRECTION_PAD_M) if west > 0 else w_cur
         if r_new - w_new < 0.2 * p.band_m:
             notes.append("no room left in the band for a corrected cycle")
             break
@@ -140,9 +143,9 @@ def corrected_plan(pp, ver, p, plan, check):
         if not q.burns:
             break
         qv = check(q)
-        notes.append(f"corrected after the propagation check: restart {r_used:.0f} -> {r_new:.0f} m, west turn "
-                     f"{w_used:.0f} -> {w_new:.0f} m ({'passed' if qv.passed else 'failed'})")
-        pp, ver = q, qv
+        notes.append(f"corrected after the propagation check: restart {r_cur:.0f} -> {r_new:.0f} m, west turn "
+                     f"{w_cur:.0f} -> {w_new:.0f} m ({'passed' if qv.passed else 'failed'})")
+        pp, ver, r_cur, w_cur = q, qv, r_new, w_new
         if excess(qv) < excess(best[1]):
             best = (q, qv)
     if not ver.passed:
