@@ -145,8 +145,6 @@ def plan_from_prediction(t_tt_s, r_m, v_mps, nodes, lon_ref_deg: float, dlong_de
     the west turn point max(west, -(band - margin)). The predicted band edges include the margin."""
     t = np.asarray(t_tt_s, float)
     dec = mv.decay_rate_from_ephemeris(t, r_m, v_mps)
-    if dec.decay_mps >= 0:
-        raise ValueError(f"predicted SMA does not decay ({dec.decay_m_per_day:.3f} m/day): no drag-driven plan")
     tn, lon_n, desc_first = np.asarray(nodes[0], float), np.asarray(nodes[1], float), bool(nodes[2])
     rev = rev0 + np.arange(tn.size)
     d = ground_track_error(lon_n, rev, lon_ref_deg, dlong_deg).error_m
@@ -191,6 +189,17 @@ def plan_from_prediction(t_tt_s, r_m, v_mps, nodes, lon_ref_deg: float, dlong_de
         dk = d0 + np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * dks)])
     rms = float(np.sqrt(np.mean(resid ** 2)))
     margin = margin_factor * float(np.max(np.abs(resid)))
+    if dec.decay_mps >= 0:
+        # no drag decay to correct (e.g. Jason-2 at 1336 km, where the fitted SMA rate is noise around
+        # zero): no maintenance cycle can be planned; say whether the offsets stay in the band
+        out = PredictionPlan(float(t[0]), dec, dec.sma_mean_m, P, float(d0), float(v), float(kappa), None, None,
+                             "none", 0.0, 0.0, 0.0, 0.0, 0.0, float(np.min(dk)), float(np.max(dk)), fit_rms_m=rms,
+                             margin_m=margin)
+        inside = bool(np.all(np.abs(dk) <= band_m - margin / max(margin_factor, 1.0)))
+        out.message = (f"predicted SMA does not decay ({dec.decay_m_per_day:+.3f} m/day): no drag-driven maintenance; "
+                       f"offsets {np.min(dk):.0f}..{np.max(dk):.0f} m over the {kmax * P / 86400:.1f}-day horizon"
+                       + ("" if inside else f", beyond the band ±{band_m:.0f} m: a maneuver of another kind is needed"))
+        return out
     restart_m = min(restart_m, band_m - margin)
     west = -restart_m if west_turn_m is None else max(west_turn_m, -(band_m - margin))
     width = restart_m - west

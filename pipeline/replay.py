@@ -9,10 +9,12 @@ file's folder. Days: from the first day D with a whole ``fit.span_s`` of positio
 (``replay.start_date`` overrides) to the last day D whose previous day is covered to its end
 (``replay.end_date`` overrides).
 
-The reference ground track set (``rgtops design rgt``) is not generated here yet: the RGT generator
-is not on this branch, so the stages that need ``reference_track`` (roll profile, attitude targets,
-coverage against the RGTs) report ``no_input``; node crossings and the ground-track error use the
-grid anchored on the first stored ascending node (``nodes.grid_reference = "first_node"``).
+The reference ground track set: with ``nodes.grid_reference = "rgt"`` (the three shipped replay
+configs) the mission's RGT set (``rgtops design rgt``: the config's ``[rgt]`` solution, anchored on
+the first ascending node of the replayed file) is written to ``<warehouse>/replay_inputs/rgt/
+rgt_set.csv`` and ingested before the batch (:func:`rgt_files`), so node crossings and the
+ground-track error, the roll profile, the attitude targets and coverage all use that one reference,
+as the demo's do. ``grid_reference = "first_node"`` keeps the linear grid and no RGT set.
 """
 from __future__ import annotations
 
@@ -59,12 +61,40 @@ def batch_days(t_tt_s: np.ndarray, span_s: float) -> tuple[str, str]:
     return str(d_first), str(d_last)
 
 
+def rgt_files(cfg: dict, folder: Path, progress=None) -> list[Path]:
+    """The mission's RGT set as ``folder/rgt/rgt_set.csv`` (its cycle-1 epochs; ``pipeline.rgt``), the
+    reference orbit's closure reported through ``progress``. [] unless ``nodes.grid_reference = "rgt"``."""
+    if cfg["nodes"]["grid_reference"] != "rgt":
+        return []
+    from pipeline import rgt as prgt
+
+    say = progress_text(progress)
+    orbit = prgt.reference_orbit(cfg)
+    say(f"replay: reference orbit closes to {orbit.closure_pos_m:.3f} m, {orbit.closure_vel_mps * 1e3:.3f} mm/s "
+        f"after {orbit.revs} revolutions (ideal Earth, rgtops design rgt)")
+    rset = prgt.rgt_set(cfg, orbit)
+    _, _, node_cycle = prgt.anchor(cfg)
+    return prgt.write_set(folder / "rgt", rset, cycle=node_cycle, set_cycle=int(cfg["rgt"]["set_cycle"]),
+                          mission=cfg["mission"]["name"], per_track=False, with_index=False)
+
+
+def progress_text(progress):
+    """The replay's own progress lines: on stderr when the caller asked for the runner's progress lines
+    (``progress`` takes stage outcomes, not text), else none."""
+    if progress is None:
+        return lambda msg: None
+    import sys
+
+    return lambda msg: print(msg, file=sys.stderr)
+
+
 def replay(mission_path, warehouse, cfg: dict, *, progress=None, force: bool = False):
     """Ingest, then the daily batch over the replay days. Returns (ingest outcomes, dates, stage outcomes)."""
     eph, sw = replay_files(cfg, mission_path)
     wh = Warehouse(warehouse)
     sat = cfg["mission"]["satellite"]
     outs = ingest_files(wh, sw, IngestOptions()) + ingest_files(wh, eph, IngestOptions(satellite=sat))
+    outs += ingest_files(wh, [str(p) for p in rgt_files(cfg, wh.root / "replay_inputs", progress)], IngestOptions())
     bad = [o for o in outs if o.status == "rejected"]
     if bad:
         raise ReplayError(f"{bad[0].name}: rejected by ingest: {bad[0].reason}")

@@ -67,6 +67,34 @@ def test_maintenance_plan_verified_by_propagation(scenario, mode):
     assert abs(ver.node_offset_m[-1] - RESTART_M) < 0.25 * 1600.0
 
 
+def test_an_orbit_that_does_not_decay_gets_no_plan_and_no_failure(scenario, monkeypatch):
+    """Jason-2 at 1336 km (the replay's 2008-09-01 batch): the fitted SMA rate of a prediction is noise
+    around zero (+0.079 m/day measured), which used to fail the stage ("no drag-driven plan"). No
+    maintenance cycle exists without decay: the plan has no burn, says why and gives the offsets over
+    the horizon, and says when they leave the band. Here the decay fit is replaced by +0.079 m/day on
+    the scenario's prediction (which starts 600 m east): over 1 day the offsets stay in the band; over
+    10 days the prediction's own eastward drift takes them past it."""
+    import dataclasses
+
+    s = scenario
+    pred = s["pred"]
+    real = pv.mv.decay_rate_from_ephemeris
+
+    def rising(*a, **k):
+        return dataclasses.replace(real(*a, **k), decay_mps=0.079 / 86400.0)
+
+    monkeypatch.setattr(pv.mv, "decay_rate_from_ephemeris", rising)
+    for days, leaves in ((1.0, False), (10.0, True)):
+        plan = pv.plan_from_prediction(pred.t_tt_s, pred.r_m, pred.v_mps, pv.nodes_from_events(pred.events),
+                                       s["lon_ref"], s["dlong"], 0, BAND_M, RESTART_M, None, days * 86400.0, 970.0,
+                                       4.45, 220.0)
+        print(plan.message)
+        assert plan.burns == [] and plan.edge == "none"
+        assert plan.message.startswith("predicted SMA does not decay (+0.079 m/day): no drag-driven maintenance")
+        assert ("beyond the band" in plan.message) is leaves
+        assert (plan.pred_offset_max_m > BAND_M) is leaves and plan.pred_offset_min_m > 400.0
+
+
 @pytest.mark.parametrize("mode", ["hohmann_pair", "apsis"])
 def test_stage_build_plan_products(scenario, tmp_path, mode):
     """The maneuver_plan stage core on the same prediction: table rows, the load and the OPM parse back

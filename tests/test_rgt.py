@@ -66,11 +66,17 @@ def test_solver_closes_a_short_exact_repeat_to_a_centimetre(capsys):
 
 
 @pytest.mark.parametrize("mission,limit_m,limit_mps", [(None, 1.0, 1e-3),
-                                                       ("pipeline/missions/icesat2.toml", 16.0, 16e-3)])
+                                                       ("pipeline/missions/icesat2.toml", 16.0, 16e-3),
+                                                       ("pipeline/missions/sentinel3a.toml", 0.015, 1.5e-5),
+                                                       ("pipeline/missions/spot5.toml", 0.015, 1.5e-5),
+                                                       ("pipeline/missions/jason2.toml", 0.015, 1.5e-5)])
 def test_stored_reference_orbits_close(mission, limit_m, limit_mps):
     """The stored solutions, re-measured by one full propagation of the stored state: the demo's 25-day
     cycle closes within the issue's 1 m / 1 mm/s (measured 4.2 mm, 0.005 mm/s); ICESat-2's 91-day cycle
-    only to 7.7 m / 7.9 mm/s, where the solver stalls (limit 2× that; the README says the goal is not met)."""
+    only to 7.7 m / 7.9 mm/s, where the solver stalls (limit 2× that; the README says the goal is not met).
+    The replays' cycles (anchored on their SP3 files' first ascending nodes) closed to 6.3 mm / 0.0066
+    mm/s (Sentinel-3A, 385 revs / 27 days), 6.8 mm / 0.0071 mm/s (SPOT-5, 369 / 26), 4.8 mm / 0.0009
+    mm/s (Jason-2, 127 / 10): limit about 2× the worst, 15 mm and 0.015 mm/s."""
     cfg = load_mission(mission)
     orbit = prgt.stored_orbit(cfg)
     assert orbit is not None, "the mission file carries no solved [rgt] state"
