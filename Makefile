@@ -8,11 +8,17 @@ UV := $(PY) -m uv
 
 .venv/.synced: pyproject.toml uv.lock
 	@$(PY) -m uv --version >/dev/null 2>&1 || $(PY) -m pip install --quiet --disable-pip-version-check uv
-	$(UV) sync --locked --python $$($(PY) -c 'import sys; print(sys.executable)')
+	$(UV) sync --locked --compile-bytecode --python $$($(PY) -c 'import sys; print(sys.executable)')
 	@touch $@
 
-.PHONY: demo test bench browser
-demo: .venv/.synced
+# Bytecode of the project's own modules, written once: where PYTHONDONTWRITEBYTECODE is set (this
+# machine sets it) every process otherwise compiles every module it imports again (~5 s per CLI process
+# with the dependencies; --compile-bytecode above covers those). Up-to-date files are skipped.
+bytecode: .venv/.synced
+	@.venv/bin/python -m compileall -q -j 0 pipeline ops products schemas dags bench tests >/dev/null
+
+.PHONY: demo test bench browser bytecode
+demo: .venv/.synced bytecode
 	.venv/bin/rgtops demo
 
 # Under CI=true (true/1/yes, as tests/ci.py) a Chromium that cannot be installed stops the run: the
@@ -25,8 +31,8 @@ browser:
 	         exit 1;; esac; \
 	       echo "chromium not installed: the browser checks will be skipped"; }; }
 
-test: .venv/.synced browser
+test: .venv/.synced bytecode browser
 	.venv/bin/python -m pytest -n 2 --dist loadgroup -q
 
-bench: .venv/.synced
+bench: .venv/.synced bytecode
 	.venv/bin/python -m bench $(ARGS)
