@@ -111,7 +111,7 @@ def replay(mission_path, warehouse, cfg: dict, *, progress=None, force: bool = F
 
 def summary(warehouse, dates: list[str], sat: str) -> list[dict]:
     """Per day: fit RMS R/T/N, the 24-h prediction check (largest along-track and 3-D), the ground-track
-    error range against the grid, and the batch's stage statuses."""
+    error range against the grid, and the kinds of product released (the ``products`` table)."""
     wh = Warehouse(warehouse)
     rows = []
 
@@ -136,6 +136,10 @@ def summary(warehouse, dates: list[str], sat: str) -> list[dict]:
             r["check_horizon_s"] = float(h[k])
             for col in ("max_abs_along_m", "along_at_end_m", "max_3d_m", "rms_along_m"):
                 r[f"pred_{col}"] = c.column(col)[k].as_py()
+        pr = read("products", d)
+        if pr is not None:
+            kinds = [k for k, ok in zip(pr.column("kind").to_pylist(), pr.column("released").to_pylist()) if ok]
+            r["released"] = " ".join(sorted(kinds))
         g = read("ground_track_error", d)
         if g is not None and g.num_rows:
             em = g.column("error_m").to_numpy(zero_copy_only=False)
