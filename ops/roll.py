@@ -132,29 +132,38 @@ def _lagrange4(s, x):
 
 
 @njit(cache=True)
-def _acquire(rho_k, xo_k, g, seg_id):
+def _acquire(rho_k, xo_k, g, seg_id, ep, t_k, window_s):
     """Nearest track point flown in the satellite's direction (tangent · X_o > 0.7): O(M), used only to
-    start and to re-acquire after losing the track (the direction test avoids locking onto a crossing pass)."""
+    start and to re-acquire after losing the track (the direction test avoids locking onto a crossing pass).
+    Points with a time tag ``ep`` (NaN = none) more than ``window_s`` from the epoch ``t_k`` are not
+    candidates: near the poles the revolution flown a day later (the near-repeat) passes as close as the
+    one being flown. Without any candidate in the window, the nearest of all."""
     m = g.shape[0]
-    best = -1
-    dbest = np.inf
-    for j in range(m - 1):
-        if seg_id[j] != seg_id[j + 1]:
-            continue
-        tx = g[j + 1, 0] - g[j, 0]
-        ty = g[j + 1, 1] - g[j, 1]
-        tz = g[j + 1, 2] - g[j, 2]
-        tn = np.sqrt(tx * tx + ty * ty + tz * tz)
-        if tn == 0.0 or (tx * xo_k[0] + ty * xo_k[1] + tz * xo_k[2]) < 0.7 * tn:
-            continue
-        dx = g[j, 0] - rho_k[0]
-        dy = g[j, 1] - rho_k[1]
-        dz = g[j, 2] - rho_k[2]
-        d = dx * dx + dy * dy + dz * dz
-        if d < dbest:
-            dbest = d
-            best = j
-    return best if best >= 0 else 0
+    for attempt in range(2):
+        use_time = attempt == 0
+        best = -1
+        dbest = np.inf
+        for j in range(m - 1):
+            if seg_id[j] != seg_id[j + 1]:
+                continue
+            if use_time and not np.isnan(ep[j]) and abs(ep[j] - t_k) > window_s:
+                continue
+            tx = g[j + 1, 0] - g[j, 0]
+            ty = g[j + 1, 1] - g[j, 1]
+            tz = g[j + 1, 2] - g[j, 2]
+            tn = np.sqrt(tx * tx + ty * ty + tz * tz)
+            if tn == 0.0 or (tx * xo_k[0] + ty * xo_k[1] + tz * xo_k[2]) < 0.7 * tn:
+                continue
+            dx = g[j, 0] - rho_k[0]
+            dy = g[j, 1] - rho_k[1]
+            dz = g[j, 2] - rho_k[2]
+            d = dx * dx + dy * dy + dz * dz
+            if d < dbest:
+                dbest = d
+                best = j
+        if best >= 0:
+            return best
+    return 0
 
 
 @njit(cache=True)
@@ -165,7 +174,7 @@ def _pointer(g, j, rho_k, xo_k):
 
 @njit(cache=True)
 def _roll_kernel(rho, xo, n_dn, yo, g, s_track, seg_id, tan_limit, reacquire_every,
-                 out_target, out_idx, out_status):
+                 out_target, out_idx, out_status, ep, t_ep, acquire_window_s):
     n_ep = rho.shape[0]
     m = g.shape[0]
     nodes = np.empty(4)
@@ -176,7 +185,7 @@ def _roll_kernel(rho, xo, n_dn, yo, g, s_track, seg_id, tan_limit, reacquire_eve
     for k in range(n_ep):
         out_idx[k] = np.nan
         if lost and k - last_acq >= reacquire_every:
-            j = _acquire(rho[k], xo[k], g, seg_id)
+            j = _acquire(rho[k], xo[k], g, seg_id, ep, t_ep[k], acquire_window_s)
             if j > m - 2:
                 j = m - 2
             last_acq = k
@@ -283,9 +292,13 @@ def track_pieces(track_itrf_m, max_gap_factor: float = 5.0) -> tuple[np.ndarray,
     return s, seg
 
 
+ACQUIRE_WINDOW_S = 1500.0      # a quarter of a LEO revolution: the pass being flown, not the one a day later
+
+
 def roll_profile(t_tt_s, r_gcrf_m, v_gcrf_mps, track_itrf_m, *, gcrf_to_itrf: np.ndarray | None = None,
                  roll_limit_deg: float = 5.0, max_gap_factor: float = 5.0,
-                 reacquire_every: int = 30, geometry: RollGeometry | None = None) -> RollProfile:
+                 reacquire_every: int = 30, geometry: RollGeometry | None = None,
+                 track_epoch_tt_s=None, acquire_window_s: float = ACQUIRE_WINDOW_S) -> RollProfile:
     """GLAS roll (memo steps 1-7) at each epoch of a GCRF ephemeris toward an ITRF reference track.
 
     t_tt_s (N,) increasing TT seconds; r_gcrf_m, v_gcrf_mps (N,3) GCRF; track_itrf_m (M,3) the
@@ -297,6 +310,11 @@ def roll_profile(t_tt_s, r_gcrf_m, v_gcrf_mps, track_itrf_m, *, gcrf_to_itrf: np
     is lost (status not ``ok``), so a profile that is ``ok`` throughout costs O(N + M). After losing
     the track (epochs beyond its ends), re-acquisition can lock onto another rev of the same track
     where revs converge near the poles within the roll limit: give a track that covers the epochs.
+    ``track_epoch_tt_s`` (M,) the points' time tags (TT s, NaN = untagged; an RGT set's tags mapped
+    into the current cycle): then (re-)acquisition only considers points tagged within
+    ``acquire_window_s`` of the epoch — seen on the demo's day 22 at 86° latitude, where the pass flown
+    a day later (1° of longitude west, 25-day repeat) was 0.01 km nearer than the right one and the
+    first 7 minutes pointed 5° off.
     """
     t = np.atleast_1d(np.asarray(t_tt_s, float))
     geo = geometry if geometry is not None else roll_geometry(t, r_gcrf_m, v_gcrf_mps, gcrf_to_itrf)
@@ -308,10 +326,15 @@ def roll_profile(t_tt_s, r_gcrf_m, v_gcrf_mps, track_itrf_m, *, gcrf_to_itrf: np
     target = np.full((n_ep, 3), np.nan)
     idx = np.full(n_ep, np.nan)
     status = np.zeros(n_ep, np.int8)
+    ep = (np.full(g.shape[0], np.nan) if track_epoch_tt_s is None
+          else np.ascontiguousarray(np.asarray(track_epoch_tt_s, float)))
+    if ep.shape != (g.shape[0],):
+        raise ValueError("track_epoch_tt_s must give one time tag (or NaN) per track point")
     if n_ep:
         _roll_kernel(np.ascontiguousarray(geo.rho_m), np.ascontiguousarray(geo.x_o),
                      np.ascontiguousarray(geo.n), np.ascontiguousarray(geo.y_o), g, s, seg,
-                     float(np.tan(np.deg2rad(roll_limit_deg))), int(reacquire_every), target, idx, status)
+                     float(np.tan(np.deg2rad(roll_limit_deg))), int(reacquire_every), target, idx, status,
+                     ep, t, float(acquire_window_s))
     ok = status == STATUS_OK
     beta = np.full(n_ep, np.nan)
     beta[ok] = roll_to_target(geo.rho_m[ok], geo.n[ok], geo.y_o[ok], target[ok])

@@ -168,6 +168,32 @@ def test_epochs_beyond_the_track_are_flagged_not_extrapolated(scenario):
     assert np.all(np.isnan(rp.roll_arcsec[st != STATUS_OK]))
 
 
+def test_time_tags_keep_the_window_on_the_pass_being_flown(scenario):
+    """ops.roll.roll_profile with ``track_epoch_tt_s``: the window is (re-)acquired only among points
+    tagged within 1500 s of the epoch. Seen on the demo backfill's 2025-10-22 at 86° latitude: the pass
+    flown a day later was 0.01 km nearer than the right one and the first 7 minutes pointed 5° off.
+    Here the decoy is the satellite's own nadir track tagged one day later (nearer than any reference
+    point): untagged, the acquisition takes it (roll ~0); tagged, the profile is the reference-only
+    profile to 1e-6 arcsec (the same arithmetic on the same points)."""
+    from ops.geodesy import ecef_to_geodetic, geodetic_to_ecef
+
+    sc = scenario
+    k = slice(0, 3000)
+    t, r, v, m = sc.t_tt_s[k], sc.r_cur_gcrf_m[k], sc.v_cur_gcrf_mps[k], sc.gcrf_to_itrf[k]
+    true_xyz, true_t = sc.track_itrf_m[:3200], sc.t_tt_s[:3200]
+    lat, lon, _ = ecef_to_geodetic(np.einsum("nij,nj->ni", sc.gcrf_to_itrf[:3200], sc.r_cur_gcrf_m[:3200]))
+    decoy = geodetic_to_ecef(lat, lon, np.zeros_like(lat))
+    xyz = np.concatenate([true_xyz, decoy])
+    tags = np.concatenate([true_t, true_t + 86400.0])
+    ref = roll_profile(t, r, v, true_xyz, gcrf_to_itrf=m)
+    fooled = roll_profile(t, r, v, xyz, gcrf_to_itrf=m)
+    held = roll_profile(t, r, v, xyz, gcrf_to_itrf=m, track_epoch_tt_s=tags)
+    assert np.all(ref.status == STATUS_OK) and np.nanmax(np.abs(ref.roll_arcsec)) > 50.0
+    assert np.nanmax(np.abs(fooled.roll_arcsec)) < 1.0          # the hazard: it points at the decoy
+    assert np.all(held.status == STATUS_OK)
+    assert np.max(np.abs(held.roll_arcsec - ref.roll_arcsec)) < 1e-6
+
+
 def test_topography_grid_reader_and_interpolation(tmp_path):
     from pipeline.ingest.base import IngestError
     from pipeline.topography import parse_esri_ascii, read_topography

@@ -146,10 +146,12 @@ def run_profile(args) -> int:
     grid = day_grid(t_tab, step, float(t_tab[0]), float(t_tab[-1]) + 1e-6 + 1e-9)
     r, v = states_on(t_tab, eph.r_gcrf_m, eph.v_gcrf_mps, grid)
     try:
-        xyz, *_ = track_points(ref, (float(grid[0]), float(grid[-1])), topo)
+        xyz, _, _, _, tags = track_points(ref, (float(grid[0]), float(grid[-1])), topo)
     except ValueError as exc:
         raise UserError(str(exc)) from None
-    rp = roll_profile(grid, r, v, xyz, roll_limit_deg=float(cfg["pointing"]["roll_limit_deg"]))
+    # the tags restrict the window's acquisition to the pass being flown; a track of another cycle
+    # (no tag near the epochs) falls back to the nearest point (ops.roll.roll_profile)
+    rp = roll_profile(grid, r, v, xyz, roll_limit_deg=float(cfg["pointing"]["roll_limit_deg"]), track_epoch_tt_s=tags)
     fmt = resolve_format(args.format)
     labels = ts.tt_s_to_utc(grid)
     names = rp.status_names

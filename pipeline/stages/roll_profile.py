@@ -24,7 +24,7 @@ from pipeline.stages.base import StageContext, StageResult
 from schemas import base as schemas
 
 NAME = "roll_profile"
-VERSION = 3
+VERSION = 4
 INPUTS = ["predicted_ephemeris", "reference_track"]
 OUTPUTS = ["roll_profile"]
 INPUT_DAYS = {"predicted_ephemeris": (0, 0)}
@@ -178,10 +178,10 @@ def run(ctx: StageContext) -> StageResult:
         except IngestError as exc:
             return StageResult("failed", message=f"topography file: {exc}")
     try:
-        xyz, *_ = track_points(read_track(wh, (d0, d1), cfg), (d0, d1), topo)
+        xyz, _, _, _, tags = track_points(read_track(wh, (d0, d1), cfg), (d0, d1), topo)
     except ValueError as exc:
         return StageResult("no_input", message=str(exc))
-    rp = roll_profile(grid, r, v, xyz, roll_limit_deg=float(pc["roll_limit_deg"]))
+    rp = roll_profile(grid, r, v, xyz, roll_limit_deg=float(pc["roll_limit_deg"]), track_epoch_tt_s=tags)
     table = profile_table(rp)
     out = wh.write("roll_profile", table, date=ctx.date)
     counts = {n: int(np.sum(rp.status == k)) for k, n in enumerate(STATUS_NAMES) if np.any(rp.status == k)}
