@@ -128,3 +128,37 @@ def acquisition_from_config(cfg: dict, decay_mps: float | None = None) -> mv.Acq
                                    track_spacing_m=p.track_spacing_m)
     except ValueError as exc:
         raise PlanInputError(str(exc)) from None
+
+
+@dataclass(frozen=True)
+class CommandedBurn:
+    """A burn of ``maneuver_commands`` (``schemas/maneuver_commands.py``): impulse epoch (TT s), ΔV RTN."""
+    t_tt_s: float
+    dv_rtn_mps: tuple[float, float, float]
+    maneuver_id: str
+
+
+def commanded_burns(warehouse, satellite: str, known_before_utc, after_tt_s: float,
+                    until_tt_s: float) -> list[CommandedBurn]:
+    """The commanded burns of ``satellite`` whose impulse epoch is in (``after_tt_s``, ``until_tt_s``] and
+    whose message was created before ``known_before_utc`` (numpy datetime64, UTC; a batch of day D knows
+    the commands created before D 00:00). A burn commanded again (impulse within 1 s) is the latest
+    message's. [] when no command is stored. Sorted by epoch."""
+    if not warehouse.files("maneuver_commands"):
+        return []
+    t = warehouse.read("maneuver_commands")
+    ids = np.asarray(t.column("object_id").to_pylist(), dtype=object)
+    created = t.column("created_utc").cast("int64").to_numpy(zero_copy_only=False)
+    tt = t.column("impulse_tt_s").to_numpy(zero_copy_only=False)
+    limit = np.datetime64(known_before_utc, "ns").astype(np.int64)
+    keep = (ids == satellite) & (created < limit) & (tt > after_tt_s) & (tt <= until_tt_s)
+    best: dict[int, tuple] = {}
+    for k in np.flatnonzero(keep):
+        key = int(round(float(tt[k])))
+        if key not in best or created[k] > created[best[key]]:
+            best[key] = k
+    out = []
+    for k in sorted(best.values(), key=lambda i: tt[i]):
+        out.append(CommandedBurn(float(tt[k]), (float(t.column("dv_r_mps")[k].as_py()), float(t.column("dv_t_mps")[k].as_py()),
+                                                float(t.column("dv_n_mps")[k].as_py())), str(t.column("maneuver_id")[k].as_py())))
+    return out

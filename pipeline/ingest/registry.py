@@ -26,6 +26,7 @@ FORMAT_MODULES = [
     "solfsmy",
     "dtc",
     "kml_rgt",
+    "opm",            # CCSDS OPM with maneuver blocks: commanded maneuvers
     "reftrack_csv",
     "csv_ephem",      # last: CSV profiles have the weakest signature
 ]

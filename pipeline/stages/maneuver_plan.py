@@ -11,7 +11,10 @@ the planned cycle (or ``verify_days``) and the result is recorded on every row.
 Writes the ``maneuver_plan`` partition for the date and, when a burn is planned, the products
 ``<warehouse>/products/<date>/maneuver_<sat>_<date>.load`` (MANEUVER_COMMANDS) and
 ``maneuver_<sat>_<date>.opm`` (CCSDS OPM 2.0 with maneuver blocks), atomically. "No maneuver needed
-in the horizon" is an ``ok`` result with one ``kind = none`` row whose message says so.
+in the horizon" is an ``ok`` result with one ``kind = none`` row whose message says so. So is a day with
+a commanded burn (``maneuver_commands``, known before D 00:00) pending in the horizon: the prediction
+flies it, and a new plan made before it has been flown would command the same correction twice
+(:func:`pending_table`).
 """
 from __future__ import annotations
 
@@ -32,8 +35,8 @@ from pipeline.warehouse import atomic_write_bytes
 from schemas import base as schemas
 
 NAME = "maneuver_plan"
-VERSION = 2
-INPUTS = ["predicted_ephemeris", "ephemeris", "reference_track"]
+VERSION = 3
+INPUTS = ["predicted_ephemeris", "ephemeris", "reference_track", "maneuver_commands"]
 OUTPUTS = ["maneuver_plan"]
 REQUIRES = ["predicted_ephemeris"]
 INPUT_DAYS = {"predicted_ephemeris": (0, 0), "ephemeris": (0, -1)}   # no ephemeris day of its own, but:
@@ -280,7 +283,16 @@ def _read_prediction(ctx: StageContext):
     return (p.t_tt_s, p.r_gcrf_m, p.v_gcrf_mps), meta
 
 
+def pending_table(date: str, satellite: str, band_m: float, message: str) -> pa.Table:
+    """The one ``kind = none`` row of a day whose plan waits for a commanded maneuver."""
+    sch = schemas.get("maneuver_plan")
+    row = dict(date=date, satellite=satellite, plan_id=f"{satellite}-{date}", maneuver_id="", kind="none",
+               burn_index=0, band_m=band_m, verification_status="not_run", message=message)
+    return sch.conform(pa.Table.from_pylist([row], schema=sch.schema))
+
+
 def run(ctx: StageContext) -> StageResult:
+    from pipeline.maneuver_inputs import commanded_burns
     from pipeline.spaceweather_io import series_from_config
 
     wh = ctx.warehouse
@@ -290,6 +302,21 @@ def run(ctx: StageContext) -> StageResult:
     if got is None:
         return StageResult("no_input", message=f"no predicted_ephemeris rows of {ctx.satellite} on {ctx.date}")
     cfg = ctx.config
+    t_pred = got[0][0]
+    pending = commanded_burns(wh, ctx.satellite, np.datetime64(ctx.date, "ns"), float(t_pred[0]) - 1e-6,
+                              float(t_pred[0]) + float(cfg["maneuver"]["horizon_days"]) * 86400.0)
+    if pending:
+        first = ts.format_iso_utc(ts.tt_s_to_utc(np.array([pending[0].t_tt_s])), 0)[0]
+        msg = (f"commanded maneuver {', '.join(sorted({c.maneuver_id for c in pending}))} pending ({len(pending)} burns, "
+               f"first at {first}, ΔV_t {sum(c.dv_rtn_mps[1] for c in pending):+.4f} m/s): no new plan until it "
+               f"has been flown (the prediction includes it)")
+        table = pending_table(ctx.date, ctx.satellite, plan_inputs(cfg).band_m, msg)
+        outs = [str(wh.write("maneuver_plan", table, date=ctx.date))]
+        for name in (f"maneuver_{ctx.satellite}_{ctx.date}.load", f"maneuver_{ctx.satellite}_{ctx.date}.opm"):
+            path = wh.root / "products" / ctx.date / name
+            if path.exists():          # a re-run must not leave an earlier plan's products
+                path.unlink()
+        return StageResult("ok", rows=1, message=msg, outputs=outs)
     sw = None
     if cfg["force_model"]["drag_model"] == "nrlmsise00" or '"nrlmsise00"' in (got[1].get("force_model") or ""):
         sw = series_from_config(cfg["atmosphere"], wh)

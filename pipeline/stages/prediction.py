@@ -3,6 +3,11 @@
 propagated (``ops.propagator.propagate``) from day D's converged ``orbit_fit`` state with the mission
 force model and the fitted drag scale; NRLMSISE-00 driven by the warehouse ``space_weather`` table
 (observed rows, then its predicted rows; the counts used are recorded in ``space_weather_note``).
+Commanded maneuvers (``maneuver_commands``, known before D 00:00) whose impulse falls after the fit
+epoch are applied as impulsive RTN burns, and every state within ``BURN_DENSE_S`` of a burn is
+stored, so that the 6-point Hermite of ``read_predicted`` never spans the velocity jump with the
+stored step: a prediction that left out the burn of the night before was 19 km off by the end of the
+day (the demo backfill's 2025-10-24) and its roll 430 arcsec off.
 States in GCRF and ITRF (``ops.frames.transform_state``). Reference data are assessed first
 (:func:`pipeline.refdata.assess`: EOP age, leap-second expiry, observed space weather for the fit day):
 its warnings go into the run record; a refused (too stale) EOP table fails the stage with the reason.
@@ -24,11 +29,14 @@ from pipeline.stages.orbit_fit import mission_force_and_spacecraft
 from schemas import base as schemas
 
 NAME = "prediction"
-VERSION = 2
-INPUTS = ["orbit_fit", "space_weather"]
+VERSION = 3
+INPUTS = ["orbit_fit", "space_weather", "maneuver_commands"]
 OUTPUTS = ["predicted_ephemeris"]
 INPUT_DAYS = {"orbit_fit": (0, 0)}
 
+
+
+BURN_DENSE_S = 180.0
 
 
 def stored_rows(n: int, step_s: float, store_step_s: float) -> np.ndarray:
@@ -68,8 +76,17 @@ def run(ctx: StageContext) -> StageResult:
         craft = replace(craft, cr=float(f["cr"]))
     r0 = np.array([f["x_m"], f["y_m"], f["z_m"]])
     v0 = np.array([f["vx_mps"], f["vy_mps"], f["vz_mps"]])
-    tr = prop.propagate(float(f["epoch_tt_s"]), r0, v0, t_out, force, craft, space_weather=sw)
+    from pipeline.maneuver_inputs import commanded_burns
+
+    cmds = commanded_burns(wh, sat, np.datetime64(ctx.date, "ns"), float(f["epoch_tt_s"]), float(t_out[-1]))
+    burns = [prop.ImpulsiveBurn(c.t_tt_s, c.dv_rtn_mps) for c in cmds]
+    tr = prop.propagate(float(f["epoch_tt_s"]), r0, v0, t_out, force, craft, space_weather=sw, burns=burns)
     keep = stored_rows(t_out.size, step, float(cfg["prediction"]["store_step_s"]))
+    if cmds:
+        near = np.zeros(t_out.size, bool)
+        for c in cmds:
+            near |= np.abs(t_out - c.t_tt_s) <= BURN_DENSE_S
+        keep = np.union1d(keep, np.flatnonzero(near))
     n_states = t_out.size
     t_out, r_g, v_g = t_out[keep], tr.r_m[keep], tr.v_mps[keep]
     ri, vi = frames.transform_state(t_out, r_g, v_g, "GCRF", "ITRF")
@@ -77,6 +94,11 @@ def run(ctx: StageContext) -> StageResult:
     lab = _round_us(lab)
     n = t_out.size
     note = sw.status_note() if sw is not None else f"drag model {force.drag_model}: no space weather used"
+    cmd_note = ""
+    if cmds:
+        first = timescales.format_iso_utc(timescales.tt_s_to_utc(np.array([cmds[0].t_tt_s])), 0)[0]
+        cmd_note = (f"; commanded maneuvers applied: {len(cmds)} burns from {', '.join(sorted({c.maneuver_id for c in cmds}))}, "
+                 f"first at {first}, ΔV_t {sum(c.dv_rtn_mps[1] for c in cmds):+.4f} m/s")
     fm = json.dumps(force.to_dict(), sort_keys=True)
     tab = pa.table({
         "object_id": pa.array([sat] * n, pa.string()).dictionary_encode().cast(pa.string()),
@@ -92,4 +114,4 @@ def run(ctx: StageContext) -> StageResult:
     p = wh.write("predicted_ephemeris", schemas.get("predicted_ephemeris").conform(tab), date=ctx.date)
     return StageResult("ok", rows=n, outputs=[str(p)], warnings=ref.warnings,
                        message=f"{n_states} states over {days:g} days at {step:g} s ({n} stored) from the fit at "
-                               f"{timescales.format_iso_utc(np.array([fit_epoch], 'datetime64[ns]'), 3)[0]}; {note}")
+                               f"{timescales.format_iso_utc(np.array([fit_epoch], 'datetime64[ns]'), 3)[0]}; {note}{cmd_note}")
