@@ -19,6 +19,7 @@ from pipeline.cli import main
 
 DAYS = 64
 LATE = ["2025-11-24", "2025-12-02"]          # days 55 and 63 of the mission
+AFTER_BURN = "2025-10-24"                    # the fit arc ends at the burn flown 2025-10-23 23:25
 
 
 @pytest.fixture(scope="module")
@@ -53,3 +54,45 @@ def test_late_dates_of_a_long_demo_hold(late_warehouse, date):
     assert -1000.0 < emin and emax < 1000.0
     man = json.loads((late_warehouse / "release" / date / "manifest.json").read_text())
     assert man["files"], man
+
+
+@pytest.mark.slow
+def test_the_day_after_a_burn_points_at_the_track_from_the_real_orbit(late_warehouse):
+    """2025-10-24: the demo team's burn pair of 2025-10-23 23:25 / 2025-10-24 00:12 (commanded the day
+    before, ``maneuver_commands``) lies after the fit arc's end, so only the commanded burns put it in
+    the prediction. The roll toward the RGT from that prediction is compared with the roll from the GPS
+    orbit of the day (the truth, ingested with the inputs): measured 0.55 arcsec at worst (the 1 %
+    execution error of the burns); without the commanded burns it was 430 arcsec (19 km along-track).
+    Limit 1.1 arcsec, 2x the measured; the GLAS tolerance of a roll load is 5 arcsec."""
+    import numpy as np
+
+    from ops import timescales as ts
+    from ops.roll import roll_profile
+    from pipeline import config as cfgmod
+    from pipeline.ephemeris_io import read_predicted
+    from pipeline.ingest.service import load_ephemeris
+    from pipeline.stages import roll_profile as RP
+    from pipeline.warehouse import Warehouse
+
+    d = AFTER_BURN
+    assert main(["run", "--warehouse", str(late_warehouse), "--date", d, "--quiet", "--stage", "orbit_fit",
+                 "--stage", "prediction", "--set", f'mission.start_date="{d}"']) in (0, 3)
+    con = duckdb.connect()
+    msg = con.execute(f"SELECT message FROM read_parquet('{late_warehouse}/runs/date={d}/*.parquet') "
+                      "WHERE stage = 'prediction' ORDER BY started_utc DESC LIMIT 1").fetchone()[0]
+    assert "commanded maneuvers applied: 2 burns" in msg, msg
+    cfg = cfgmod.load_mission(None, [f"mission.days={DAYS}"])
+    wh = Warehouse(late_warehouse)
+    sat = cfg["mission"]["satellite"]
+    d0, d1 = ts.utc_day_bounds_tt_s(d)
+    p = read_predicted(wh, d, sat)
+    e = load_ephemeris(wh, sat, d0 - 600.0, d1 + 600.0)
+    xyz, _, _, _, tags = RP.track_points(RP.read_track(wh, (d0, d1), cfg), (d0, d1))
+    grid = RP.day_grid(e.t_tt_s, 1.0, d0, d1)
+    grid = grid[(grid >= e.t_tt_s[3]) & (grid <= e.t_tt_s[-4])]
+    pred = roll_profile(grid, *RP.states_on(p.t_tt_s, p.r_gcrf_m, p.v_gcrf_mps, grid), xyz, track_epoch_tt_s=tags)
+    real = roll_profile(grid, *RP.states_on(e.t_tt_s, e.r_gcrf_m, e.v_gcrf_mps, grid), xyz, track_epoch_tt_s=tags)
+    dd = np.abs(pred.roll_arcsec - real.roll_arcsec)
+    print(f"{d}: roll from the prediction vs from the GPS orbit: max {np.nanmax(dd):.3f} arcsec over {grid.size} s")
+    assert grid.size > 80000 and np.isfinite(dd).sum() > 80000
+    assert np.nanmax(dd) < 1.1
