@@ -93,6 +93,8 @@ def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("warehouse")
     ap.add_argument("--truth", action="store_true", help="roll of each day's prediction against the GPS orbit's")
+    ap.add_argument("--burn-days", action="store_true",
+                    help="with --truth: only the days of a commanded burn and the day after (where a prediction can miss)")
     ap.add_argument("--days", type=int, default=365, help="mission.days of the backfill (its config)")
     ap.add_argument("--json", help="write the figures here")
     a = ap.parse_args()
@@ -110,6 +112,11 @@ def main() -> int:
 
         cfg = cfgmod.load_mission(None, [f"mission.days={a.days}"])
         dates = sorted(Warehouse(a.warehouse).dates("predicted_ephemeris"))
+        if a.burn_days:
+            burn = {str(r["d"]) for r in q(a.warehouse, "SELECT DISTINCT CAST(impulse_utc AS DATE) AS d FROM maneuver_commands")}
+            import datetime as _dt
+            after = {str(_dt.date.fromisoformat(d) + _dt.timedelta(days=1)) for d in burn}
+            dates = [d for d in dates if d in burn | after]
         rows = roll_against_truth(a.warehouse, cfg, dates)
         f["roll_vs_gps"] = rows
         worst = sorted(rows, key=lambda r: -r["max_arcsec"])[:8]
