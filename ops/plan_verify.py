@@ -22,7 +22,10 @@ Verification (:func:`verify_plan`)
 ----------------------------------
 The burns are applied in ``ops.propagator.propagate`` (impulsive, RTN, at their node / argument-of-
 latitude events) over the planned cycle; the ascending-node offsets of the propagated orbit give the
-simulated band extremes, compared with the band; the eccentricity vector averaged over one nodal
+simulated band extremes, compared with the band — up to the next maintenance: when the propagated
+track turns west (at least a quarter band below the restart point) and is back at the restart point
+before the planned cycle ends, the nodes after that return are the next plan's (a daily plan burns
+there), not this one's; the message says when the next maintenance falls due. The eccentricity vector averaged over one nodal
 period before the first burn and after the last, minus the same difference on the orbit propagated
 without the burns (its natural motion), gives the simulated Δe, compared with eqs. 26-27.
 """
@@ -115,6 +118,7 @@ class PredictionPlan:
     burns: list[PlannedBurn] = field(default_factory=list)
     fit_rms_m: float = float("nan")
     margin_m: float = 0.0         # allowance for periodic node variations (module docstring)
+    restart_used_m: float = float("nan")   # the restart point the cycle was planned to (after the margin)
     message: str = ""
 
 
@@ -269,6 +273,7 @@ def plan_from_prediction(t_tt_s, r_m, v_mps, nodes, lon_ref_deg: float, dlong_de
         n_u = n_node + (2 if u0 < u_deg else 1)
         planned.append(PlannedBurn(bs[0], t_imp + u_deg / 360.0 * P, ("argument_of_latitude", u_deg), n_u))
     out.burns = planned
+    out.restart_used_m = float(restart_m)
     out.delta_sma_m = da
     out.dv_mps = float(sum(b.dv_t_mps for b in bs))
     # predicted extremes: before the edge, the parabola; after, the cycle between restart and west turn
@@ -342,6 +347,24 @@ def verify_plan(t0_tt_s: float, r0_m, v0_mps, plan: PredictionPlan, span_s: floa
                        pb.event for pb in plan.burns if isinstance(pb.event, tuple)))
     tn, rev, d = node_offsets_m(pre_events + list(tr.events), lon_ref_deg, dlong_deg, rev0)
     epochs = [b.t_tt_s for b in tr.burns]
+    next_note = ""
+    if epochs and np.isfinite(plan.restart_used_m) and d.size:
+        # the next maintenance: the first node after the propagated west turn (the lowest offset after
+        # the last burn) back at the restart point — where the next daily plan burns. A cycle that
+        # returns earlier than planned (a drift acceleration larger than the horizon's, e.g. beyond a
+        # 20-day forecast) is checked up to there, not up to its planned end
+        after = np.flatnonzero(tn > epochs[-1])
+        if after.size:
+            turn = after[int(np.argmin(d[after]))]
+            back = np.flatnonzero((np.arange(d.size) > turn) & (d >= plan.restart_used_m))
+            # only a real turn counts (a burn too weak to turn the track west keeps every node checked)
+            if back.size and d[turn] < plan.restart_used_m - 0.25 * band_m:
+                k_end = int(back[0])
+                planned_end = epochs[0] + plan.cycle_s
+                next_note = (f"; next maintenance due {(tn[k_end] - epochs[0]) / 86400:.2f} days after the burn "
+                             f"(planned cycle {plan.cycle_s / 86400:.2f} days)")
+                if tn[k_end] < planned_end:
+                    tn, rev, d = tn[:k_end + 1], rev[:k_end + 1], d[:k_end + 1]
     if epochs:
         before = (tr.t_tt_s >= epochs[0] - P) & (tr.t_tt_s < epochs[0])
         after = (tr.t_tt_s > epochs[-1]) & (tr.t_tt_s <= epochs[-1] + P)
@@ -381,7 +404,7 @@ def verify_plan(t0_tt_s: float, r0_m, v0_mps, plan: PredictionPlan, span_s: floa
     msg = (f"{'passed' if passed else 'failed'}: {d.size} nodes, offsets {d.min():.0f}..{d.max():.0f} m "
            f"(band ±{band_m:.0f} m, predicted {plan.pred_offset_min_m:.0f}..{plan.pred_offset_max_m:.0f} m); "
            f"Δe simulated ({sdx:.2e}, {sdy:.2e}) vs predicted ({pdx:.2e}, {pdy:.2e})"
-           + ("" if n_ok else f"; {len(epochs)} of {len(plan.burns)} burns applied")) if d.size else "failed: no nodes"
+           + ("" if n_ok else f"; {len(epochs)} of {len(plan.burns)} burns applied") + next_note) if d.size else "failed: no nodes"
     return PlanVerification(passed, "passed" if passed else "failed", float(d.min()) if d.size else float("nan"),
                             float(d.max()) if d.size else float("nan"), plan.pred_offset_min_m,
                             plan.pred_offset_max_m, band_m, sdx, sdy, pdx, pdy, epochs, tn, d, msg)

@@ -67,6 +67,32 @@ def test_maintenance_plan_verified_by_propagation(scenario, mode):
     assert abs(ver.node_offset_m[-1] - RESTART_M) < 0.25 * 1600.0
 
 
+def test_the_check_ends_where_the_next_maintenance_falls_due(scenario):
+    """ops.plan_verify.verify_plan: a cycle that returns to the restart point before its planned end (the
+    year run's 2026-02-03: the drift acceleration beyond the 20-day forecast was larger than planned; the
+    track was back at 800 m 2.3 days early and reached 2037 m by the planned end) is checked up to that
+    return, where the next daily plan burns. Here the planned cycle is stretched by 30 % to the same
+    effect: the check passes and says when the next maintenance is due; a burn too weak to turn the
+    track west (10 % of the planned ΔV) gets no such allowance and fails."""
+    import dataclasses
+
+    s = scenario
+    pred = s["pred"]
+    plan = pv.plan_from_prediction(pred.t_tt_s, pred.r_m, pred.v_mps, pv.nodes_from_events(pred.events), s["lon_ref"],
+                                   s["dlong"], 0, BAND_M, RESTART_M, None, 10 * 86400.0, 970.0, 4.45, 220.0)
+    long = dataclasses.replace(plan, cycle_s=1.3 * plan.cycle_s)
+    span = long.t_edge_tt_s - s["t0"] + long.cycle_s
+    ver = pv.verify_plan(s["t0"], s["r0"], s["v0"], long, span, s["force"], s["sc"], s["lon_ref"], s["dlong"], 0, BAND_M)
+    print(ver.message)
+    assert ver.passed and "next maintenance due" in ver.message, ver.message
+    assert ver.node_offset_m[-1] >= plan.restart_used_m and ver.node_offset_m[-2] < plan.restart_used_m
+    weak = dataclasses.replace(long, burns=[dataclasses.replace(b, burn=dataclasses.replace(
+        b.burn, dv_t_mps=0.1 * b.burn.dv_t_mps)) for b in long.burns])
+    ver = pv.verify_plan(s["t0"], s["r0"], s["v0"], weak, span, s["force"], s["sc"], s["lon_ref"], s["dlong"], 0, BAND_M)
+    print(ver.message)
+    assert not ver.passed and ver.sim_offset_max_m > BAND_M
+
+
 def test_an_orbit_that_does_not_decay_gets_no_plan_and_no_failure(scenario, monkeypatch):
     """Jason-2 at 1336 km (the replay's 2008-09-01 batch): the fitted SMA rate of a prediction is noise
     around zero (+0.079 m/day measured), which used to fail the stage ("no drag-driven plan"). No

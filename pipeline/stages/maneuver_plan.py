@@ -35,7 +35,7 @@ from pipeline.warehouse import atomic_write_bytes
 from schemas import base as schemas
 
 NAME = "maneuver_plan"
-VERSION = 3
+VERSION = 4
 INPUTS = ["predicted_ephemeris", "ephemeris", "reference_track", "maneuver_commands"]
 OUTPUTS = ["maneuver_plan"]
 REQUIRES = ["predicted_ephemeris"]
