@@ -96,6 +96,7 @@ def main() -> int:
     ap.add_argument("--burn-days", action="store_true",
                     help="with --truth: only the days of a commanded burn and the day after (where a prediction can miss)")
     ap.add_argument("--days", type=int, default=365, help="mission.days of the backfill (its config)")
+    ap.add_argument("--since", default="", help="with --truth: only days from this date (YYYY-MM-DD)")
     ap.add_argument("--json", help="write the figures here")
     a = ap.parse_args()
     f = figures(a.warehouse)
@@ -117,6 +118,7 @@ def main() -> int:
             import datetime as _dt
             after = {str(_dt.date.fromisoformat(d) + _dt.timedelta(days=1)) for d in burn}
             dates = [d for d in dates if d in burn | after]
+        dates = [d for d in dates if d >= a.since]
         rows = roll_against_truth(a.warehouse, cfg, dates)
         f["roll_vs_gps"] = rows
         worst = sorted(rows, key=lambda r: -r["max_arcsec"])[:8]
