@@ -291,6 +291,22 @@ def pending_table(date: str, satellite: str, band_m: float, message: str) -> pa.
     return sch.conform(pa.Table.from_pylist([row], schema=sch.schema))
 
 
+def write_products(ctx: StageContext, load_text: str | None, opm_text: str | None) -> list[str]:
+    """Write the day's maneuver load and OPM atomically (their paths returned); a product with no text is
+    removed, so a re-run that no longer plans a burn does not leave an earlier plan's products."""
+    folder = ctx.warehouse.root / "products" / ctx.date
+    outs = []
+    for name, text in ((f"maneuver_{ctx.satellite}_{ctx.date}.load", load_text),
+                       (f"maneuver_{ctx.satellite}_{ctx.date}.opm", opm_text)):
+        path = folder / name
+        if text is not None:
+            atomic_write_bytes(path, text.encode("ascii"))
+            outs.append(str(path))
+        elif path.exists():
+            path.unlink()
+    return outs
+
+
 def run(ctx: StageContext) -> StageResult:
     from pipeline.maneuver_inputs import commanded_burns
     from pipeline.spaceweather_io import series_from_config
@@ -311,11 +327,7 @@ def run(ctx: StageContext) -> StageResult:
                f"first at {first}, ΔV_t {sum(c.dv_rtn_mps[1] for c in pending):+.4f} m/s): no new plan until it "
                f"has been flown (the prediction includes it)")
         table = pending_table(ctx.date, ctx.satellite, plan_inputs(cfg).band_m, msg)
-        outs = [str(wh.write("maneuver_plan", table, date=ctx.date))]
-        for name in (f"maneuver_{ctx.satellite}_{ctx.date}.load", f"maneuver_{ctx.satellite}_{ctx.date}.opm"):
-            path = wh.root / "products" / ctx.date / name
-            if path.exists():          # a re-run must not leave an earlier plan's products
-                path.unlink()
+        outs = [str(wh.write("maneuver_plan", table, date=ctx.date))] + write_products(ctx, None, None)
         return StageResult("ok", rows=1, message=msg, outputs=outs)
     sw = None
     if cfg["force_model"]["drag_model"] == "nrlmsise00" or '"nrlmsise00"' in (got[1].get("force_model") or ""):
@@ -332,15 +344,7 @@ def run(ctx: StageContext) -> StageResult:
     except (ValueError, LookupError) as exc:
         return StageResult("failed", message=f"maneuver planning: {exc}")
     outs = [str(wh.write("maneuver_plan", bundle.table, date=ctx.date))]
-    folder = wh.root / "products" / ctx.date
-    for name, text in ((f"maneuver_{ctx.satellite}_{ctx.date}.load", bundle.load_text),
-                       (f"maneuver_{ctx.satellite}_{ctx.date}.opm", bundle.opm_text)):
-        path = folder / name
-        if text is not None:
-            atomic_write_bytes(path, text.encode("ascii"))
-            outs.append(str(path))
-        elif path.exists():          # a re-run that no longer plans a burn must not leave the old products
-            path.unlink()
+    outs += write_products(ctx, bundle.load_text, bundle.opm_text)
     status = "ok"
     warnings = []
     if bundle.verification is not None and not bundle.verification.passed:
