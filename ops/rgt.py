@@ -9,15 +9,24 @@ grid, TMLA control mode 2).
 
 Design (:func:`solve_reference_orbit`): the initial state sits on the ITRF equator at RGT 1's node
 longitude λ₁ and epoch t₁: ``r = ρ (cos λ₁, sin λ₁, 0)`` with the ITRF velocity ``(v_E, v_N, v_U)``.
-The unknowns ``(ρ, v_E, v_N, v_U, T)`` are solved by Levenberg-Marquardt on the closure
-``x_ITRF(t₁ + T) − x_ITRF(t₁) = 0`` (6 equations; velocity weighted by ``VELOCITY_WEIGHT_S`` so that
-1 mm/s counts as 1 m), each iteration's Jacobian by forward differences of full propagations with the
-mission's gravity field without drag or third bodies, on the ideal Earth (uniform rotation about a fixed pole: the
-dynamics that repeat in the Earth-fixed frame; precession-nutation and the Sun and Moon do not repeat over a
-cycle and leave a floor of metres — measured in the README). The first guess is the mean repeat orbit
-(TMLA eqs. 1-2 / Lee eq. 1: DLONG = 360°·D/N, J2 nodal period, frozen e and ω), converted to osculating
-with the J2 short-period terms. The system is one equation over-determined (a Jacobi-like integral holds
-only approximately with the Sun and Moon); the closure reached is reported, never assumed.
+The unknowns ``(ρ, v_E, v_N, v_U)`` are solved by Gauss-Newton on the closure at the Poincaré section
+of the ascending node: the ITRF state at the N-th ascending node after t₁ minus the initial state
+(5 non-zero equations, velocity weighted by ``VELOCITY_WEIGHT_S`` so that 1 mm/s counts as 1 m); the
+cycle is the time of that crossing, T = t_N − t₁. The section, not a fixed epoch: at a fixed t₁ + T
+the along-track drift (26 km per mm/s of v_N after ICESat-2's 91 days) and its curvature swamp every
+Jacobian column, and the earlier fixed-epoch solver (T an unknown) stalled at 7.7 m / 7.9 mm/s; on the
+section ICESat-2 closes to 9 mm in two iterations. The node longitude is held on the anchor and the
+mean inclination on the design's: through one node the repeat orbits form a one-parameter family
+(their inclination), along which the closure does not change, so one more equation picks the member. Each Jacobian by forward
+differences of full propagations with the mission's gravity field without drag or third bodies, on the
+ideal Earth (uniform rotation about a fixed pole: the dynamics that repeat in the Earth-fixed frame;
+precession-nutation and the Sun and Moon do not repeat over a cycle and leave a floor of metres —
+measured in the README). The first guess is the mean repeat orbit (TMLA eqs. 1-2 / Lee eq. 1: DLONG =
+360°·D/N, J2 nodal period, frozen e and ω), converted to osculating with the J2 short-period terms;
+the frozen e and ω are then those the closure itself requires (the fixed point of the long-period
+e-vector motion). The system is one equation over-determined (the Jacobi integral holds in the
+rotating frame); the closure reached is reported, never assumed, and :func:`closure_of` re-measures
+it the other way (one propagation to the fixed epoch t₁ + T).
 
 Units: SI, TT seconds since J2000.0, GCRF/ITRF metres and m/s; longitudes degrees east in [-180, 180).
 """
@@ -33,8 +42,6 @@ UNIFORM_OMEGA_RADPS = 7.292115146706979e-5   # Earth Rotation Angle rate (IERS 2
 VELOCITY_WEIGHT_S = 1000.0       # closure weight of the velocity: 1 mm/s ↔ 1 m
 FD_POS_M = 1.0                   # forward-difference steps of the Jacobian
 FD_VEL_MPS = 1.0e-3
-FD_T_S = 1.0
-NODE_RELEASE_M = 50.0            # closure below which the node longitude joins the unknowns
 
 
 @dataclass
@@ -137,96 +144,110 @@ def mean_repeat_guess(t1_tt_s: float, lon1_deg: float, revs: int, days: int, inc
                           float(revs * period), int(revs), int(days))
 
 
-def _closure(orbit: ReferenceOrbit, x: np.ndarray, propagate_fn) -> tuple[np.ndarray, np.ndarray]:
-    """Closure residuals (6,) for the unknowns x = (ρ, v_E, v_N, v_U, T[, Δλ]) — node radius, ITRF node
-    velocity, cycle, node-longitude shift (deg) — and their derivative in T (a second output 1 s later).
-    ``propagate_fn(t0, r0, v0, t_out) -> (r, v)`` in the ideal inertial frame."""
-    lon = orbit.lon1_deg + (float(x[5]) if len(x) > 5 else 0.0)
-    lam = np.radians(lon)
-    r0 = x[0] * np.array([np.cos(lam), np.sin(lam), 0.0])
-    v0 = _enu_basis(lon) @ np.asarray(x[1:4], float)
+def _cartesian_closure(orbit: ReferenceOrbit, x: np.ndarray, propagate_fn) -> np.ndarray:
+    """Closure residuals (6,) of the state x = (ρ, v_E, v_N, v_U, T) — node radius, ITRF node velocity,
+    cycle — at the fixed epoch t₁ + T: ITRF position (m) and velocity (× ``VELOCITY_WEIGHT_S``) minus
+    the initial ones. ``propagate_fn(t0, r0, v0, t_out) -> (r, v)`` in the ideal inertial frame."""
+    r0, v0 = _node_state(orbit.lon1_deg, x)
     t1 = orbit.t1_tt_s
     rg, vg = fixed_to_inertial(t1, r0[None], v0[None])
-    t_out = np.array([t1 + x[4], t1 + x[4] + FD_T_S])
-    r1, v1 = propagate_fn(t1, rg[0], vg[0], t_out)
-    ri, vi = inertial_to_fixed(t_out, r1, v1)
-    res = np.concatenate([ri[0] - r0, (vi[0] - v0) * VELOCITY_WEIGHT_S])
-    res_t = np.concatenate([ri[1] - r0, (vi[1] - v0) * VELOCITY_WEIGHT_S])
-    return res, (res_t - res) / FD_T_S
+    r1, v1 = propagate_fn(t1, rg[0], vg[0], np.array([t1 + x[4]]))
+    ri, vi = inertial_to_fixed(np.array([t1 + x[4]]), r1, v1)
+    return np.concatenate([ri[0] - r0, (vi[0] - v0) * VELOCITY_WEIGHT_S])
 
 
-def solve_reference_orbit(guess: ReferenceOrbit, propagate_fn, *, max_iterations: int = 8,
-                          tol_pos_m: float = 0.05, tol_vel_mps: float = 5e-5, progress=None,
-                          free_node: bool = True, lon_weight: float = 1e-2) -> ReferenceOrbit:
-    """Levenberg-Marquardt on the cycle closure (module docstring) from ``guess``; stops when the
-    closure is below ``tol_pos_m`` and ``tol_vel_mps`` or no longer improves. Returns the solved orbit with the
-    closure reached (never raises on a poor closure: the caller reports and judges it)."""
+def _node_state(lon_deg: float, x) -> tuple[np.ndarray, np.ndarray]:
+    """ITRF position and velocity on the equator at ``lon_deg`` from x = (ρ, v_E, v_N, v_U, ...)."""
+    lam = np.radians(lon_deg)
+    return (float(x[0]) * np.array([np.cos(lam), np.sin(lam), 0.0]),
+            _enu_basis(lon_deg) @ np.asarray(x[1:4], float))
+
+
+def _section_closure(orbit: ReferenceOrbit, x: np.ndarray, node_fn) -> tuple[np.ndarray, float]:
+    """Residuals (6,) at the N-th ascending node (the Poincaré section z_ITRF = 0, ascending) of the node
+    state x = (ρ, v_E, v_N, v_U): ITRF position (m; z is 0 there to the event root) and velocity (×
+    ``VELOCITY_WEIGHT_S``) minus the initial ones, and the cycle T = t_N − t₁ that the crossing gives.
+    ``node_fn(t0, r0, v0, t_near) -> (t, r, v)``: the inertial state at the ascending node nearest
+    ``t_near`` (the design's ideal inertial frame)."""
+    r0, v0 = _node_state(orbit.lon1_deg, x)
+    t1 = orbit.t1_tt_s
+    rg, vg = fixed_to_inertial(t1, r0[None], v0[None])
+    t_n, r1, v1 = node_fn(t1, rg[0], vg[0], t1 + orbit.cycle_s)
+    ri, vi = inertial_to_fixed(np.array([t_n]), np.asarray(r1)[None], np.asarray(v1)[None])
+    return np.concatenate([ri[0] - r0, (vi[0] - v0) * VELOCITY_WEIGHT_S]), float(t_n - t1)
+
+
+def _mean_inclination_rad(orbit: ReferenceOrbit, x) -> float:
+    """J2 first-order mean inclination (``ops.elements.osculating_to_mean``) of the node state x."""
+    r0, v0 = _node_state(orbit.lon1_deg, x)
+    rg, vg = fixed_to_inertial(orbit.t1_tt_s, r0[None], v0[None])
+    return float(np.asarray(elements.osculating_to_mean(rg, vg).i_rad).reshape(-1)[0])
+
+
+def solve_reference_orbit(guess: ReferenceOrbit, node_fn, *, max_iterations: int = 8,
+                          tol_pos_m: float = 0.01, tol_vel_mps: float = 1e-5, inclination_rad: float | None = None,
+                          progress=None) -> ReferenceOrbit:
+    """Gauss-Newton on the section closure (module docstring) from ``guess``, the node longitude held
+    on the anchor: unknowns (ρ, v_E, v_N, v_U); residuals the five non-zero components of
+    :func:`_section_closure` (metres, and mm/s counted as metres) and the mean inclination's offset
+    from ``inclination_rad`` (default: the guess's) times ρ. That last row picks one member of the
+    family of repeat orbits through the node: along the family the closure does not change (the
+    smallest singular value of the closure rows alone is 9e-8 of the largest, the inclination
+    direction). The Jacobian by forward differences (``FD_POS_M``, ``FD_VEL_MPS``), each step the
+    least-squares solution, halved while it does not lower the residual. Stops when the closure is below
+    ``tol_pos_m`` and ``tol_vel_mps`` or no longer improves. Returns the solved orbit with the closure
+    reached and T from the crossing (never raises on a poor closure: the caller reports and judges it)."""
     say = progress or (lambda msg: None)
-    # unknowns (ρ, v_E, v_N, v_U, T, Δλ): the node longitude may move from the anchor by Δλ at the cost
-    # lon_weight per metre along the equator (a soft anchor: with it fixed the long cycles stall at metres)
-    x = np.array([guess.node_radius_m, *guess.v_enu_mps, guess.cycle_s, 0.0], float)
-    steps = np.array([FD_POS_M, FD_VEL_MPS, FD_VEL_MPS, FD_VEL_MPS, 0.0, 1e-5])
-    deg_m = np.radians(1.0) * geodesy.WGS84_A_M          # metres of equator per degree
-    scale = np.array([1.0, VELOCITY_WEIGHT_S, VELOCITY_WEIGHT_S, VELOCITY_WEIGHT_S, 1.0, deg_m])
+    x = np.array([guess.node_radius_m, *guess.v_enu_mps], float)
+    steps = np.array([FD_POS_M, FD_VEL_MPS, FD_VEL_MPS, FD_VEL_MPS])
+    scale = np.array([1.0, VELOCITY_WEIGHT_S, VELOCITY_WEIGHT_S, VELOCITY_WEIGHT_S])
+    rows = [0, 1, 3, 4, 5]                       # z at the crossing is 0 by construction
+    orbit = ReferenceOrbit(guess.t1_tt_s, guess.lon1_deg, x[0], x[1:4].copy(), guess.cycle_s, guess.revs, guess.days)
+    i_target = _mean_inclination_rad(orbit, x) if inclination_rad is None else float(inclination_rad)
+
+    def residuals(xx):
+        res, T = _section_closure(orbit, xx, node_fn)
+        return res, T, np.append(res[rows], xx[0] * (_mean_inclination_rad(orbit, xx) - i_target))
+
+    res, T, f = residuals(x)
+    orbit.cycle_s = T
     history = []
-
-    def full(res, xx):
-        return np.concatenate([res, [lon_weight * xx[5] * deg_m]])
-
-    def cost_of(r):
-        return float(r @ r)
-
-    res, dres_dt = _closure(guess, x, propagate_fn)
-    mu = 1e-6                                   # Levenberg-Marquardt damping, relative to diag(JᵀJ)
     it = 0
     for it in range(max_iterations + 1):
         dpos = float(np.linalg.norm(res[:3]))
         dvel = float(np.linalg.norm(res[3:]) / VELOCITY_WEIGHT_S)
         history.append((dpos, dvel))
-        say(f"rgt design: iteration {it}: closure {dpos:.4g} m, {dvel * 1e3:.4g} mm/s, node moved "
-            f"{x[5] * deg_m:.3g} m; state {x.tolist()!r}")
+        say(f"rgt design: iteration {it}: closure {dpos:.4g} m, {dvel * 1e3:.4g} mm/s at the "
+            f"{guess.revs}th node, mean inclination {np.degrees(_mean_inclination_rad(orbit, x)):.6f}°, "
+            f"T = {T:.6f} s; state {x.tolist()!r}")
         if (dpos < tol_pos_m and dvel < tol_vel_mps) or it == max_iterations:
             break
-        J = np.zeros((7, 6))
-        for k in (0, 1, 2, 3, 5):
+        J = np.zeros((f.size, 4))
+        for k in range(4):
             xk = x.copy()
             xk[k] += steps[k]
-            J[:6, k] = (_closure(guess, xk, propagate_fn)[0] - res) / steps[k]
-        J[:6, 4] = dres_dt
-        J[6, 5] = lon_weight * deg_m
-        node_free = free_node and dpos < NODE_RELEASE_M       # the node moves only once the cycle nearly closes
-        if not node_free:
-            J[:, 5] = 0.0
-        Js = J / scale
-        rf = full(res, x)
-        A, g = Js.T @ Js, Js.T @ rf
-        d = np.diag(A).copy()
-        d[d == 0] = 1.0
-        accepted = False
+            J[:, k] = (residuals(xk)[2] - f) / steps[k]
+        dz = -np.linalg.lstsq(J / scale, f, rcond=None)[0]
         for _ in range(6):
-            dz = -np.linalg.solve(A + mu * np.diag(d), g)
-            if not node_free:
-                dz[5] = 0.0
             xn = x + dz / scale
-            rn, dn = _closure(guess, xn, propagate_fn)
-            if cost_of(full(rn, xn)) < cost_of(rf):
-                x, res, dres_dt = xn, rn, dn
-                mu = max(mu / 10.0, 1e-12)
-                accepted = True
+            rn, tn, fn = residuals(xn)
+            if float(fn @ fn) < float(f @ f):
                 break
-            mu *= 10.0
-        if not accepted:
-            break                                  # the least-squares floor
-    dpos = float(np.linalg.norm(res[:3]))
-    dvel = float(np.linalg.norm(res[3:]) / VELOCITY_WEIGHT_S)
-    return ReferenceOrbit(guess.t1_tt_s, guess.lon1_deg + float(x[5]), float(x[0]), x[1:4].copy(), float(x[4]),
-                          guess.revs, guess.days, dpos, dvel, it, history)
+            dz = 0.5 * dz
+        else:
+            break                                  # no step lowers the residual: the least-squares floor
+        x, res, T, f = xn, rn, tn, fn
+        orbit.cycle_s = T
+    return ReferenceOrbit(guess.t1_tt_s, guess.lon1_deg, float(x[0]), x[1:4].copy(), float(T), guess.revs,
+                          guess.days, float(np.linalg.norm(res[:3])),
+                          float(np.linalg.norm(res[3:]) / VELOCITY_WEIGHT_S), it, history)
 
 
 def closure_of(orbit: ReferenceOrbit, propagate_fn) -> tuple[float, float]:
-    """(|Δr| m, |Δv| m/s) of the ITRF state after one cycle against the initial state."""
+    """(|Δr| m, |Δv| m/s) of the ITRF state at the fixed epoch t₁ + T against the initial state: one
+    propagation, no event and no solver in the loop (the solver works on the node section)."""
     x = np.array([orbit.node_radius_m, *orbit.v_enu_mps, orbit.cycle_s], float)
-    res, _ = _closure(orbit, x, propagate_fn)
+    res = _cartesian_closure(orbit, x, propagate_fn)
     return float(np.linalg.norm(res[:3])), float(np.linalg.norm(res[3:]) / VELOCITY_WEIGHT_S)
 
 

@@ -6,7 +6,9 @@
   cycle ``node_cycle``; "" = ``orbit.reference_epoch_utc``);
 - the solved reference orbit (``node_radius_m``, ``node_v_east_mps``, ``node_v_north_mps``,
   ``node_v_up_mps``, ``cycle_length_s``), printed by ``rgtops design rgt --solve``; all 0 = solve it
-  (ops.rgt.solve_reference_orbit, a few a few minutes for a 25-day cycle, tens for 91 days);
+  (ops.rgt.solve_reference_orbit: about 10 s for a 25-day cycle, 1.5 min for 91 days);
+- ``inclination_deg``: the mean inclination the design holds (0 = ``orbit.inclination_deg``): through
+  RGT 1's node the exact-repeat orbits form a one-parameter family, their inclination;
 - ``step_s``: the sampling step of the RGT vertices.
 
 The design force model is the mission's gravity field (``[force_model]`` file, ``[rgt]`` degree/order —
@@ -55,11 +57,18 @@ def _propagate_fn(cfg: dict):
         tr = propagate(t0, r0, v0, t_out, force, craft, max_step_s=DESIGN_MAX_STEP_S)
         return tr.r_m, tr.v_mps
 
+    def node(t0, r0, v0, t_near):
+        """Inertial state at the ascending node nearest ``t_near`` (searched up to 1/4 day after it)."""
+        tr = propagate(t0, r0, v0, np.array([t_near + 21600.0]), force, craft, events=["ascending_node"],
+                       max_step_s=DESIGN_MAX_STEP_S)
+        hit = min((e for e in tr.events if e.kind == "ascending_node"), key=lambda e: abs(e.t_tt_s - t_near))
+        return hit.t_tt_s, hit.r_m, hit.v_mps
+
     def traj(t0, r0, v0, t_out):
         tr = propagate(t0, r0, v0, t_out, force, craft, events=["ascending_node"], max_step_s=DESIGN_MAX_STEP_S)
         return tr.r_m, tr.v_mps, [e.t_tt_s for e in tr.events if e.kind == "ascending_node"]
 
-    return fn, traj
+    return fn, traj, node
 
 
 def anchor(cfg: dict) -> tuple[float, float, int]:
@@ -68,6 +77,12 @@ def anchor(cfg: dict) -> tuple[float, float, int]:
     text = r["node_epoch_utc"] or cfg["orbit"]["reference_epoch_utc"]
     t = float(ts.utc_to_tt_s(np.array([ts.parse_iso(text)]))[0])
     return t, float(r["node_lon_deg"]), int(r["node_cycle"])
+
+
+def design_inclination_deg(cfg: dict) -> float:
+    """Mean inclination (J2 first order, degrees) the design holds: ``rgt.inclination_deg``, else
+    ``orbit.inclination_deg``."""
+    return float(cfg["rgt"]["inclination_deg"]) or float(cfg["orbit"]["inclination_deg"])
 
 
 def stored_orbit(cfg: dict) -> ops_rgt.ReferenceOrbit | None:
@@ -85,14 +100,16 @@ def stored_orbit(cfg: dict) -> ops_rgt.ReferenceOrbit | None:
 def reference_orbit(cfg: dict, solve: bool = False, progress=None) -> ops_rgt.ReferenceOrbit:
     """The mission's exact-repeat reference orbit with its closure measured (one propagation over the
     cycle): the stored solution, or solved when ``solve`` or when the config has none."""
-    fn, _ = _propagate_fn(cfg)
+    fn, _, node = _propagate_fn(cfg)
     orb = None if solve else stored_orbit(cfg)
     if orb is None:
         t, lon, _ = anchor(cfg)
         o = cfg["orbit"]
-        guess = ops_rgt.mean_repeat_guess(t, lon, int(o["repeat_revs"]), int(o["repeat_days"]),
-                                          float(o["inclination_deg"]), float(o["eccentricity"]), float(o["argp_deg"]))
-        orb = ops_rgt.solve_reference_orbit(guess, fn, max_iterations=40, tol_pos_m=0.01, tol_vel_mps=1e-5,
+        inc = design_inclination_deg(cfg)
+        guess = ops_rgt.mean_repeat_guess(t, lon, int(o["repeat_revs"]), int(o["repeat_days"]), inc,
+                                          float(o["eccentricity"]), float(o["argp_deg"]))
+        orb = ops_rgt.solve_reference_orbit(guess, node, max_iterations=40, tol_pos_m=0.01, tol_vel_mps=1e-5,
+                                            inclination_rad=np.radians(inc),
                                             progress=progress)
     orb.closure_pos_m, orb.closure_vel_mps = ops_rgt.closure_of(orb, fn)
     return orb
@@ -102,7 +119,7 @@ def rgt_set(cfg: dict, orbit: ops_rgt.ReferenceOrbit, step_s: float | None = Non
             tracks: int | None = None) -> ops_rgt.RGTSet:
     """Sample the reference orbit over one cycle (epochs of the anchor's cycle) and cut it into RGTs
     (only the first ``tracks`` RGTs when given)."""
-    _, traj = _propagate_fn(cfg)
+    _, traj, _ = _propagate_fn(cfg)
     return ops_rgt.sample_rgt_set(orbit, traj, float(step_s or cfg["rgt"]["step_s"]), tracks)
 
 

@@ -37,43 +37,48 @@ def test_grid_numbers_revolutions_across_cycles_and_finds_each_rgt():
     assert np.isnan(gp.lon_of_rev(np.array([0]))[0]) and gp.lon_of_rev(np.array([1]))[0] == node_lon[1]
 
 
-def test_solver_closes_a_short_exact_repeat_to_a_centimetre(capsys):
+@pytest.mark.parametrize("inclination_deg", [94.0, 94.01])
+def test_solver_closes_a_short_exact_repeat_to_a_centimetre(capsys, inclination_deg):
     """A 2-day, 29-revolution repeat at 94° (DLONG = 24.83°) solved from the mean-element guess by
     ``rgtops design rgt --solve``: the Earth-fixed state after one cycle returns to the start within 1 m
-    and 1 mm/s (the issue's limits; measured 2 mm, 0.002 mm/s), and the printed [rgt] keys reproduce it."""
+    and 1 mm/s (the issue's limits; measured 1.0 mm, 0.002 mm/s at 94°), and the printed [rgt] keys
+    reproduce it. Through one node the repeat orbits form a family in inclination: the design holds the
+    one asked for (``rgt.inclination_deg``), 94° and 94.01° both close."""
     import json
 
     from pipeline.cli import main
 
-    sets = ["orbit.repeat_revs=29", "orbit.repeat_days=2"]
+    sets = ["orbit.repeat_revs=29", "orbit.repeat_days=2", f"rgt.inclination_deg={inclination_deg}"]
     assert main(["design", "rgt", "--solve", "--format", "json"] + sum((["--set", s] for s in sets), [])) == 0
     sol = json.loads(capsys.readouterr().out)
     cfg = load_mission(None, sets + [f"rgt.{k}={sol[k]!r}" for k in ("node_lon_deg", "node_radius_m", "node_v_east_mps",
                                      "node_v_north_mps", "node_v_up_mps", "cycle_length_s")])
     orbit = prgt.reference_orbit(cfg)           # the stored solution, closure re-measured
-    print(f"29/2 repeat: closure {orbit.closure_pos_m:.4f} m, {orbit.closure_vel_mps * 1e3:.4f} mm/s, "
-          f"{orbit.iterations} iterations, T = {orbit.cycle_s:.4f} s")
+    print(f"29/2 repeat at {inclination_deg}°: closure {orbit.closure_pos_m:.4f} m, "
+          f"{orbit.closure_vel_mps * 1e3:.4f} mm/s, T = {orbit.cycle_s:.4f} s")
     assert orbit.closure_pos_m < 1.0 and orbit.closure_vel_mps < 1e-3
-    # the held azimuth keeps the design inclination: the node's ITRF velocity points at 94° ± 0.01°
+    # the inclination held: the plane of the node's inertial state (r × v, written here) at the asked
+    # inclination; the osculating node value differs from the mean by J2's short-period term at u = 0,
+    # (3/8)·J2·(R/a)²·sin 2i ≈ 0.003° here: limit 0.01°
     v = orbit.v_itrf_mps
-    lam = np.radians(orbit.lon1_deg)
     w = np.array([0.0, 0.0, ops_rgt.UNIFORM_OMEGA_RADPS])
     vi = v + np.cross(w, orbit.r_itrf_m)                       # inertial velocity at the node
     h = np.cross(orbit.r_itrf_m, vi)
     inc = np.degrees(np.arccos(h[2] / np.linalg.norm(h)))
-    assert abs(inc - 94.0) < 0.05
+    print(f"osculating node inclination {inc:.5f}°")
+    assert abs(inc - inclination_deg) < 0.01
     assert abs(sol["closure_pos_m"] - orbit.closure_pos_m) < 1e-3
 
 
 @pytest.mark.parametrize("mission,limit_m,limit_mps", [(None, 1.0, 1e-3),
-                                                       ("pipeline/missions/icesat2.toml", 16.0, 16e-3),
+                                                       ("pipeline/missions/icesat2.toml", 0.015, 1.5e-5),
                                                        ("pipeline/missions/sentinel3a.toml", 0.015, 1.5e-5),
                                                        ("pipeline/missions/spot5.toml", 0.015, 1.5e-5),
                                                        ("pipeline/missions/jason2.toml", 0.015, 1.5e-5)])
 def test_stored_reference_orbits_close(mission, limit_m, limit_mps):
     """The stored solutions, re-measured by one full propagation of the stored state: the demo's 25-day
     cycle closes within the issue's 1 m / 1 mm/s (measured 4.2 mm, 0.005 mm/s); ICESat-2's 91-day cycle
-    only to 7.7 m / 7.9 mm/s, where the solver stalls (limit 2× that; the README says the goal is not met).
+    to 1.3 mm / 0.002 mm/s (solved on the node section; the earlier fixed-epoch solver stalled at 7.7 m).
     The replays' cycles (anchored on their SP3 files' first ascending nodes) closed to 6.3 mm / 0.0066
     mm/s (Sentinel-3A, 385 revs / 27 days), 6.8 mm / 0.0071 mm/s (SPOT-5, 369 / 26), 4.8 mm / 0.0009
     mm/s (Jason-2, 127 / 10): limit about 2× the worst, 15 mm and 0.015 mm/s."""

@@ -1,7 +1,8 @@
 """ICESat-2: the RGT set generated from public facts (pipeline/missions/icesat2.toml) against the
 published reference ground tracks RGT 0001-0010 of cycle 33 (../shared/data/reftrack, NSIDC KML).
 
-RGT 1's ascending node (epoch and longitude) anchors the set; RGTs 2-10 are then an independent test.
+RGT 1's ascending node (epoch and longitude) and its inclination (the design's mean inclination,
+calibrated on RGT 1's turning points) anchor the set; RGTs 2-10 are then an independent test.
 The truth is the published files, read here with a short XML walk and the WGS84 geodetic→ECEF
 formula written in this test (no product code on the truth side): for every published vertex the
 distance to the generated track (nearest segment of the 1 s polyline, on the ellipsoid), and for every
@@ -65,17 +66,18 @@ def generated():
 @pytest.mark.parametrize("track", range(1, 11))
 def test_generated_rgt_matches_the_published_cycle33_kml(data_dir, generated, track):
     """The issue's goal is < 100 m horizontally and < 1 s in time for every published vertex. Measured
-    over RGTs 1-10: time tags within 0.044 s (RGT 1) growing 0.023 s per RGT to 0.25 s (RGT 10): the
-    solved nodal period is 23 ms shorter than the published set's; the track a few metres from the
-    published one at the node but up to 2.47 km away at high latitude (median 0.8 km): the config's
-    92.0° mean inclination and e = 0.0011 are ~0.02° off the published design (only RGT 1's node is
-    anchored). Limits: 0.5 s (the 1 s goal is met) and 3 km (the 100 m goal is NOT met: the README says
-    so and what limits it)."""
+    over RGTs 1-10 (design at 92.004° mean inclination, calibrated on RGT 1 alone — see the mission
+    file): at most 21.9 m (RGT 1), 10-16 m on RGTs 2-10 (medians 5.6-14 m); time tags within 0.022 s on
+    RGT 1, growing ~2 ms per RGT to 0.038 s on RGT 10. Limits 50 m and 0.1 s (about 2× the worst: what
+    is left is the published design's own force model and mean-element conventions, not ours to fit)."""
     s, utc = generated
     path = sorted((data_dir / "reftrack").glob(f"IS2_RGT_{track:04d}_cycle33_*.kml"))[0]
     lat, lon, tags = _published(path)
     pub = _ecef(lat, lon)
-    k = np.flatnonzero((s.track >= max(1, track - 1)) & (s.track <= track + 1))
+    # the generated RGT of the same number and two samples either side (its neighbours' passes come within
+    # a few km of it near the poles: a nearest-vertex search over them finds the wrong pass there)
+    own = np.flatnonzero(s.track == track)
+    k = np.arange(max(own[0] - 2, 0), min(own[-1] + 3, s.track.size))
     gen = _ecef(s.lat_deg[k], s.lon_deg[k])
     t_gen = (utc[k] - utc[k][0]).astype(np.int64) / 1e9
     # nearest generated vertex, then the foot on the segment before or after it
@@ -97,5 +99,5 @@ def test_generated_rgt_matches_the_published_cycle33_kml(data_dir, generated, tr
     dt = np.array([best_t[i] - (w - utc[k][0]).astype(np.int64) / 1e9 for i, w in tags])
     print(f"RGT {track}: {len(pub)} vertices, max distance {best_d.max():.1f} m (median {np.median(best_d):.1f} m); "
           f"{len(tags)} time tags, max |dt| {np.abs(dt).max():.3f} s")
-    assert best_d.max() < 3000.0
-    assert np.abs(dt).max() < 0.5
+    assert best_d.max() < 50.0
+    assert np.abs(dt).max() < 0.1
