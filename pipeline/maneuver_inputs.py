@@ -157,8 +157,7 @@ def commanded_burns(warehouse, satellite: str, known_before_utc, after_tt_s: flo
         key = int(round(float(tt[k])))
         if key not in best or created[k] > created[best[key]]:
             best[key] = k
-    out = []
-    for k in sorted(best.values(), key=lambda i: tt[i]):
-        out.append(CommandedBurn(float(tt[k]), (float(t.column("dv_r_mps")[k].as_py()), float(t.column("dv_t_mps")[k].as_py()),
-                                                float(t.column("dv_n_mps")[k].as_py())), str(t.column("maneuver_id")[k].as_py())))
-    return out
+    dv = np.stack([t.column(c).to_numpy(zero_copy_only=False) for c in ("dv_r_mps", "dv_t_mps", "dv_n_mps")], axis=1)
+    mid = t.column("maneuver_id").to_pylist()
+    return [CommandedBurn(float(tt[k]), tuple(float(x) for x in dv[k]), str(mid[k]))
+            for k in sorted(best.values(), key=lambda i: tt[i])]
