@@ -15,7 +15,7 @@ of the ascending node: the ITRF state at the N-th ascending node after t₁ minu
 cycle is the time of that crossing, T = t_N − t₁. The section, not a fixed epoch: at a fixed t₁ + T
 the along-track drift (26 km per mm/s of v_N after ICESat-2's 91 days) and its curvature swamp every
 Jacobian column, and the earlier fixed-epoch solver (T an unknown) stalled at 7.7 m / 7.9 mm/s; on the
-section ICESat-2 closes to 9 mm in two iterations. The node longitude is held on the anchor and the
+section ICESat-2 closes to 1 mm in 6 iterations from the mean-element guess. The node longitude is held on the anchor and the
 mean inclination on the design's: through one node the repeat orbits form a one-parameter family
 (their inclination), along which the closure does not change, so one more equation picks the member. Each Jacobian by forward
 differences of full propagations with the mission's gravity field without drag or third bodies, on the
