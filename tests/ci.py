@@ -21,6 +21,15 @@ def missing(reason: str) -> None:
     pytest.skip(reason)
 
 
+def require_path(path):
+    """The reference file or folder ``path`` (returned), else skip (locally) or fail (CI=true)."""
+    from pathlib import Path
+
+    if not Path(path).exists():
+        missing(f"reference data not found: {path}")
+    return path
+
+
 def require_module(name: str, reason: str):
     """``pytest.importorskip`` that fails under CI=true; returns the module."""
     try:

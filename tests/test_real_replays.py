@@ -10,11 +10,11 @@ compares at the 60-s ephemeris epochs; the 10-s products are not needed). Under 
 ../shared data folder fails instead of skipping."""
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
 import pytest
+from ci import require_path
 
 from pipeline import config as cfgmod
 from pipeline.ingest.base import IngestOptions
@@ -33,19 +33,11 @@ MISSIONS = {
 SETS = ["prediction.step_s=60.0", "prediction.days=1.1"]
 
 
-def _need(path: Path) -> Path:
-    if not path.exists():
-        if os.environ.get("CI") == "true":
-            pytest.fail(f"reference data missing under CI: {path}")
-        pytest.skip(f"reference data not found: {path}")
-    return path
-
-
 @pytest.fixture(scope="module")
 def warehouses(tmp_path_factory):
     out = {}
     for sat, (_, sp3) in MISSIONS.items():
-        _need(sp3), _need(SW)
+        require_path(sp3), require_path(SW)
         wh = Warehouse(tmp_path_factory.mktemp(sat) / "wh")
         outs = ingest_files(wh, [SW], IngestOptions()) + ingest_files(wh, [sp3], IngestOptions(satellite=sat))
         assert [o.status for o in outs] == ["accepted", "accepted"], [o.reason for o in outs]
@@ -77,27 +69,30 @@ def _pair(wh, sat, day, next_day):
     return {k2: v[0] for k2, v in _row(wh, "orbit_fit", day).items()}, {k2: v[k] for k2, v in c.items()}
 
 
-@pytest.mark.slow
-def test_jason2_fit_and_24h_prediction(warehouses):
-    """README Jason-2 rows 2008-09-01/02: fit RMS R/T/N 0.05/0.18/0.05 m, and the 2008-09-01 prediction
-    5.42 m along-track (5.44 m 3-D) after 24 h against the real orbit (the replay's 10-s products;
-    here at 60 s). Limits ~2× the measured: RMS 0.1/0.4/0.1 m, 24 h 11 m. At 1336 km the error is the
-    cannonball SRP's (README); C_R fitted 0.76."""
-    fit, chk = _pair(warehouses["L27"], "L27", "2008-09-01", "2008-09-02")
-    assert fit["rms_radial_m"] < 0.1 and fit["rms_along_m"] < 0.4 and fit["rms_cross_m"] < 0.1, fit
-    assert 0.5 < fit["cr"] < 1.0, fit
-    assert chk["max_abs_along_m"] < 11.0 and chk["max_3d_m"] < 11.0, chk
+# (satellite, fit day, check day, fit RMS R/T/N limits m, fitted parameter and its physical range,
+#  24 h limit m): the README rows, limits ~2× the measured figures (in the test's docstring)
+PAIRS = [
+    ("L27", "2008-09-01", "2008-09-02", (0.1, 0.4, 0.1), ("cr", 0.5, 1.0), 11.0),
+    ("L94", "2010-06-21", "2010-06-22", (0.16, 0.6, 0.26), ("drag_scale", 2.0, 4.0), 14.0),
+]
 
 
 @pytest.mark.slow
-def test_spot5_fit_and_24h_prediction(warehouses):
-    """README SPOT-5 rows 2010-06-21/22: fit RMS R/T/N 0.08/0.29/0.13 m, the 2010-06-21 prediction 7.12 m
-    along-track (7.13 m 3-D) after 24 h against the real orbit. Limits ~2×: RMS 0.16/0.6/0.26 m, 24 h
-    14 m; the fitted drag scale 2.5-3.4 over the replay (the 20 m² area class is too small for SPOT-5)."""
-    fit, chk = _pair(warehouses["L94"], "L94", "2010-06-21", "2010-06-22")
-    assert fit["rms_radial_m"] < 0.16 and fit["rms_along_m"] < 0.6 and fit["rms_cross_m"] < 0.26, fit
-    assert 2.0 < fit["drag_scale"] < 4.0, fit
-    assert chk["max_abs_along_m"] < 14.0 and chk["max_3d_m"] < 14.0, chk
+@pytest.mark.parametrize("sat,day,next_day,rms_limits,param,limit_24h_m", PAIRS, ids=["jason2", "spot5"])
+def test_fit_and_24h_prediction(warehouses, sat, day, next_day, rms_limits, param, limit_24h_m):
+    """README rows, measured (the replay's 10-s products; here at 60 s):
+    - Jason-2 2008-09-01/02: fit RMS R/T/N 0.05/0.18/0.05 m, C_R 0.757; the 2008-09-01 prediction 5.42 m
+      along-track (5.44 m 3-D) after 24 h against the real orbit. At 1336 km the error is the cannonball
+      SRP's (README).
+    - SPOT-5 2010-06-21/22: fit RMS 0.08/0.29/0.13 m, drag scale 2.70 (2.5-3.4 over the replay: the
+      20 m² area class is too small for SPOT-5); 7.12 m along-track (7.13 m 3-D) after 24 h.
+    Limits ~2× those: the RMS per axis, the 24 h along-track and 3-D error; the fitted parameter within
+    its physical range."""
+    fit, chk = _pair(warehouses[sat], sat, day, next_day)
+    assert all(fit[f"rms_{ax}_m"] < lim for ax, lim in zip(("radial", "along", "cross"), rms_limits)), fit
+    name, lo, hi = param
+    assert lo < fit[name] < hi, fit
+    assert chk["max_abs_along_m"] < limit_24h_m and chk["max_3d_m"] < limit_24h_m, chk
 
 
 @pytest.mark.slow

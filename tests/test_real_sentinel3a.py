@@ -7,11 +7,11 @@ The truth here is the precise orbit itself (an independent product: CNES's DORIS
 Under CI=true a missing ../shared data folder fails instead of skipping."""
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
 import pytest
+from ci import require_path
 
 from ops import frames, timescales
 from ops import propagator as P
@@ -33,17 +33,9 @@ MISSION = ROOT / "pipeline" / "missions" / "sentinel3a.toml"
 SETS = ["prediction.step_s=60.0", "prediction.days=1.1"]
 
 
-def _need(path: Path) -> Path:
-    if not path.exists():
-        if os.environ.get("CI") == "true":
-            pytest.fail(f"reference data missing under CI: {path}")
-        pytest.skip(f"reference data not found: {path}")
-    return path
-
-
 @pytest.fixture(scope="module")
 def s3a_warehouse(tmp_path_factory):
-    _need(S3A), _need(SW)
+    require_path(S3A), require_path(SW)
     wh = Warehouse(tmp_path_factory.mktemp("s3a") / "wh")
     outs = ingest_files(wh, [SW], IngestOptions()) + ingest_files(wh, [S3A], IngestOptions(satellite="L74"))
     assert [o.status for o in outs] == ["accepted", "accepted"], [o.reason for o in outs]
@@ -96,7 +88,7 @@ def test_no_maneuver_flag_in_the_three_real_files():
     detection (SPOT-5 holds one on 2010-06-28, README); the test below inserts one into Sentinel-3A."""
     for name, sat in (("ssas3a20.b18358.e19003.DG_.sp3", "L74"), ("ssasp501.b10170.e10181.D__.sp3", "L94"),
                       ("grgja203.b08243.e08247.D_S.sp3", "L27")):
-        e = read_ephemeris_file(_need(SP3_DIR / name), sat)
+        e = read_ephemeris_file(require_path(SP3_DIR / name), sat)
         assert e.maneuver is None or not e.maneuver.any()
         assert e.t_tt_s.size > 5000
 
@@ -108,7 +100,7 @@ def _sp3_with_burn(path: Path) -> Path:
     """The real 2018-12-26 positions (and 10 min before) with a 2 mm/s along-track Δv at 06:00:30 UTC."""
     from products.sp3 import write_sp3d
 
-    e = read_ephemeris_file(_need(S3A), "L74")
+    e = read_ephemeris_file(require_path(S3A), "L74")
     d0, _ = timescales.utc_day_bounds_tt_s("2018-12-27")
     keep = (e.t_tt_s >= d0 - 86400.0 - 600) & (e.t_tt_s < d0)
     t, r, v = e.t_tt_s[keep], e.r_gcrf_m[keep].copy(), e.v_gcrf_mps[keep].copy()
@@ -137,7 +129,7 @@ def test_inserted_maneuver_is_detected_and_the_arc_cut(tmp_path):
     (with and without the Δv), the file is re-written as SP3 with no 'M' flag and ingested."""
     path = _sp3_with_burn(tmp_path / "s3a_with_burn.sp3")
     wh = Warehouse(tmp_path / "wh")
-    outs = ingest_files(wh, [_need(SW)], IngestOptions()) + ingest_files(wh, [path], IngestOptions(satellite="L74"))
+    outs = ingest_files(wh, [require_path(SW)], IngestOptions()) + ingest_files(wh, [path], IngestOptions(satellite="L74"))
     assert [o.status for o in outs] == ["accepted", "accepted"], [o.reason for o in outs]
     # Harris-Priester instead of NRLMSISE-00 (half the cost): detection needs a fitted orbit, not the best one
     fast = ["force_model.drag_model=\"harris_priester\""]
