@@ -6,7 +6,7 @@
   cycle ``node_cycle``; "" = ``orbit.reference_epoch_utc``);
 - the solved reference orbit (``node_radius_m``, ``node_v_east_mps``, ``node_v_north_mps``,
   ``node_v_up_mps``, ``cycle_length_s``), printed by ``rgtops design rgt --solve``; all 0 = solve it
-  (ops.rgt.solve_reference_orbit: about 10 s for a 25-day cycle, 1.5 min for 91 days);
+  (ops.rgt.solve_reference_orbit: about 20 s for a 25-day cycle, 1.5 min for 91 days);
 - ``inclination_deg``: the mean inclination the design holds (0 = ``orbit.inclination_deg``): through
   RGT 1's node the exact-repeat orbits form a one-parameter family, their inclination;
 - ``step_s``: the sampling step of the RGT vertices.
