@@ -148,10 +148,9 @@ def _cartesian_closure(orbit: ReferenceOrbit, x: np.ndarray, propagate_fn) -> np
     """Closure residuals (6,) of the state x = (ρ, v_E, v_N, v_U, T) — node radius, ITRF node velocity,
     cycle — at the fixed epoch t₁ + T: ITRF position (m) and velocity (× ``VELOCITY_WEIGHT_S``) minus
     the initial ones. ``propagate_fn(t0, r0, v0, t_out) -> (r, v)`` in the ideal inertial frame."""
-    r0, v0 = _node_state(orbit.lon1_deg, x)
+    r0, v0, rg, vg = _node_states(orbit, x)
     t1 = orbit.t1_tt_s
-    rg, vg = fixed_to_inertial(t1, r0[None], v0[None])
-    r1, v1 = propagate_fn(t1, rg[0], vg[0], np.array([t1 + x[4]]))
+    r1, v1 = propagate_fn(t1, rg, vg, np.array([t1 + x[4]]))
     ri, vi = inertial_to_fixed(np.array([t1 + x[4]]), r1, v1)
     return np.concatenate([ri[0] - r0, (vi[0] - v0) * VELOCITY_WEIGHT_S])
 
@@ -163,25 +162,30 @@ def _node_state(lon_deg: float, x) -> tuple[np.ndarray, np.ndarray]:
             _enu_basis(lon_deg) @ np.asarray(x[1:4], float))
 
 
+def _node_states(orbit: ReferenceOrbit, x):
+    """(r0, v0) ITRF and (rg, vg) ideal-inertial node state of x = (ρ, v_E, v_N, v_U, ...) at t₁."""
+    r0, v0 = _node_state(orbit.lon1_deg, x)
+    rg, vg = fixed_to_inertial(orbit.t1_tt_s, r0[None], v0[None])
+    return r0, v0, rg[0], vg[0]
+
+
 def _section_closure(orbit: ReferenceOrbit, x: np.ndarray, node_fn) -> tuple[np.ndarray, float]:
     """Residuals (6,) at the N-th ascending node (the Poincaré section z_ITRF = 0, ascending) of the node
     state x = (ρ, v_E, v_N, v_U): ITRF position (m; z is 0 there to the event root) and velocity (×
     ``VELOCITY_WEIGHT_S``) minus the initial ones, and the cycle T = t_N − t₁ that the crossing gives.
     ``node_fn(t0, r0, v0, t_near) -> (t, r, v)``: the inertial state at the ascending node nearest
     ``t_near`` (the design's ideal inertial frame)."""
-    r0, v0 = _node_state(orbit.lon1_deg, x)
+    r0, v0, rg, vg = _node_states(orbit, x)
     t1 = orbit.t1_tt_s
-    rg, vg = fixed_to_inertial(t1, r0[None], v0[None])
-    t_n, r1, v1 = node_fn(t1, rg[0], vg[0], t1 + orbit.cycle_s)
+    t_n, r1, v1 = node_fn(t1, rg, vg, t1 + orbit.cycle_s)
     ri, vi = inertial_to_fixed(np.array([t_n]), np.asarray(r1)[None], np.asarray(v1)[None])
     return np.concatenate([ri[0] - r0, (vi[0] - v0) * VELOCITY_WEIGHT_S]), float(t_n - t1)
 
 
 def _mean_inclination_rad(orbit: ReferenceOrbit, x) -> float:
     """J2 first-order mean inclination (``ops.elements.osculating_to_mean``) of the node state x."""
-    r0, v0 = _node_state(orbit.lon1_deg, x)
-    rg, vg = fixed_to_inertial(orbit.t1_tt_s, r0[None], v0[None])
-    return float(np.asarray(elements.osculating_to_mean(rg, vg).i_rad).reshape(-1)[0])
+    _, _, rg, vg = _node_states(orbit, x)
+    return float(np.asarray(elements.osculating_to_mean(rg[None], vg[None]).i_rad).reshape(-1)[0])
 
 
 def solve_reference_orbit(guess: ReferenceOrbit, node_fn, *, max_iterations: int = 8,
