@@ -109,9 +109,148 @@ def test_aem_first_and_b2a_are_normalised():
     assert np.abs(back - q).max() < 1e-15
 
 
+# ------------------------------------------------------------------ the daily product's compact AEM
+ARCSEC = 180.0 * 3600.0 / np.pi
+
+
+def _day_case(n=7200, slew=(3000, 3360)):
+    """A smooth attitude at 1 Hz (orbital rate about a slowly turning axis, a 20 arcsec roll wobble at
+    twice the orbital rate — the shape of a nominal day) with a 180-degree yaw slew at 0.5 deg/s about
+    the boresight in rows ``slew`` (the rate jumps at both ends). Returns (t_tt_s, q, smooth)."""
+    t, _ = _load_case(n)
+    k = np.arange(n)
+    w = np.deg2rad(0.064)
+    axis = np.stack([np.sin(1e-4 * k), np.cos(1e-4 * k), 0.1 + 0 * k], 1)
+    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+    base = Rotation.from_rotvec(axis * (w * k)[:, None])
+    roll = Rotation.from_euler("x", (20.0 / ARCSEC * np.sin(2 * w * k))[:, None])
+    yaw = np.clip((k - slew[0]) * 0.5, 0.0, 180.0)
+    q = (Rotation.from_euler("z", yaw[:, None], degrees=True) * roll * base).as_quat()
+    smooth = (k < slew[0]) | (k > slew[1])
+    return t, A.quat_normalize(q), smooth
+
+
+def test_compact_aem_gives_the_one_hertz_attitude_back_in_orekit(tmp_path):
+    """The daily AEM (``compact_segments``: LAGRANGE 7 every 60 s where the attitude is smooth, LINEAR at
+    every second across the slew) read by Orekit's AEM parser and interpolated by Orekit's own attitude
+    provider of each segment (independent code: its Hermite interpolation of the rotation) at all 7200
+    one-second epochs. Measured: 4.4e-5 arcsec through Orekit's interpolation, 9.9e-8 through ours (the
+    published method, LAGRANGE 7 per component): the 60 s records hold the 1 Hz attitude. Limits ~2x:
+    1e-4 and 2e-7 arcsec (the release tolerance, 0.01 arcsec, is 100x above Orekit's figure)."""
+    from oracle import orekit
+    from products.ccsds.aem import AemBlock, check_against, compact_segments, write_aem_segments
+
+    ok_ = orekit()
+    from java.io import File
+    from org.orekit.data import DataSource
+    from org.orekit.files.ccsds.ndm import ParserBuilder
+    from org.orekit.frames import FramesFactory
+
+    t, q, smooth = _day_case()
+    segs = compact_segments(t, q, smooth, step_s=60.0, degree=7, tolerance_rad=0.005 / ARCSEC)
+    assert [(m, d) for _, m, d in segs] == [("LAGRANGE", 7), ("LINEAR", 1), ("LAGRANGE", 7)]
+    assert segs[0][0][-1] == 2999 and segs[1][0][0] == 2999 and segs[1][0][-1] == 3361 and segs[2][0][0] == 3361
+    n_rec = sum(len(i) for i, _, _ in segs)
+    assert n_rec == 51 + 363 + 65           # 7200 epochs -> 479 records
+    ep = ts.tt_s_to_utc(t)
+    path = tmp_path / "day.aem"
+    path.write_text(write_aem_segments([AemBlock(ep[i], q[i], m, d) for i, m, d in segs],
+                                       object_name="RGTOPS-DEMO", object_id="L99", creation_utc=EP0))
+    ok, msg, figs = check_against(parse_aem(path.read_text()), ep, q, 0.01)
+    print(f"\nown check: {msg}")
+    assert ok and figs["epochs_checked"] == t.size and figs["max_interpolation_error_arcsec"] < 2e-7
+
+    aem = ParserBuilder().buildAemParser().parseMessage(DataSource(File(str(path))))
+    gcrf = FramesFactory.getGCRF()
+    worst, checked = 0.0, 0
+    for k, (idx, method, degree) in enumerate(segs):
+        seg = aem.getSegments().get(k)
+        assert str(seg.getMetadata().getInterpolationMethod()) == method
+        assert seg.getInterpolationSamples() == degree + 1
+        prov = seg.getAttitudeProvider()
+        d0 = seg.getData().getAngularCoordinates().get(0).getDate()   # the first record's own epoch
+        assert abs(d0.durationFrom(ok_.date(t[idx[0]]))) < 1e-6
+        for j in range(int(idx[0]), int(idx[-1]) + 1):
+            att = prov.getAttitude(_FixedPV(gcrf), d0.shiftedBy(float(t[j] - t[idx[0]])), gcrf)
+            r = att.getRotation()
+            qo = np.array([r.getQ1(), r.getQ2(), r.getQ3(), r.getQ0()])
+            worst = max(worst, float(A.quat_angle_rad(qo[None], q[j][None])[0]) * ARCSEC)
+            checked += 1
+    print(f"Orekit's interpolation of {n_rec} records at {checked} epochs: max {worst:.1e} arcsec")
+    assert checked >= t.size and worst < 1e-4
+
+
+class _FixedPV:
+    """Stand-in for the PVCoordinatesProvider Orekit's tabulated attitude provider is given (it does not
+    use it): built lazily as a JPype proxy of the interface."""
+
+    def __new__(cls, frame):
+        from jpype import JImplements, JOverride
+        from org.orekit.utils import PVCoordinatesProvider, TimeStampedPVCoordinates
+        from org.hipparchus.geometry.euclidean.threed import Vector3D
+
+        @JImplements(PVCoordinatesProvider)
+        class P:
+            @JOverride
+            def getPVCoordinates(self, date, fr):
+                return TimeStampedPVCoordinates(date, Vector3D(7.0e6, 0.0, 0.0), Vector3D(0.0, 7.5e3, 0.0))
+
+            @JOverride
+            def getPosition(self, date, fr):
+                return Vector3D(7.0e6, 0.0, 0.0)
+
+        return P()
+
+
+def test_compact_aem_writes_every_epoch_where_interpolation_cannot_hold_the_tolerance():
+    """A 1-arcsec jitter on the smooth rows (e.g. a roll from a rough topography grid): LAGRANGE over 60 s
+    cannot give it back, so those runs are written at every epoch (LINEAR), and the product still checks."""
+    from products.ccsds.aem import AemBlock, check_against, compact_segments, write_aem_segments
+
+    t, q, smooth = _day_case(n=1200, slew=(500, 560))
+    rng = np.random.default_rng(3)
+    q = A.quat_normalize((Rotation.from_rotvec(rng.normal(0, 1.0 / ARCSEC, (t.size, 3))) * Rotation.from_quat(q)).as_quat())
+    segs = compact_segments(t, q, smooth, step_s=60.0, degree=7, tolerance_rad=0.005 / ARCSEC)
+    assert [m for _, m, _ in segs] == ["LINEAR", "LINEAR", "LINEAR"]
+    ep = ts.tt_s_to_utc(t)
+    txt = write_aem_segments([AemBlock(ep[i], q[i], m, d) for i, m, d in segs], object_name="X", object_id="Y",
+                             creation_utc=EP0)
+    ok, msg, figs = check_against(parse_aem(txt), ep, q, 0.01)
+    assert ok and figs["records"] == t.size + 2    # the slew segment shares its two boundary epochs
+
+
+def test_aem_check_catches_a_changed_attitude_between_records():
+    """The release check compares the interpolation with every stored epoch, not only the records: a
+    0.1-arcsec change of one stored quaternion between two 60 s records fails it (tolerance 0.01); a record
+    whose epoch is not stored fails it too."""
+    from products.ccsds.aem import AemBlock, check_against, compact_segments, write_aem_segments
+
+    t, q, smooth = _day_case(n=1200, slew=(500, 560))
+    segs = compact_segments(t, q, smooth, step_s=60.0, degree=7, tolerance_rad=0.005 / ARCSEC)
+    ep = ts.tt_s_to_utc(t)
+    f = parse_aem(write_aem_segments([AemBlock(ep[i], q[i], m, d) for i, m, d in segs], object_name="X",
+                                     object_id="Y", creation_utc=EP0))
+    assert check_against(f, ep, q, 0.01)[0]
+    q2 = q.copy()
+    q2[130] = (Rotation.from_rotvec([0.1 / ARCSEC, 0, 0]) * Rotation.from_quat(q[130])).as_quat()
+    ok, msg, figs = check_against(f, ep, q2, 0.01)
+    assert not ok and 0.09 < figs["max_interpolation_error_arcsec"] < 0.11, msg
+    ok, msg, _ = check_against(f, np.delete(ep, 120), np.delete(q, 120, axis=0), 0.01)
+    assert not ok and "no stored quaternion" in msg
+
+
+def test_aem_parser_refuses_a_bad_interpolation():
+    ep, q = _data(5)
+    good = write_aem(ep, q, object_name="X", object_id="Y", creation_utc=EP0)
+    for old, new, msg in (("INTERPOLATION_DEGREE = 1", "INTERPOLATION_DEGREE = 1.5", "not a positive integer"),
+                          ("INTERPOLATION_METHOD = LINEAR", "INTERPOLATION_METHOD = SPLINE", "LINEAR, LAGRANGE or HERMITE")):
+        with pytest.raises(AemFormatError, match=msg):
+            parse_aem(good.replace(old, new, 1), "bad.aem")
+
+
 # ----------------------------------------------------------------------------------- quaternion load
-def _load_case():
-    t = ts.utc_to_tt_s(EP0) + np.arange(0.0, 3600.0, 1.0)
+def _load_case(n=3600):
+    t = ts.utc_to_tt_s(EP0) + np.arange(0.0, float(n), 1.0)
     w = np.deg2rad(0.064)  # orbital rate about a slowly turning axis: smooth like a nominal day
     axis = np.stack([np.sin(1e-4 * np.arange(t.size)), np.cos(1e-4 * np.arange(t.size)), 0.1 + 0 * t], 1)
     axis /= np.linalg.norm(axis, axis=1, keepdims=True)

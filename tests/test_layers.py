@@ -131,6 +131,7 @@ def test_cycle_detector_finds_a_cycle():
 @pytest.mark.parametrize("module,attr,section,key", [
     ("products.uplink.roll", "DEFAULT_TOLERANCE_ARCSEC", "pointing", "tolerance_arcsec"),
     ("products.uplink.quaternion", "DEFAULT_LOAD_TOLERANCE_ARCSEC", "attitude", "load_tolerance_arcsec"),
+    ("products.ccsds.aem", "DEFAULT_TOLERANCE_ARCSEC", "attitude", "aem_tolerance_arcsec"),
 ])
 def test_product_default_tolerances_are_the_mission_defaults(module, attr, section, key):
     """The verifiers' fallback tolerance (used without a mission config, since products/ cannot read

@@ -14,9 +14,13 @@ interpolated (``ops.interpolation``) unless the prediction is already on the gri
 interpolated linearly (a gap in the profile longer than 1.5 of its steps stays a gap).
 
 Writes ``attitude_quaternions`` for D and the products ``<warehouse>/products/D/attitude_<sat>_D.aem``
-(CCSDS AEM, ``[attitude] aem_version``) and ``quaternions_<sat>_D.load`` (QUATERNION_TABLE), both
+(CCSDS AEM, ``[attitude] aem_version``; segments by :func:`products.ccsds.aem.compact_segments`: the
+smooth nominal attitude every ``aem_step_s`` with LAGRANGE interpolation of ``aem_interpolation_degree``,
+slews and target tracks at every epoch) and ``quaternions_<sat>_D.load`` (QUATERNION_TABLE), both
 atomically (``pipeline.warehouse.atomic_write_bytes``), after parsing each back and verifying it:
-the AEM quaternions against the table (< 1e-12), the load by :func:`products.uplink.quaternion.verify_quaternion_load`.
+the AEM by :func:`products.ccsds.aem.check_against` (records equal to the table, < 1e-12; the
+interpolation at every table epoch within ``aem_tolerance_arcsec``), the load by
+:func:`products.uplink.quaternion.verify_quaternion_load`.
 A failed verification makes the result ``partial`` with the reason (the file is still written so the
 products stage can list it as not released).
 """
@@ -140,24 +144,26 @@ def history_from_table(prev: pa.Table | None) -> dict:
 def render_products(att: A.AttitudeTable, cfg: dict, satellite: str, date: str,
                     creation_utc=None) -> tuple[str, str, list[str], bool]:
     """(AEM text, load text, verification messages, all verified) for a day's attitude."""
-    from products.ccsds.aem import parse_aem, write_aem
+    from products.ccsds.aem import AemBlock, check_against, compact_segments, parse_aem, write_aem_segments
     from products.uplink.quaternion import select_records, verify_quaternion_load, write_quaternion_load
 
     att_cfg = cfg["attitude"]
     ep = ts.tt_s_to_utc(att.t_tt_s)
     created = creation_utc if creation_utc is not None else np.datetime64(f"{date}T00:00:00", "ns")
-    aem = write_aem(ep, att.q, object_name=cfg["mission"]["name"], object_id=satellite,
-                    version=att_cfg["aem_version"], creation_utc=created,
-                    comments=[f"rgtops attitude {date}: q = q_B_GCRF (A = GCRF, B = SC_BODY_1 laser +Z)"])
-    msgs, ok = [], True
-    back = parse_aem(aem, f"attitude_{satellite}_{date}.aem").segments[0]
-    err = float(np.abs(back.quaternions_a2b() - att.q).max())
-    same_ep = np.array_equal(back.epochs_utc, np.asarray(ep).astype("datetime64[us]").astype("datetime64[ns]"))
-    aem_ok = err < 1e-12 and same_ep
-    ok &= aem_ok
-    msgs.append(f"AEM parsed back: {back.values.shape[0]} quaternions, max |dq| {err:.1e}"
-                + ("" if same_ep else ", epochs differ"))
     regime_yaw = np.array([A.REGIME_YAW_DEG[r] for r in att.regime])
+    slewing = np.abs(A.wrap_deg(np.asarray(att.yaw_deg, float) - regime_yaw)) > 1e-9
+    tol = float(att_cfg["aem_tolerance_arcsec"])
+    segs = compact_segments(att.t_tt_s, att.q, (att.mode == "nominal") & ~slewing,
+                            step_s=float(att_cfg["aem_step_s"]), degree=int(att_cfg["aem_interpolation_degree"]),
+                            tolerance_rad=0.5 * tol / ARCSEC_PER_RAD)
+    aem = write_aem_segments([AemBlock(ep[i], att.q[i], m, d) for i, m, d in segs],
+                             object_name=cfg["mission"]["name"], object_id=satellite,
+                             version=att_cfg["aem_version"], creation_utc=created,
+                             comments=[f"rgtops attitude {date}: q = q_B_GCRF (A = GCRF, B = SC_BODY_1 laser +Z)"])
+    msgs, ok = [], True
+    aem_ok, amsg, _ = check_against(parse_aem(aem, f"attitude_{satellite}_{date}.aem"), ep, att.q, tol)
+    ok &= aem_ok
+    msgs.append(f"AEM parsed back {'verified' if aem_ok else 'FAILED'}: {amsg}")
     idx = select_records(att.t_tt_s, att.mode, att.yaw_deg, regime_yaw, att_cfg["load_step_s"])
     load = write_quaternion_load(ep[idx], att.q[idx], att.mode[idx], mission=cfg["mission"]["name"],
                                  spacecraft=satellite, load_id=f"QUAT-{satellite}-{date}", creation_utc=created)

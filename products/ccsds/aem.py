@@ -1,7 +1,10 @@
 """CCSDS Attitude Ephemeris Message (AEM), KVN form: writer and parser.
 
-Standard: CCSDS 504.0-B-1 (ADM 1.0, 2008) section 4 and CCSDS 504.0-B-2 (ADM 2.0) section 5. The
-writer produces one segment::
+Standard: CCSDS 504.0-B-1 (ADM 1.0, 2008) section 4 and CCSDS 504.0-B-2 (ADM 2.0) section 5. :func:`write_aem`
+writes one segment (every epoch given, ``LINEAR``), :func:`write_aem_segments` several, each with its
+own interpolation. The daily product uses the latter (:func:`compact_segments`): the smooth nominal
+attitude every ``step_s`` with ``LAGRANGE`` interpolation, slews and target tracks at every epoch with
+``LINEAR``, split where the attitude's rate jumps. One segment reads::
 
     CCSDS_AEM_VERS = 1.0            (or 2.0)
     COMMENT ...
@@ -26,6 +29,13 @@ writer produces one segment::
     DATA_START
     <epoch> Q1 Q2 Q3 QC             (one line per epoch, 17 significant digits: float64 round-trips)
     DATA_STOP
+
+Interpolation (:meth:`AemSegment.interpolate`): the standard names the method and degree
+(``INTERPOLATION_METHOD`` / ``INTERPOLATION_DEGREE``, 504.0-B-1 table 4-3) but not how quaternions are
+interpolated; here ``LAGRANGE`` of degree d interpolates each component over the d + 1 nearest records
+(centred; the stencil's signs aligned with its first record) and normalises; ``LINEAR`` is the degree-1
+case. Orekit, reading the same file, interpolates the rotation its own way; ``tests/test_aem.py``
+compares the two on a product.
 
 ``ATTITUDE_DIR = A2B`` with the quaternion ``q_B_A`` of DESIGN.md (the rotation from frame A to frame
 B; Orekit's ``Rotation`` from A to B has the same numbers). Epochs are UTC labels written with
@@ -81,12 +91,110 @@ class AemSegment:
             q = q * np.array([-1.0, -1.0, -1.0, 1.0])
         return q
 
+    def interpolation(self) -> tuple[str, int]:
+        """(method, degree) of the segment: ``LINEAR`` (degree 1) when the metadata names none."""
+        method = self.metadata.get("INTERPOLATION_METHOD", "LINEAR").upper()
+        degree = int(self.metadata.get("INTERPOLATION_DEGREE", 1)) if method != "LINEAR" else 1
+        return method, degree
+
+    def interpolate(self, epochs) -> np.ndarray:
+        """(M,4) A→B quaternions at ``epochs`` (datetime64 labels in the segment's TIME_SYSTEM, inside
+        START_TIME..STOP_TIME's data span) by the segment's interpolation (module doc). Raises
+        ValueError for a method other than LINEAR / LAGRANGE or an epoch outside the records."""
+        method, degree = self.interpolation()
+        if method not in ("LINEAR", "LAGRANGE"):
+            raise ValueError(f"INTERPOLATION_METHOD {method}: LINEAR or LAGRANGE for quaternions")
+        t_rec = (self.epochs_utc.astype("datetime64[ns]") - self.epochs_utc[0]).astype(np.int64) * 1e-9
+        t = (np.asarray(epochs).astype("datetime64[ns]") - self.epochs_utc[0]).astype(np.int64) * 1e-9
+        if t.size and (t.min() < -1e-9 or t.max() > t_rec[-1] + 1e-9):
+            raise ValueError("interpolation epoch outside the segment's records")
+        return lagrange_quaternions(t_rec, self.quaternions_a2b(), t, degree)
+
 
 @dataclass
 class AemFile:
     header: dict
     segments: list
     comments: list = field(default_factory=list)
+
+
+def lagrange_quaternions(t_rec_s, q_rec, t_s, degree: int) -> np.ndarray:
+    """(M,4) unit quaternions at ``t_s`` (s, the records' time axis) by component-wise Lagrange
+    interpolation of degree ``min(degree, N - 1)`` over the nearest records (centred stencil, signs
+    aligned with the stencil's first record), normalised. Degree 1 is linear between neighbours."""
+    t_rec = np.asarray(t_rec_s, float)
+    q_rec = np.asarray(q_rec, float)
+    t = np.asarray(t_s, float)
+    n = t_rec.size
+    if n == 1:
+        return np.repeat(q_rec[:1], t.size, axis=0)
+    m = int(min(max(int(degree), 1), n - 1)) + 1
+    if m == 2:
+        k = np.clip(np.searchsorted(t_rec, t, side="right") - 1, 0, n - 2)
+        start = k
+    else:
+        start = np.clip(np.searchsorted(t_rec, t) - m // 2, 0, n - m)
+    idx = start[:, None] + np.arange(m)
+    x = t_rec[idx]
+    qs = q_rec[idx]
+    sign = np.where(np.einsum("nmk,nk->nm", qs, qs[:, 0]) < 0.0, -1.0, 1.0)
+    w = np.ones_like(x)
+    for j in range(m):
+        for i in range(m):
+            if i != j:
+                w[:, j] *= (t - x[:, i]) / (x[:, j] - x[:, i])
+    out = np.einsum("nm,nmk->nk", w * sign, qs)
+    return out / np.linalg.norm(out, axis=1)[:, None]
+
+
+@dataclass
+class AemBlock:
+    """One segment to write: increasing UTC labels, (N,4) ``q_B_A`` and its interpolation."""
+    epochs_utc: np.ndarray
+    q: np.ndarray
+    method: str = "LINEAR"
+    degree: int = 1
+
+
+def compact_segments(t_s, q, smooth, *, step_s: float, degree: int, tolerance_rad: float) -> list:
+    """The daily AEM's segments as (record indices, method, degree), from N epochs ``t_s`` (s,
+    increasing), their (N,4) quaternions and a boolean ``smooth`` per epoch (False where the attitude's
+    rate may jump: slews, target tracks, epochs without roll).
+
+    Each maximal run of smooth epochs becomes a ``LAGRANGE`` segment of ``degree`` holding one epoch
+    every ``step_s`` (on the run's own grid) and its last; it is kept only if that interpolation gives
+    every epoch of the run back within ``tolerance_rad`` — otherwise, and for runs too short, the run is
+    written at every epoch, ``LINEAR``. Each run of non-smooth epochs becomes a ``LINEAR`` segment at every
+    epoch, widened by one epoch on each side, so consecutive segments share their boundary epochs and
+    the segments cover t_s[0]..t_s[-1] without a gap. ``step_s`` <= 0: one LINEAR segment of every epoch."""
+    from ops.pointing import quat_angle_rad
+
+    t = np.asarray(t_s, float)
+    q = np.asarray(q, float)
+    n = t.size
+    if n == 0:
+        return []
+    if step_s <= 0:
+        return [(np.arange(n), "LINEAR", 1)]
+    sm = np.asarray(smooth, bool)
+    cuts = np.flatnonzero(sm[1:] != sm[:-1]) + 1
+    out = []
+    for a, b in zip(np.r_[0, cuts], np.r_[cuts, n]):
+        if not sm[a]:
+            out.append((np.arange(max(a - 1, 0), min(b + 1, n)), "LINEAR", 1))
+            continue
+        run = np.arange(a, b)
+        k = np.floor((t[run] - t[a]) / step_s + 1e-9)
+        keep = np.r_[True, k[1:] != k[:-1]]
+        keep[-1] = True
+        idx = run[keep]
+        if idx.size > degree:
+            back = lagrange_quaternions(t[idx], q[idx], t[run], degree)
+            if float(np.max(quat_angle_rad(back, q[run]))) <= tolerance_rad:
+                out.append((idx, "LAGRANGE", int(degree)))
+                continue
+        out.append((run, "LINEAR", 1))
+    return out
 
 
 def _fmt_epoch(label) -> str:
@@ -108,47 +216,66 @@ def _fmt_num(x: float) -> str:
 def write_aem(epochs_utc, q_b_a, *, object_name: str, object_id: str, version: str = "1.0",
               originator: str = "RGTOPS", creation_utc=None, ref_frame_a: str = "GCRF",
               ref_frame_b: str = "SC_BODY_1", center_name: str = "EARTH", comments=()) -> str:
-    """AEM KVN text for N epochs (UTC labels, increasing) and (N,4) scalar-last ``q_B_A`` (A = GCRF).
+    """AEM KVN text for N epochs (UTC labels, increasing) and (N,4) scalar-last ``q_B_A`` (A = GCRF):
+    one ``LINEAR`` segment (:func:`write_aem_segments`)."""
+    return write_aem_segments([AemBlock(epochs_utc, q_b_a)], object_name=object_name, object_id=object_id,
+                              version=version, originator=originator, creation_utc=creation_utc,
+                              ref_frame_a=ref_frame_a, ref_frame_b=ref_frame_b, center_name=center_name,
+                              comments=comments)
 
-    ``version`` "1.0" (CCSDS 504.0-B-1) or "2.0" (504.0-B-2). Raises ValueError for empty or
-    non-finite input or non-increasing epochs."""
+
+def write_aem_segments(blocks, *, object_name: str, object_id: str, version: str = "1.0",
+                       originator: str = "RGTOPS", creation_utc=None, ref_frame_a: str = "GCRF",
+                       ref_frame_b: str = "SC_BODY_1", center_name: str = "EARTH", comments=()) -> str:
+    """AEM KVN text of one segment per :class:`AemBlock` (each: N >= 1 increasing UTC labels, (N,4)
+    scalar-last ``q_B_A``, ``LINEAR`` or ``LAGRANGE`` and its degree; the interpolation keywords are
+    written for N > 1). ``version`` "1.0" (CCSDS 504.0-B-1) or "2.0" (504.0-B-2). Raises ValueError for
+    no segment, empty or non-finite input, non-increasing epochs or an unknown method."""
     if version not in VERSIONS:
         raise ValueError(f"AEM version {version!r}: valid {', '.join(VERSIONS)}")
-    ep = np.asarray(epochs_utc).astype("datetime64[ns]")
-    q = np.asarray(q_b_a, dtype=float)
-    if ep.ndim != 1 or ep.size == 0 or q.shape != (ep.size, 4):
-        raise ValueError("write_aem needs N >= 1 epochs and an (N,4) quaternion array")
-    if not np.all(np.isfinite(q)):
-        raise ValueError("write_aem: non-finite quaternion")
-    if np.any(np.diff(ep.astype("int64")) <= 0):
-        raise ValueError("write_aem: epochs must increase strictly")
     for what, v in (("object_name", object_name), ("object_id", object_id), ("originator", originator)):
         if not v or "\n" in v or "=" in v:
             raise ValueError(f"write_aem: {what} {v!r} is empty or holds '=' or a line break")
+    blocks = list(blocks)
+    if not blocks:
+        raise ValueError("write_aem needs at least one segment")
     created = np.datetime64("now", "us") if creation_utc is None else creation_utc
     lines = [f"CCSDS_AEM_VERS = {version}"]
     lines += [f"COMMENT {c}" for c in comments]
-    lines += [f"CREATION_DATE = {_fmt_epoch(created)}", f"ORIGINATOR = {originator}", "",
-              "META_START",
-              f"OBJECT_NAME = {object_name}",
-              f"OBJECT_ID = {object_id}",
-              f"CENTER_NAME = {center_name}",
-              f"REF_FRAME_A = {ref_frame_a}",
-              f"REF_FRAME_B = {ref_frame_b}",
-              "ATTITUDE_DIR = A2B",
-              "TIME_SYSTEM = UTC",
-              f"START_TIME = {_fmt_epoch(ep[0])}",
-              f"STOP_TIME = {_fmt_epoch(ep[-1])}",
-              "ATTITUDE_TYPE = QUATERNION"]
-    if version == "1.0":
-        lines.append("QUATERNION_TYPE = LAST")
-    if ep.size > 1:
-        lines += ["INTERPOLATION_METHOD = LINEAR", "INTERPOLATION_DEGREE = 1"]
-    lines += ["META_STOP", "", "DATA_START"]
-    eps = _fmt_epochs(ep)
-    # one format call per line: the same text as _fmt_num on each component (format(x, ".16e"))
-    lines += list(map("{} {:.16e} {:.16e} {:.16e} {:.16e}".format, eps, *q.T.tolist()))
-    lines += ["DATA_STOP", ""]
+    lines += [f"CREATION_DATE = {_fmt_epoch(created)}", f"ORIGINATOR = {originator}"]
+    for blk in blocks:
+        ep = np.asarray(blk.epochs_utc).astype("datetime64[ns]")
+        q = np.asarray(blk.q, dtype=float)
+        if ep.ndim != 1 or ep.size == 0 or q.shape != (ep.size, 4):
+            raise ValueError("write_aem needs N >= 1 epochs and an (N,4) quaternion array")
+        if not np.all(np.isfinite(q)):
+            raise ValueError("write_aem: non-finite quaternion")
+        if np.any(np.diff(ep.astype("int64")) <= 0):
+            raise ValueError("write_aem: epochs must increase strictly")
+        if blk.method not in ("LINEAR", "LAGRANGE") or int(blk.degree) < 1:
+            raise ValueError(f"write_aem: interpolation {blk.method} {blk.degree}: LINEAR or LAGRANGE, degree >= 1")
+        lines += ["",
+                  "META_START",
+                  f"OBJECT_NAME = {object_name}",
+                  f"OBJECT_ID = {object_id}",
+                  f"CENTER_NAME = {center_name}",
+                  f"REF_FRAME_A = {ref_frame_a}",
+                  f"REF_FRAME_B = {ref_frame_b}",
+                  "ATTITUDE_DIR = A2B",
+                  "TIME_SYSTEM = UTC",
+                  f"START_TIME = {_fmt_epoch(ep[0])}",
+                  f"STOP_TIME = {_fmt_epoch(ep[-1])}",
+                  "ATTITUDE_TYPE = QUATERNION"]
+        if version == "1.0":
+            lines.append("QUATERNION_TYPE = LAST")
+        if ep.size > 1:
+            lines += [f"INTERPOLATION_METHOD = {blk.method}", f"INTERPOLATION_DEGREE = {int(blk.degree)}"]
+        lines += ["META_STOP", "", "DATA_START"]
+        eps = _fmt_epochs(ep)
+        # one format call per line: the same text as _fmt_num on each component (format(x, ".16e"))
+        lines += list(map("{} {:.16e} {:.16e} {:.16e} {:.16e}".format, eps, *q.T.tolist()))
+        lines += ["DATA_STOP"]
+    lines += [""]
     return "\n".join(lines)
 
 
@@ -350,6 +477,10 @@ def parse_aem(text: str | bytes, file: str = "aem") -> AemFile:
                 raise AemFormatError(file, i, f"{k} is not an AEM metadata keyword")
             if k == "QUATERNION_TYPE" and v not in ("FIRST", "LAST"):
                 raise AemFormatError(file, i, f"QUATERNION_TYPE {v!r}: FIRST or LAST")
+            if k == "INTERPOLATION_METHOD" and v.upper() not in ("LINEAR", "LAGRANGE", "HERMITE"):
+                raise AemFormatError(file, i, f"INTERPOLATION_METHOD {v!r}: LINEAR, LAGRANGE or HERMITE")
+            if k == "INTERPOLATION_DEGREE" and not (v.isdigit() and int(v) >= 1):
+                raise AemFormatError(file, i, f"INTERPOLATION_DEGREE {v!r} is not a positive integer")
             if k in ("START_TIME", "STOP_TIME", "USEABLE_START_TIME", "USEABLE_STOP_TIME"):
                 _parse_epoch(v, file, i)
             meta[k] = v
@@ -393,22 +524,61 @@ def parse_aem(text: str | bytes, file: str = "aem") -> AemFile:
     return AemFile(header, segments, comments)
 
 
-def verify_product(path, warehouse, date: str) -> tuple[bool, str]:
-    """products.verify hook: parse ``path`` back and compare with ``attitude_quaternions`` of ``date``
-    (same epochs to the microsecond, quaternions within 1e-12)."""
+DEFAULT_TOLERANCE_ARCSEC = 0.01   # [attitude] aem_tolerance_arcsec's default (demo.toml; tests/test_layers.py)
+ARCSEC_PER_RAD = 180.0 * 3600.0 / np.pi
+
+
+def check_against(f: AemFile, epochs_utc, q, tolerance_arcsec: float) -> tuple[bool, str, dict]:
+    """An AEM against the stored attitude it was written from (N UTC labels, (N,4) ``q_B_A``):
+    every record equals the stored quaternion at its epoch (max |dq| < 1e-12: the text carries every
+    bit), every stored epoch lies in a segment, and each segment's interpolation (module doc) gives the
+    stored attitude back within ``tolerance_arcsec`` (rotation angle). Returns (ok, message, figures)."""
+    from ops.pointing import quat_angle_rad
+
+    ep = np.asarray(epochs_utc).astype("datetime64[us]").astype("datetime64[ns]")
+    q = np.asarray(q, float)
+    covered = np.zeros(ep.size, bool)
+    rec_err, interp_err, records, problems = 0.0, 0.0, 0, []
+    for k, seg in enumerate(f.segments):
+        idx = np.searchsorted(ep, seg.epochs_utc)
+        idx_c = np.clip(idx, 0, max(ep.size - 1, 0))
+        records += seg.epochs_utc.size
+        if ep.size == 0 or not np.array_equal(ep[idx_c], seg.epochs_utc):
+            problems.append(f"segment {k + 1}: a record has no stored quaternion at its epoch")
+            continue
+        rec_err = max(rec_err, float(np.abs(seg.quaternions_a2b() - q[idx_c]).max()))
+        inside = np.flatnonzero((ep >= seg.epochs_utc[0]) & (ep <= seg.epochs_utc[-1]))
+        covered[inside] = True
+        try:
+            back = seg.interpolate(ep[inside])
+        except ValueError as exc:
+            problems.append(f"segment {k + 1}: {exc}")
+            continue
+        interp_err = max(interp_err, float(np.max(quat_angle_rad(back, q[inside]), initial=0.0)) * ARCSEC_PER_RAD)
+    if not covered.all():
+        problems.append(f"{int((~covered).sum())} stored epochs outside every segment")
+    figs = {"segments": len(f.segments), "records": records, "epochs_checked": int(covered.sum()),
+            "max_record_dq": rec_err, "max_interpolation_error_arcsec": interp_err,
+            "tolerance_arcsec": float(tolerance_arcsec)}
+    ok = not problems and rec_err < 1e-12 and interp_err <= tolerance_arcsec
+    msg = (f"AEM {f.header.get('CCSDS_AEM_VERS')}: {len(f.segments)} segment(s), {records} records vs "
+           f"{ep.size} stored quaternions, max |dq| {rec_err:.1e}; interpolated at {int(covered.sum())} stored "
+           f"epochs: max {interp_err:.1e} arcsec (tolerance {tolerance_arcsec})" + "".join(f"; {p}" for p in problems))
+    return ok, msg, figs
+
+
+def verify_product(path, warehouse, date: str, config: dict | None = None) -> tuple[bool, str]:
+    """products.verify hook: parse ``path`` back and check it against ``attitude_quaternions`` of ``date``
+    (:func:`check_against`, with the run's [attitude] aem_tolerance_arcsec, else
+    :data:`DEFAULT_TOLERANCE_ARCSEC`)."""
     from pathlib import Path
 
     path = Path(path)
     f = parse_aem(path.read_bytes(), path.name)
-    if len(f.segments) != 1:
-        return False, f"{len(f.segments)} segments, expected 1"
-    seg = f.segments[0]
     tab = warehouse.read("attitude_quaternions", [date])
     ep = np.asarray(tab.column("epoch_utc").to_numpy()).astype("datetime64[us]").astype("datetime64[ns]")
     o = np.argsort(ep)
     q = np.stack([tab.column(c).to_numpy() for c in ("q_x", "q_y", "q_z", "q_w")], axis=1)[o]
-    if seg.epochs_utc.size != ep.size or not np.array_equal(seg.epochs_utc, ep[o]):
-        return False, f"AEM epochs ({seg.epochs_utc.size}) differ from attitude_quaternions ({ep.size})"
-    err = float(np.abs(seg.quaternions_a2b() - q).max())
-    ok = err < 1e-12
-    return ok, f"AEM {f.header['CCSDS_AEM_VERS']}: {ep.size} quaternions vs attitude_quaternions, max |dq| {err:.1e}"
+    tol = float(config["attitude"]["aem_tolerance_arcsec"]) if config else DEFAULT_TOLERANCE_ARCSEC
+    ok, msg, _ = check_against(f, ep[o], q, tol)
+    return ok, msg
