@@ -111,10 +111,10 @@ def stage_inputs(wh: Warehouse, stage, date: str, sums_cache: dict | None = None
     for table in stage.INPUTS:
         spec = schemas.get(table)
         if sums_cache is None:
-            sums = wh._load_checksums(table)
+            sums = wh._recorded(table)
         else:
             if table not in sums_cache:
-                sums_cache[table] = wh._load_checksums(table)
+                sums_cache[table] = wh._recorded(table)
             sums = sums_cache[table]
         if spec.partition == "date":
             a, b = input_window(stage, table)

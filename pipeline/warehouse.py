@@ -34,6 +34,7 @@ from schemas import base as schemas
 
 _VERIFIED: set = set()   # (path, size, mtime_ns, inode, recorded sha256) verified by this process
 _READ_CACHE: dict = {}   # (table, path, size, mtime_ns, inode, recorded sha256) -> partition (read(cache=True))
+_SUMS_CACHE: dict = {}   # _checksums.json path -> ((path, size, mtime_ns, inode), parsed record)
 CATALOG = "catalog.duckdb"
 _PART_RE = re.compile(r"^[A-Za-z0-9_.=-]+$")
 _DATE_RE = re.compile(r"^\d{4}-\d{2}-\d{2}$")
@@ -137,8 +138,25 @@ class Warehouse:
         return self.table_dir(table) / "_checksums.json"
 
     def _load_checksums(self, table: str) -> dict[str, str]:
+        """A copy of :meth:`_recorded` (for a caller that changes it)."""
+        return dict(self._recorded(table))
+
+    def _recorded(self, table: str) -> dict[str, str]:
+        """The table's recorded sha256 per partition (``_checksums.json``). Parsed once per process while
+        the file's (size, mtime_ns, inode) are unchanged — every write replaces it (atomic rename, a new
+        inode) — so verifying a day's read of N partitions does not parse it N times (the ``runs``
+        record of a year is 0.45 MB: 7 s a day were spent parsing it). Shared: do not change it."""
         p = self._checksum_file(table)
-        return json.loads(p.read_text()) if p.exists() else {}
+        try:
+            st = p.stat()
+        except FileNotFoundError:
+            return {}
+        key = (str(p), st.st_size, st.st_mtime_ns, st.st_ino)
+        hit = _SUMS_CACHE.get(str(p))
+        if hit is None or hit[0] != key:
+            hit = (key, json.loads(p.read_bytes()))
+            _SUMS_CACHE[str(p)] = hit
+        return hit[1]
 
     def _record_checksum(self, table: str, path: Path, digest: str | None) -> None:
         sums = self._load_checksums(table)
@@ -227,7 +245,7 @@ class Warehouse:
         """Raise :class:`CorruptPartitionError` unless the file's sha256 is the one recorded at write time.
         A file already verified by this process is not hashed again while its (size, mtime_ns, inode) and
         the recorded digest are unchanged (a year-long reference track is read every day)."""
-        sums = self._load_checksums(table)
+        sums = self._recorded(table)
         rel = str(path.relative_to(self.table_dir(table)))
         st = path.stat()
         key = (str(path.resolve()), st.st_size, st.st_mtime_ns, st.st_ino, sums.get(rel))
@@ -251,7 +269,7 @@ class Warehouse:
         every day (runs, products, ground-track error), never for the large ones."""
         spec = schemas.get(table)
         parts = []
-        sums = self._load_checksums(table) if cache and filter is None else None
+        sums = self._recorded(table) if cache and filter is None else None
         for p in self.files(table, dates):
             key = None
             if sums is not None:      # keyed on the recorded digest too: a changed record is read again
@@ -277,7 +295,9 @@ class Warehouse:
         spec = schemas.get(table)
         if verify:
             self.verify_file(table, path)
-        t = pq.read_table(path, filters=filter) if filter is not None else pq.read_table(path)
+        # one file: ParquetFile.read is the same table as read_table without the dataset set-up (0.7 vs
+        # 1.2 ms for a small partition, 22 vs 50 ms for a 1 Hz day; the batch reads ~1000 files a day)
+        t = pq.read_table(path, filters=filter) if filter is not None else pq.ParquetFile(path).read()
         t = t.drop_columns([c for c in t.column_names if c not in spec.schema.names])
         return spec.conform(t)
 

@@ -158,3 +158,46 @@ def test_stage_writes_tables(warehouse):
     assert summ.column("n_gaps")[0].as_py() == 1
     assert summ.column("n_crossings")[0].as_py() == 7156      # the predicted row is not counted
     assert summ.column("uncovered_km")[0].as_py() == pytest.approx(2 * s - 6.0, abs=1e-9)
+
+
+def test_stage_day_by_day_equals_the_whole_window(warehouse):
+    """The incremental stage (previous day's coverage_crossings + the day's node_crossings) keeps the same
+    latest-N crossings as one read of the whole window: five days of 30 crossings with N = 70 (so the
+    cut moves inside the stored days), a day without crossings in the middle (the cycle carries over),
+    compared row for row with ``coverage_tables`` on every crossing to date (independent of the stage's
+    bookkeeping)."""
+    import pyarrow as pa
+    from pipeline.config import demo_defaults
+    from pipeline.stages import coverage as stage
+    from pipeline.stages.base import StageContext
+    from schemas import base as schemas
+
+    cfg = demo_defaults()
+    cfg["coverage"]["n_crossings"] = 70
+    spec = schemas.get("node_crossings")
+    rng = np.random.default_rng(11)
+    days = ["2025-10-01", "2025-10-02", "2025-10-03", "2025-10-04", "2025-10-05"]
+    all_ep, all_dir, all_lon = [], [], []
+    for k, day in enumerate(days):
+        if day == "2025-10-03":
+            continue                                   # no crossings that day (no ephemeris)
+        ep = np.datetime64(day, "ns") + np.sort(rng.choice(86_000, 30, replace=False)) * np.timedelta64(1, "s")
+        lon = rng.uniform(-180, 180, 30)
+        direc = ["ascending" if i % 2 == 0 else "descending" for i in range(30)]
+        cols = {"epoch_utc": pa.array(ep, pa.timestamp("ns")).cast(pa.timestamp("ns", tz="UTC")),
+                "direction": direc, "lon_deg": lon, "alt_m": np.full(30, 391e3), "rev": np.arange(30) + 30 * k,
+                "source": ["ephemeris"] * 30, "epoch_tt_s": np.zeros(30), "object_id": ["L99"] * 30,
+                "satellite": ["L99"] * 30}
+        warehouse.write("node_crossings", pa.table({c: v for c, v in cols.items() if c in spec.schema.names}),
+                        date=day)
+        all_ep.append(ep), all_dir.append(direc), all_lon.append(lon)
+    for day in days:
+        res = stage.run(StageContext(day, cfg, warehouse, "L99"))
+        assert res.status == "ok", res.message
+    assert "crossings to 2025-10-04 + this day's" in res.message
+    want, _, _ = stage.coverage_tables(np.concatenate(all_ep), np.concatenate(all_dir), np.concatenate(all_lon),
+                                       cfg, days[-1], "L99")
+    got = warehouse.read("coverage_crossings", [days[-1]])
+    assert got.num_rows == 70
+    for col in ("epoch_utc", "direction", "lon_deg", "rank", "spacing_km", "gap_km"):
+        assert got.column(col).to_pylist() == want.column(col).to_pylist(), col

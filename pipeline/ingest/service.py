@@ -26,6 +26,7 @@ from __future__ import annotations
 import datetime as _dt
 import hashlib
 import json
+import re
 import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -78,10 +79,31 @@ def selection_key(options: IngestOptions | None) -> str:
     return ";".join(parts)
 
 
-def _accepted_shas(warehouse, by_selection: bool = False) -> dict:
+_LOG_PART_RE = re.compile(r"^log-\d{8}T\d+-([0-9a-f]{12})-[a-z_]+\.parquet$")
+
+
+def _log_parts_of(warehouse, shas) -> pa.Table:
+    """The ``ingest_log`` rows of the given sha256s: only the part files whose name carries one of their
+    12-hex prefixes (``log-<stamp>-<sha12>-<status>``, the writer's form below) are read, plus any part
+    whose name has another form; then filtered on the full sha256 (the same rows as the whole log's)."""
+    want = {str(s)[:12] for s in shas}
+    parts = []
+    for p in warehouse.files("ingest_log"):
+        m = _LOG_PART_RE.match(p.name)
+        if m is None or m.group(1) in want:
+            parts.append(warehouse.read_file("ingest_log", p))
+    if not parts:
+        return schemas.get("ingest_log").empty()
+    t = pa.concat_tables(parts)
+    full = set(map(str, shas))
+    return t.filter(pa.array([s in full for s in t.column("sha256").to_pylist()], pa.bool_()))
+
+
+def _accepted_shas(warehouse, by_selection: bool = False, shas=None) -> dict:
     """sha256 → latest ingested_at_utc of its accepted rows; with ``by_selection`` keyed on
-    (sha256, selection) (rows logged before the selection was recorded count as selection "")."""
-    t = ingest_log_table(warehouse)
+    (sha256, selection) (rows logged before the selection was recorded count as selection "").
+    ``shas``: only these (:func:`_log_parts_of` reads just their part files); None = the whole log."""
+    t = ingest_log_table(warehouse) if shas is None else _log_parts_of(warehouse, shas)
     out: dict = {}
     sel = t.column("selection").to_pylist() if "selection" in t.column_names else [None] * t.num_rows
     for sha, st, at, s in zip(t.column("sha256").to_pylist(), t.column("status").to_pylist(),
@@ -341,8 +363,8 @@ def load_ephemeris(warehouse, satellite: str, start_tt_s: float | None = None,
                       for x in (float(t_all.min()), float(t_all.max())))
         raise ValueError(f"no stored ephemeris for {satellite!r} in the requested interval "
                          f"(stored in those days: {lo_s} to {hi_s})")
-    when = _accepted_shas(warehouse)
     shas = t.column("source_sha256").to_pylist()
+    when = _accepted_shas(warehouse, shas=set(shas))
     order = sorted(set(shas), key=lambda s: (when.get(s, np.datetime64(0, "ns")), s))
     rank_of = {s: i for i, s in enumerate(order)}
     rank = np.array([rank_of[s] for s in shas])

@@ -1,12 +1,20 @@
 """Stage ``coverage``: equator coverage of the current cycle from the ``node_crossings`` table.
 
-Reads the satellite's node crossings up to the end of ``ctx.date`` (UTC) within the input window
+Takes the satellite's node crossings up to the end of ``ctx.date`` (UTC) within the window
 (``COVERAGE_WINDOW_DAYS`` back; a TMLA cycle is 220-230 days), keeps the latest
 ``n_min_crossings`` of them (the theoretical minimum 2πRₑ/(swath − overlap), TMLA section 5; fewer
 when the cycle is not complete yet, and the summary says so) and writes ``coverage_crossings`` (the
 crossings sorted by longitude with spacing, gap and overlap) and ``coverage_summary`` (one row:
 ``ops.coverage.equator_coverage``) for the date. Config: ``[coverage] swath_km, overlap_km,
 n_crossings, histogram_bin_km``.
+
+Incremental (issue 15: the day's cost must not grow with the warehouse): when the previous day's
+``coverage_crossings`` exist, the crossings are those (the latest N of D−1's window, cut at the start
+of D's window) and the day's own ``node_crossings`` — the same latest N as reading the whole window,
+since a crossing among the latest N to D is either of day D or among the latest N to D−1 (induction
+from the first day). Only without a previous day's partition (the first day, a day after one with no
+coverage at all) is the window read, partition by partition; those earlier node crossings then lie
+before the first batch, outside the fingerprint, as the runner's "days before mission.start_date" are.
 """
 from __future__ import annotations
 
@@ -21,9 +29,10 @@ from schemas import base as schemas
 NAME = "coverage"
 VERSION = 1
 COVERAGE_WINDOW_DAYS = 240
-INPUTS = ["node_crossings"]
+INPUTS = ["node_crossings", "coverage_crossings"]
+REQUIRES = ["node_crossings"]
 OUTPUTS = ["coverage_crossings", "coverage_summary"]
-INPUT_DAYS = {"node_crossings": (-COVERAGE_WINDOW_DAYS, 0)}
+INPUT_DAYS = {"node_crossings": (0, 0), "coverage_crossings": (-1, -1)}
 
 
 def n_crossings_wanted(cfg: dict) -> int:
@@ -92,24 +101,51 @@ def read_node_crossings(wh, satellite: str, dates=None, source: str = "ephemeris
     return t
 
 
+def _crossing_arrays(t: pa.Table):
+    """(epoch datetime64[ns], direction object array, lon_deg) of a crossings table."""
+    ep = t.column("epoch_utc").cast(pa.timestamp("ns")).to_numpy(zero_copy_only=False).astype("datetime64[ns]")
+    return (ep, np.asarray(t.column("direction").to_pylist(), dtype=object),
+            t.column("lon_deg").to_numpy(zero_copy_only=False).astype(float))
+
+
+def _previous_cycle(wh, satellite: str, day: str, window_start):
+    """The crossings ``coverage`` kept for ``day`` (its ``coverage_crossings``), time ordered, from
+    ``window_start`` (datetime64[ns]) on."""
+    t = wh.read("coverage_crossings", [day])
+    if "satellite" in t.column_names:
+        t = t.filter(pa.array(np.asarray(t.column("satellite").to_pylist(), dtype=object) == satellite))
+    ep, direc, lon = _crossing_arrays(t)
+    o = np.argsort(ep, kind="stable")
+    o = o[ep[o] >= window_start]
+    return ep[o], direc[o], lon[o]
+
+
 def run(ctx: StageContext) -> StageResult:
     import datetime as dt
 
     wh = ctx.warehouse
     d = dt.date.fromisoformat(ctx.date)
     lo = (d - dt.timedelta(days=COVERAGE_WINDOW_DAYS)).isoformat()
-    have = [x for x in wh.dates("node_crossings") if lo <= x <= ctx.date]
-    if not have:
-        return StageResult("no_input", message=f"no node_crossings on or before {ctx.date}")
-    t = read_node_crossings(wh, ctx.satellite, have)
+    prev_day = (d - dt.timedelta(days=1)).isoformat()
     end = np.datetime64(ctx.date, "ns") + np.timedelta64(1, "D")
-    ep = t.column("epoch_utc").cast(pa.timestamp("ns")).to_numpy(zero_copy_only=False)
+    if prev_day in wh.dates("coverage_crossings"):
+        ep, direc, lon = _previous_cycle(wh, ctx.satellite, prev_day, np.datetime64(lo, "ns"))
+        how = f"{ep.size} crossings to {prev_day} + this day's"
+        if ctx.date in wh.dates("node_crossings"):
+            e2, d2, l2 = _crossing_arrays(read_node_crossings(wh, ctx.satellite, [ctx.date]))
+            ep, direc, lon = np.r_[ep, e2], np.r_[direc, d2], np.r_[lon, l2]
+            _, first = np.unique(ep.astype("datetime64[us]"), return_index=True)
+            ep, direc, lon = ep[first], direc[first], lon[first]
+    else:
+        have = [x for x in wh.dates("node_crossings") if lo <= x <= ctx.date]
+        if not have:
+            return StageResult("no_input", message=f"no node_crossings on or before {ctx.date}")
+        ep, direc, lon = _crossing_arrays(read_node_crossings(wh, ctx.satellite, have))
+        how = f"window {lo}..{ctx.date} read ({len(have)} days)"
     keep = ep < end
     if keep.sum() < 2:
         return StageResult("no_input", message=f"fewer than two node crossings of {ctx.satellite} to {ctx.date}")
-    lon = t.column("lon_deg").to_numpy(zero_copy_only=False)[keep]
-    direc = np.asarray(t.column("direction").to_pylist(), dtype=object)[keep]
-    cross, summ, rep = coverage_tables(ep[keep], direc, lon, ctx.config, ctx.date, ctx.satellite)
+    cross, summ, rep = coverage_tables(ep[keep], direc[keep], lon[keep], ctx.config, ctx.date, ctx.satellite)
     p1 = wh.write("coverage_crossings", cross, date=ctx.date, refresh=False)
     p2 = wh.write("coverage_summary", summ, date=ctx.date)
     n_min = summ.column("n_min_crossings")[0].as_py()
@@ -118,4 +154,5 @@ def run(ctx: StageContext) -> StageResult:
            f"({rep.uncovered_km:.1f} km)")
     if rep.n_crossings < n_min:
         msg += f"; cycle incomplete ({rep.n_crossings}/{n_min} crossings)"
+    msg += f" ({how})"
     return StageResult(status, rows=cross.num_rows + 1, message=msg, outputs=[str(p1), str(p2)])

@@ -311,24 +311,66 @@ def build_context(ctx: StageContext) -> dict:
             "digest": day_digest(date, att, polys, man, prods, latest)}
 
 
+INDEX_MEMO = ".index"     # reports/.index/<date>.json: a day's index row and the records it came from
+
+
+def _index_row(wh, d: str, runs: list, prods: list, current: bool) -> dict:
+    """One day's row of ``index.html`` from its ``runs`` and ``products`` rows."""
+    runs = {r["stage"]: r for r in runs}
+    if current:             # this stage is writing the page now: its record comes after
+        runs[NAME] = {"status": "ok"}
+    problems = stage_problems(runs)
+    problems += [f"{p['kind']} refused" for p in prods if not p.get("verified")]
+    return {"date": d, "ok": sum(runs.get(k, {}).get("status") in OK_STATUSES for k in STAGE_NAMES),
+            "n_stages": len(STAGE_NAMES),
+            "released": sum(bool(p.get("released")) for p in prods), "problems": "; ".join(problems)}
+
+
+def _records_by_day(sums: dict) -> dict:
+    """{day: sorted [(table, partition, recorded sha256)]} of ``sums`` ({table: its _checksums record})."""
+    out: dict = {}
+    for t, rec in sums.items():
+        for k, v in rec.items():
+            if k.startswith("date="):
+                out.setdefault(k[5:15], []).append((t, k, v))
+    return {d: sorted(v) for d, v in out.items()}
+
+
+def _day_records_key(records: list) -> str:
+    """One digest of a day's recorded ``runs`` and ``products`` partitions (:func:`_records_by_day`)."""
+    import hashlib
+
+    return hashlib.sha256(json.dumps(records).encode()).hexdigest()
+
+
 def _index(ctx: StageContext) -> str:
+    """``index.html``: one row per day. A day's row is a function of its ``runs`` and ``products``
+    partitions only, so it is kept in ``reports/.index/<day>.json`` with the digest of the partitions'
+    recorded sha256 (:func:`_day_records_key`) and read again while that digest is unchanged: the page
+    of day 365 reads 364 small memos, not ~4400 partitions (14 s in a fresh process). A day whose
+    records changed (a re-run, a new run record) is read from its partitions and its memo rewritten;
+    today's row is always computed (its report record does not exist yet)."""
     wh = ctx.warehouse
+    by_day = _records_by_day({t: wh._recorded(t) for t in ("runs", "products") if t in schemas.all_tables()})
+    memo_dir = wh.root / "reports" / INDEX_MEMO
     days = []
-    by_day: dict = {}
-    for table in ("runs", "products"):          # each history read once (cached partitions), grouped by day
-        for r in _rows(wh, table):
-            by_day.setdefault((table, r.get("date")), []).append(r)
     for d in sorted(p.name for p in (wh.root / "reports").iterdir()
                     if p.is_dir() and _DAY_RE.match(p.name)):      # not reports/campaigns/
-        runs = {r["stage"]: r for r in by_day.get(("runs", d), [])}
-        if d == ctx.date:       # this stage is writing the page now: its record comes after
-            runs[NAME] = {"status": "ok"}
-        prods = by_day.get(("products", d), [])
-        problems = stage_problems(runs)
-        problems += [f"{p['kind']} refused" for p in prods if not p.get("verified")]
-        days.append({"date": d, "ok": sum(runs.get(k, {}).get("status") in OK_STATUSES for k in STAGE_NAMES),
-                     "n_stages": len(STAGE_NAMES),
-                     "released": sum(bool(p.get("released")) for p in prods), "problems": "; ".join(problems)})
+        current = d == ctx.date
+        key = _day_records_key(by_day.get(d, []))
+        memo = memo_dir / f"{d}.json"
+        if not current:
+            try:
+                m = json.loads(memo.read_bytes())
+                if m.get("key") == key:
+                    days.append(m["row"])
+                    continue
+            except (OSError, ValueError):
+                pass
+        row = _index_row(wh, d, _rows(wh, "runs", [d]), _rows(wh, "products", [d]), current)
+        if not current:
+            atomic_write_bytes(memo, json.dumps({"key": key, "row": row}, sort_keys=True).encode())
+        days.append(row)
     return render.render_index({"mission": ctx.config["mission"]["name"], "satellite": ctx.satellite, "days": days})
 
 
