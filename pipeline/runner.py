@@ -27,7 +27,7 @@ no input or deferred), 1 when a stage failed.
 **Earlier days must be final (the result does not depend on the order dates run in).** Some stages
 read partitions of earlier days that other stages (or themselves) make: ``attitude`` the previous day's
 ``attitude_quaternions``, ``nodes`` the predictions of the two days before, ``coverage`` the
-``node_crossings`` of its window, ``report`` the ground-track error of 30 days and yesterday's
+previous day's ``coverage_crossings``, ``report`` the ground-track error of 30 days and yesterday's
 prediction. Before a stage runs (or is skipped), :func:`pending_earlier_days` checks, for every
 earlier day P of every such input in the stage's window (days before ``mission.start_date`` excepted:
 nothing exists before the first batch), that the producing stage's last record for P ended ``ok``,

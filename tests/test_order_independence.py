@@ -68,8 +68,10 @@ def snapshot(root: Path) -> dict[str, bytes]:
     out = {}
     for p in sorted(root.rglob("*")):
         rel = p.relative_to(root)
+        # index.html and its per-day memos (reports/.index/, keyed on the digests of the runs records)
+        # show the run log, like runs itself
         if (p.is_file() and rel.parts[0] not in LOGS and not p.name.startswith(".")
-                and str(rel) != "reports/index.html"):
+                and str(rel) != "reports/index.html" and rel.parts[:2] != ("reports", ".index")):
             out[str(rel)] = p.read_bytes()
     return out
 
@@ -132,7 +134,7 @@ def test_shuffled_stage_tasks_with_retries_equal_sequential_run(light, tmp_path,
     print({k: v["status"] for k, v in rows.items()}, rows["attitude"]["message"], sep="\n")
     assert rows["nodes"]["status"] == "deferred" and f"prediction of {d2} has not run" in rows["nodes"]["message"]
     assert rows["attitude"]["status"] == "deferred" and f"attitude of {d2} has not run" in rows["attitude"]["message"]
-    assert rows["coverage"]["status"] == "deferred" and f"nodes of {d1} has not run" in rows["coverage"]["message"]
+    assert rows["coverage"]["status"] == "deferred" and f"coverage of {d2} has not run" in rows["coverage"]["message"]
     assert rows["products"]["status"] == "deferred"                 # reads D3's deferred quaternions
     assert rows["products"]["message"] == "waits for this date's attitude_quaternions (its stage was deferred)"
     assert rows["report"]["status"] == "deferred" and f"prediction of {d2} has not run" in rows["report"]["message"]
@@ -173,7 +175,7 @@ def test_shuffled_stage_tasks_with_retries_equal_sequential_run(light, tmp_path,
 
 def test_fingerprints_cover_the_earlier_days_read_and_a_changed_day_reruns_the_next(light, tmp_path):
     """Every earlier-day partition a stage reads is in its fingerprint (attitude: D-1's quaternions;
-    nodes: the predictions of D-2, D-1; coverage: node_crossings to date; report: 30 days of ground-track
+    nodes: the predictions of D-2, D-1; coverage: D-1's coverage_crossings and D's node_crossings; report: 30 days of ground-track
     error and D-1's prediction; nodes, maneuver_plan, report: the earliest ephemeris day, where the grid
     starts), so day D re-made after D+1 ran re-runs D+1's stage; and a D+1 stage
     whose earlier day is out of date (that day's own inputs changed since it ran) is deferred."""
@@ -187,7 +189,8 @@ def test_fingerprints_cover_the_earlier_days_read_and_a_changed_day_reruns_the_n
 
     assert days("attitude", "attitude_quaternions") == {d2}
     assert days("nodes", "predicted_ephemeris") == {d1, d2}
-    assert days("coverage", "node_crossings") == {d1, d2, d3}
+    assert days("coverage", "node_crossings") == {d3}                 # incremental: D-1's cycle + D's crossings
+    assert days("coverage", "coverage_crossings") == {d2}
     assert days("report", "ground_track_error") == {d1, d2, d3}
     assert days("report", "predicted_ephemeris") == {d2, d3}
     first = min(w.dates("ephemeris"))              # the grid's first node (nodes.grid_reference = first_node)
