@@ -12,7 +12,8 @@ Writes go to a temporary file in the destination folder, are flushed and fsynced
 the target (``os.replace``), so a reader never sees half a file. The same table written twice gives the
 same bytes (fixed writer options, no timestamps in file metadata; the caller sorts rows). Every file
 written is checksummed into ``<table>/_checksums.json`` so that ``rgtops verify`` and readers can detect
-a corrupted partition.
+a corrupted partition, and its schema id recorded in ``<table>/_schemas.json`` (the catalog reads a
+table whose partitions share one schema without opening every file's footer).
 """
 from __future__ import annotations
 
@@ -34,7 +35,7 @@ from schemas import base as schemas
 
 _VERIFIED: set = set()   # (path, size, mtime_ns, inode, recorded sha256) verified by this process
 _READ_CACHE: dict = {}   # (table, path, size, mtime_ns, inode, recorded sha256) -> partition (read(cache=True))
-_SUMS_CACHE: dict = {}   # _checksums.json path -> ((path, size, mtime_ns, inode), parsed record)
+_SUMS_CACHE: dict = {}   # _checksums.json / _schemas.json path -> ((path, size, mtime_ns, inode), parsed record)
 CATALOG = "catalog.duckdb"
 _PART_RE = re.compile(r"^[A-Za-z0-9_.=-]+$")
 _DATE_RE = re.compile(r"^\d{4}-\d{2}-\d{2}$")
@@ -56,6 +57,26 @@ def _fsync_dir(path: Path) -> None:
             os.fsync(fd)
         finally:
             os.close(fd)
+
+
+def _parsed_json(p: Path) -> dict:
+    """The JSON object in ``p`` ({} when absent), parsed once per process while its (size, mtime_ns,
+    inode) are unchanged (the warehouse's records are replaced by atomic renames: a new inode)."""
+    try:
+        st = p.stat()
+    except FileNotFoundError:
+        return {}
+    key = (str(p), st.st_size, st.st_mtime_ns, st.st_ino)
+    hit = _SUMS_CACHE.get(str(p))
+    if hit is None or hit[0] != key:
+        hit = (key, json.loads(p.read_bytes()))
+        _SUMS_CACHE[str(p)] = hit
+    return hit[1]
+
+
+def schema_id(schema: pa.Schema) -> str:
+    """A short id of an Arrow schema (fields, types and metadata: its IPC serialisation's sha256)."""
+    return hashlib.sha256(schema.serialize().to_pybytes()).hexdigest()[:16]
 
 
 def atomic_write_bytes(path: Path, data: bytes) -> None:
@@ -137,6 +158,9 @@ class Warehouse:
     def _checksum_file(self, table: str) -> Path:
         return self.table_dir(table) / "_checksums.json"
 
+    def _schema_file(self, table: str) -> Path:
+        return self.table_dir(table) / "_schemas.json"
+
     def _load_checksums(self, table: str) -> dict[str, str]:
         """A copy of :meth:`_recorded` (for a caller that changes it)."""
         return dict(self._recorded(table))
@@ -146,17 +170,37 @@ class Warehouse:
         the file's (size, mtime_ns, inode) are unchanged — every write replaces it (atomic rename, a new
         inode) — so verifying a day's read of N partitions does not parse it N times (the ``runs``
         record of a year is 0.45 MB: 7 s a day were spent parsing it). Shared: do not change it."""
-        p = self._checksum_file(table)
-        try:
-            st = p.stat()
-        except FileNotFoundError:
-            return {}
-        key = (str(p), st.st_size, st.st_mtime_ns, st.st_ino)
-        hit = _SUMS_CACHE.get(str(p))
-        if hit is None or hit[0] != key:
-            hit = (key, json.loads(p.read_bytes()))
-            _SUMS_CACHE[str(p)] = hit
-        return hit[1]
+        return _parsed_json(self._checksum_file(table))
+
+    def _recorded_schemas(self, table: str) -> dict[str, str]:
+        """The schema id (:func:`schema_id`) each partition was written with (``_schemas.json``; a
+        partition written before the record existed has none). Shared: do not change it."""
+        return _parsed_json(self._schema_file(table))
+
+    def _record_schema(self, table: str, path: Path, sid: str | None) -> None:
+        ids = dict(self._recorded_schemas(table))
+        rel = str(path.relative_to(self.table_dir(table)))
+        if sid is None:
+            ids.pop(rel, None)
+        else:
+            ids[rel] = sid
+        atomic_write_bytes(self._schema_file(table), json.dumps(ids, indent=1, sort_keys=True).encode())
+
+    def _schema_ids(self, table: str, files: list[Path]) -> list[str]:
+        """The schema id of each file, from ``_schemas.json``; a file without one (written before the
+        record existed) has its footer read once and its id recorded (the caller holds the lock)."""
+        ids = self._recorded_schemas(table)
+        base = self.table_dir(table)
+        rels = [str(f.relative_to(base)) for f in files]
+        missing = [(r, f) for r, f in zip(rels, files) if r not in ids]
+        if missing:
+            new = dict(ids)
+            for r, f in missing:
+                new[r] = schema_id(pq.read_schema(f))
+            with contextlib.suppress(OSError):      # a read-only warehouse: use them unrecorded
+                atomic_write_bytes(self._schema_file(table), json.dumps(new, indent=1, sort_keys=True).encode())
+            ids = new
+        return [ids[r] for r in rels]
 
     def _record_checksum(self, table: str, path: Path, digest: str | None) -> None:
         sums = self._load_checksums(table)
@@ -178,6 +222,7 @@ class Warehouse:
         with self.lock():
             atomic_write_bytes(path, blob)
             self._record_checksum(table, path, hashlib.sha256(blob).hexdigest())
+            self._record_schema(table, path, schema_id(pq.read_schema(pa.BufferReader(blob))))
         if self.auto_refresh if refresh is None else refresh:
             self.refresh_catalog()
         return path
@@ -188,6 +233,7 @@ class Warehouse:
             with contextlib.suppress(FileNotFoundError):
                 path.unlink()
             self._record_checksum(table, path, None)
+            self._record_schema(table, path, None)
         if self.auto_refresh if refresh is None else refresh:
             self.refresh_catalog()
 
@@ -309,7 +355,10 @@ class Warehouse:
 
     # ---- catalog -----------------------------------------------------------------------------
     def refresh_catalog(self) -> Path:
-        """Rebuild ``catalog.duckdb`` (one view per table) in a temp file and rename it into place."""
+        """Rebuild ``catalog.duckdb`` (one view per table) in a temp file and rename it into place. A
+        table whose partitions all have one schema (``_schemas.json``, recorded at write; a partition
+        from before the record is read once here and recorded) is read as such; a table holding
+        partitions of an older schema is read by column name (``union_by_name``)."""
         self.root.mkdir(parents=True, exist_ok=True)
         target = self.root / CATALOG
         with self.lock():
@@ -324,8 +373,12 @@ class Warehouse:
                     if files:
                         lst = ", ".join(_sql_str(str(f.relative_to(self.root))) for f in files)
                         hive = "true" if spec.partition == "date" else "false"
+                        # union_by_name reads every file's footer (1.4 s for a year of `runs`): only
+                        # needed when the partitions were not all written with one schema
+                        ids = self._schema_ids(name, files)
+                        one = len(set(ids)) == 1
                         con.execute(f'CREATE VIEW "{name}" AS SELECT * FROM read_parquet([{lst}], '
-                                    f"hive_partitioning={hive}, union_by_name=true)")
+                                    f"hive_partitioning={hive}, union_by_name={'false' if one else 'true'})")
                     else:
                         empty = spec.empty()  # noqa: F841  (referenced by name in the SQL)
                         con.execute(f'CREATE TABLE "{name}" AS SELECT * FROM empty')

@@ -35,6 +35,29 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if item.fspath.basename.startswith("test_fuzz"):
             item.add_marker(pytest.mark.xdist_group("fuzz"))
+    _group_nodeids(config, items)
+
+
+def _group_nodeids(config, items) -> None:
+    """``--dist loadgroup`` schedules by a ``@<group>`` suffix of each test's node id, which pytest-xdist
+    3.8's worker writes to ``item._nodeid`` — an attribute pytest 9 no longer reads (the id is the
+    ``NodeId`` in ``item._id``). Without this every ``xdist_group`` was silently ignored and each worker
+    built the shared fixtures of a group (the 64-day mission-year warehouse twice, ~16 min). Same suffix
+    as xdist's, on the attribute pytest 9 reads."""
+    if not getattr(config.option, "loadgroup", False):
+        return
+    for item in items:
+        names = sorted({str(m.args[0] if m.args else m.kwargs.get("name", "default"))
+                        for m in item.iter_markers("xdist_group")})
+        suffix = "@" + "_".join(names)
+        if not names or item.nodeid.endswith(suffix):
+            continue
+        if hasattr(item, "_id"):                     # pytest >= 9
+            from _pytest.nodeid import NodeId
+
+            item._id = NodeId.parse(item.nodeid + suffix)
+        else:
+            item._nodeid = item.nodeid + suffix
 
 
 DEMO_DAYS = 3   # the demo plans its first maintenance maneuver on day 3 (the mission page shows burns)

@@ -180,6 +180,45 @@ def test_compact_aem_gives_the_one_hertz_attitude_back_in_orekit(tmp_path):
     assert checked >= t.size and worst < 1e-4
 
 
+@pytest.mark.xdist_group("demo")          # with the other readers of the shared demo day (one batch per worker)
+def test_demo_days_aem_gives_its_stored_attitude_back_in_orekit(demo_day):
+    """The AEM the batch released for the demo's first day, read by Orekit's parser and interpolated by
+    Orekit's attitude provider at every 7th second of the day (12 343 epochs), against the stored
+    ``attitude_quaternions`` (pyarrow). Measured: 1441 records in one LAGRANGE 7 segment; 1.6e-4 arcsec,
+    the floor the stored quaternions themselves hold (our interpolation gives 1.5-2e-4 on demo days at
+    60 s, 30 s and 10 s steps alike: it is not the interpolation); limit 4e-4 (~2x)."""
+    import pyarrow.parquet as pq
+    from oracle import orekit
+
+    ok_ = orekit()
+    from java.io import File
+    from org.orekit.data import DataSource
+    from org.orekit.files.ccsds.ndm import ParserBuilder
+    from org.orekit.frames import FramesFactory
+
+    root, cfg, dates, _, _ = demo_day
+    d, sat = dates[0], cfg["mission"]["satellite"]
+    path = root / "release" / d / f"attitude_{sat}_{d}.aem"
+    tab = pq.read_table(next((root / "attitude_quaternions" / f"date={d}").glob("*.parquet"))).sort_by("epoch_tt_s")
+    t = tab.column("epoch_tt_s").to_numpy()
+    q = np.stack([tab.column(c).to_numpy() for c in ("q_x", "q_y", "q_z", "q_w")], axis=1)
+    aem = ParserBuilder().buildAemParser().parseMessage(DataSource(File(str(path))))
+    assert aem.getSegments().size() == 1
+    seg = aem.getSegments().get(0)
+    assert str(seg.getMetadata().getInterpolationMethod()) == "LAGRANGE" and seg.getInterpolationSamples() == 8
+    assert seg.getData().getAngularCoordinates().size() == 1441
+    prov = seg.getAttitudeProvider()
+    d0 = seg.getData().getAngularCoordinates().get(0).getDate()
+    gcrf = FramesFactory.getGCRF()
+    worst = 0.0
+    for j in range(0, t.size, 7):
+        r = prov.getAttitude(_FixedPV(gcrf), d0.shiftedBy(float(t[j] - t[0])), gcrf).getRotation()
+        qo = np.array([r.getQ1(), r.getQ2(), r.getQ3(), r.getQ0()])
+        worst = max(worst, float(A.quat_angle_rad(qo[None], q[j][None])[0]) * ARCSEC)
+    print(f"\nOrekit's interpolation of the demo day's AEM at {len(range(0, t.size, 7))} epochs: max {worst:.1e} arcsec")
+    assert worst < 4e-4
+
+
 class _FixedPV:
     """Stand-in for the PVCoordinatesProvider Orekit's tabulated attitude provider is given (it does not
     use it): built lazily as a JPype proxy of the interface."""

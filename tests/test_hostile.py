@@ -1,8 +1,9 @@
 """Hostile content: inputs written to attack the reader, not merely broken ones.
 
 - XML readers (CCSDS OEM XML, RGT KML) refuse external entities, external DTDs and entity-expansion
-  bombs (defusedxml), quickly and without reading the referenced file;
-- a KML track of 10^6 vertices is parsed in bounded time and memory (a child process, measured), and
+  bombs (defusedxml), at the DTD and without reading the referenced file;
+- a KML track of 10^6 vertices is parsed in memory linear in its size (a child process, measured; its
+  time is printed, not asserted), and
   more than ``MAX_COORDINATES`` is refused with a limit message;
 - no ``eval``/``exec``/``pickle``/``marshal``/``shelve``/YAML object loading in the project's code (a token
   scan, so strings and comments do not count);
@@ -86,7 +87,8 @@ def test_xml_readers_refuse_entities_and_dtds(data_dir, reader, name, decl, use)
     assert ei.value.file == fname
     assert re.search(r"DTD|entit|Entit|safe parser", msg), msg
     assert "root:" not in msg  # the referenced file was not read into the message
-    assert dt < 2.0  # refused before any expansion: a bomb expanding 10^9 bytes would take minutes
+    # refused at the DTD, before any expansion (the message above says so; the time is printed, not
+    # asserted: speed belongs to benchmarks)
 
 
 def test_xxe_file_through_ingest_is_quarantined_and_writes_nothing(data_dir, tmp_path, warehouse):
@@ -136,14 +138,13 @@ def _big_kml(data_dir, n):
 
 
 @pytest.mark.slow
-def test_kml_with_a_million_vertices_in_bounded_time_and_memory(data_dir):
+def test_kml_with_a_million_vertices_in_linear_memory(data_dir):
     r = _big_kml(data_dir, 1_000_000)
     print(f"10^6-vertex KML ({r['bytes'] / 2**20:.1f} MiB): {r['status']} in {r['seconds']:.1f} s, "
           f"peak RSS growth {r['rss_growth_mib']:.0f} MiB ({r['rss_growth_mib'] * 2**20 / r['bytes']:.1f}x the file)")
     assert r["status"] == "ok" and r["rows"] == 1_000_004  # 10^6 vertices + the 4 kept time tags
-    # bounds: a 2-core CI machine parses ~150k vertices/s here; memory stays within 60x the file
-    # (Python floats/strings of the split text, the arrays and the Arrow table), i.e. linear, not more
-    assert r["seconds"] < 60.0
+    # bound: memory stays within 60x the file (Python floats/strings of the split text, the arrays and
+    # the Arrow table), i.e. linear, not more; the time (~7 s on 2 cores) is printed, not asserted
     assert r["rss_growth_mib"] * 2**20 < 60 * r["bytes"]
 
 

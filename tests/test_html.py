@@ -117,6 +117,51 @@ def test_index_problems_name_every_stage_not_ok():
     assert report.stage_problems(runs) == ["orbit_fit failed", "products partial"]
 
 
+@pytest.mark.xdist_group("demo")
+def test_ground_track_map_distance_on_the_demos_third_day(demo_run):
+    """The map note of the demo's third day (README "HTML": largest distance 0.31 km, median 0.08 km)
+    against the same distance computed here from the tables with astropy (``EarthLocation`` geodetic of
+    the predicted ITRF position, put on the ellipsoid, to the ``roll_profile`` target at the same epoch,
+    every 30 s): the page's figures within 10 m of astropy's (the page prints 2 decimals of a km), and the
+    README's within ~2x (the day's geometry: how far the orbit is from its RGT that day)."""
+    import re
+
+    import astropy.units as u
+    import numpy as np
+    import pyarrow.parquet as pq
+    from astropy.coordinates import EarthLocation
+
+    root, cfg, dates = demo_run
+    d = dates[-1]
+    html = (root / "reports" / d / "summary.html").read_text(encoding="utf-8")
+    m = re.search(r"largest distance from the sub-satellite point to its reference target: ([0-9.]+) km "
+                  r"\(median ([0-9.]+) km", html)
+    assert m, "map note missing"
+    page_max, page_med = float(m.group(1)), float(m.group(2))
+
+    def table(name):
+        return pq.read_table(sorted((root / name / f"date={d}").glob("*.parquet"))).to_pandas()
+
+    pred = table("predicted_ephemeris").sort_values("epoch_tt_s").drop_duplicates("epoch_tt_s")
+    roll = table("roll_profile").sort_values("epoch_tt_s")
+    t0 = float(roll["epoch_tt_s"].iloc[0])
+    pred = pred[((pred["epoch_tt_s"] - t0 + 1e-3) % 30.0) < 2e-3]
+    pred["key"], roll["key"] = pred["epoch_tt_s"].round(3), roll["epoch_tt_s"].round(3)
+    both = pred.merge(roll, on="key", suffixes=("", "_r"))
+    loc = EarthLocation.from_geocentric(both["x_itrf_m"].to_numpy() * u.m, both["y_itrf_m"].to_numpy() * u.m,
+                                        both["z_itrf_m"].to_numpy() * u.m)
+    g = loc.to_geodetic("WGS84")
+    foot = EarthLocation.from_geodetic(g.lon, g.lat, 0.0 * u.m, ellipsoid="WGS84")
+    xyz = np.stack([foot.x.to_value(u.m), foot.y.to_value(u.m), foot.z.to_value(u.m)], axis=1)
+    tgt = both[["target_x_itrf_m", "target_y_itrf_m", "target_z_itrf_m"]].to_numpy()
+    dist_km = np.linalg.norm(xyz - tgt, axis=1) / 1e3
+    print(f"\n{d}: page {page_max:.2f} / {page_med:.2f} km; astropy {np.nanmax(dist_km):.4f} / "
+          f"{np.nanmedian(dist_km):.4f} km over {np.isfinite(dist_km).sum()} epochs")
+    assert np.isfinite(dist_km).sum() > 2000
+    assert abs(page_max - np.nanmax(dist_km)) < 0.01 and abs(page_med - np.nanmedian(dist_km)) < 0.01
+    assert 0.155 < page_max < 0.62 and 0.04 < page_med < 0.16    # README: 0.31 / 0.08 km
+
+
 def test_ground_track_map_geometry():
     """Equirectangular: lon −180..180 → the plot's left..right edge, lat 90..−90 → top..bottom; a track
     crossing the ±180° meridian is drawn as two polylines (no line across the map)."""

@@ -111,8 +111,9 @@ def test_corrupt_file_mid_ingest_changes_nothing_but_log(data_dir, tmp_path):
     after = _tree_bytes(wa)
     assert after == _tree_bytes(wb)
     # nothing stored before changed: every earlier file is byte-identical, its checksum entry kept
-    assert {k: v for k, v in after.items() if k in before and not k.endswith("_checksums.json")} == \
-        {k: v for k, v in before.items() if not k.endswith("_checksums.json")}
+    records = ("_checksums.json", "_schemas.json")      # the per-table records gain the new partitions
+    assert {k: v for k, v in after.items() if k in before and not k.endswith(records)} == \
+        {k: v for k, v in before.items() if not k.endswith(records)}
     old = json.loads((wb / "ephemeris/_checksums.json").read_text())
     sums_before = {k: v for k, v in old.items() if "date=2010" in k}
     now = json.loads((wa / "ephemeris/_checksums.json").read_text())

@@ -17,6 +17,9 @@ import pytest
 
 from pipeline.cli import main
 
+# one worker builds the 64-day warehouse and runs every test of it (both workers each built it before)
+pytestmark = pytest.mark.xdist_group("mission_year")
+
 DAYS = 64
 LATE = ["2025-11-24", "2025-12-02"]          # days 55 and 63 of the mission
 AFTER_BURN = "2025-10-24"                    # the fit arc ends at the burn flown 2025-10-23 23:25
@@ -34,12 +37,18 @@ def late_warehouse(tmp_path_factory):
     return wh
 
 
+ROLL_MEASURED_ARCSEC = {"2025-11-24": 0.49, "2025-12-02": 0.82}   # README "The mission year" short form
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("date", LATE)
 def test_late_dates_of_a_long_demo_hold(late_warehouse, date):
-    """Day D run alone after ``--ingest-only``: roll load max deviation < 5 arcsec (GLAS requirement,
-    ``pointing.tolerance_arcsec``), quaternion load and AEM verified and released, every ascending node
-    of the day within ±1000 m of its RGT node (``control.band_m``)."""
+    """Day D run alone after ``--ingest-only``: roll load max deviation within 2x the measured figure
+    (0.49 / 0.82 arcsec on days 55 / 63) and below the 5 arcsec GLAS requirement
+    (``pointing.tolerance_arcsec``), quaternion load and AEM verified and released, every ascending node
+    of the day within ±1000 m of its RGT node (``control.band_m``: the requirement is the limit, since
+    where in the band the day falls is the flight's, not an accuracy; measured −495..−354 and
+    −881..−854 m)."""
     con = duckdb.connect()
     root = str(late_warehouse)
     prod = con.execute(f"SELECT kind, verified, released FROM read_parquet('{root}/products/date={date}/*.parquet')").fetchall()
@@ -50,7 +59,7 @@ def test_late_dates_of_a_long_demo_hold(late_warehouse, date):
     worst = con.execute(f"SELECT max(max_error_arcsec) FROM read_parquet('{root}/roll_polynomials/date={date}/*.parquet')").fetchone()[0]
     emin, emax = con.execute(f"SELECT min(error_m), max(error_m) FROM read_parquet('{root}/ground_track_error/date={date}/*.parquet')").fetchone()
     print(f"{date}: roll fit worst {worst:.3f} arcsec; ground-track error {emin:.0f}..{emax:.0f} m")
-    assert worst < 5.0
+    assert worst < min(5.0, 2.0 * ROLL_MEASURED_ARCSEC[date])
     assert -1000.0 < emin and emax < 1000.0
     man = json.loads((late_warehouse / "release" / date / "manifest.json").read_text())
     assert man["files"], man

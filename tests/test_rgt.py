@@ -40,8 +40,9 @@ def test_grid_numbers_revolutions_across_cycles_and_finds_each_rgt():
 @pytest.mark.parametrize("inclination_deg", [94.0, 94.01])
 def test_solver_closes_a_short_exact_repeat_to_a_centimetre(capsys, inclination_deg):
     """A 2-day, 29-revolution repeat at 94° (DLONG = 24.83°) solved from the mean-element guess by
-    ``rgtops design rgt --solve``: the Earth-fixed state after one cycle returns to the start within 1 m
-    and 1 mm/s (the issue's limits; measured 1.0 mm, 0.002 mm/s at 94°), and the printed [rgt] keys
+    ``rgtops design rgt --solve``: the Earth-fixed state after one cycle returns to the start within 1 cm
+    and 0.01 mm/s (the solver's convergence target, ``ops.rgt`` tol_pos_m / tol_vel_mps; measured 1.0 mm,
+    0.002 mm/s at 94°, 0.6 mm at 94.01°; the issue asked for 1 m / 1 mm/s), and the printed [rgt] keys
     reproduce it. Through one node the repeat orbits form a family in inclination: the design holds the
     one asked for (``rgt.inclination_deg``), 94° and 94.01° both close."""
     import json
@@ -56,7 +57,7 @@ def test_solver_closes_a_short_exact_repeat_to_a_centimetre(capsys, inclination_
     orbit = prgt.reference_orbit(cfg)           # the stored solution, closure re-measured
     print(f"29/2 repeat at {inclination_deg}°: closure {orbit.closure_pos_m:.4f} m, "
           f"{orbit.closure_vel_mps * 1e3:.4f} mm/s, T = {orbit.cycle_s:.4f} s")
-    assert orbit.closure_pos_m < 1.0 and orbit.closure_vel_mps < 1e-3
+    assert orbit.closure_pos_m < 0.01 and orbit.closure_vel_mps < 1e-5
     # the inclination held: the plane of the node's inertial state (r × v, written here) at the asked
     # inclination; the osculating node value differs from the mean by J2's short-period term at u = 0,
     # (3/8)·J2·(R/a)²·sin 2i ≈ 0.003° here: limit 0.01°
@@ -70,14 +71,15 @@ def test_solver_closes_a_short_exact_repeat_to_a_centimetre(capsys, inclination_
     assert abs(sol["closure_pos_m"] - orbit.closure_pos_m) < 1e-3
 
 
-@pytest.mark.parametrize("mission,limit_m,limit_mps", [(None, 1.0, 1e-3),
+@pytest.mark.parametrize("mission,limit_m,limit_mps", [(None, 0.01, 1e-5),
                                                        ("pipeline/missions/icesat2.toml", 0.015, 1.5e-5),
                                                        ("pipeline/missions/sentinel3a.toml", 0.015, 1.5e-5),
                                                        ("pipeline/missions/spot5.toml", 0.015, 1.5e-5),
                                                        ("pipeline/missions/jason2.toml", 0.015, 1.5e-5)])
 def test_stored_reference_orbits_close(mission, limit_m, limit_mps):
     """The stored solutions, re-measured by one full propagation of the stored state: the demo's 25-day
-    cycle closes within the issue's 1 m / 1 mm/s (measured 4.2 mm, 0.005 mm/s); ICESat-2's 91-day cycle
+    cycle within 1 cm / 0.01 mm/s (measured 4.2 mm, 0.005 mm/s: limit ~2x, the solver's own convergence
+    target; the issue asked for 1 m / 1 mm/s); ICESat-2's 91-day cycle
     to 1.3 mm / 0.002 mm/s (solved on the node section; the earlier fixed-epoch solver stalled at 7.7 m).
     The replays' cycles (anchored on their SP3 files' first ascending nodes) closed to 6.3 mm / 0.0066
     mm/s (Sentinel-3A, 385 revs / 27 days), 6.8 mm / 0.0071 mm/s (SPOT-5, 369 / 26), 4.8 mm / 0.0009

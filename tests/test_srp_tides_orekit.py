@@ -117,8 +117,9 @@ def test_srp_acceleration_and_shadow_vs_orekit():
     # sunlit: ERFA epv00 vs DE440 Sun direction and distance: measured 3.1e-8 relative
     assert da[lit].max() < 6e-8 * amax
     # penumbra: both conical (M&G 3.4) with the same radii (R☉ 6.957e8 m, spherical Earth 6378137 m);
-    # what is left is the Sun position (ERFA vs DE440) moving the ~10 s penumbra: measured |Δν| < 5e-5
-    assert np.abs(nu_ours - nu_ok)[pen].max() < 1e-4
+    # what is left is the Sun position (ERFA vs DE440) moving the ~10 s penumbra: measured |Δν| 1.12e-6
+    # (14 samples): limit ~2x
+    assert np.abs(nu_ours - nu_ok)[pen].max() < 2.5e-6
     assert np.all(nu_ours[nu_ok < 1e-6] == 0.0)
 
 

@@ -60,11 +60,16 @@ OK_STATUSES = ("ok", "skipped")
 STAGE_NAMES = STAGES                    # the stage graph (pipeline.runner), each day's index row checks all
 
 
-def _rows(wh, table: str, dates=None) -> list[dict]:
+def _rows(wh, table: str, dates=None, columns=None) -> list[dict]:
+    """The table's rows as dicts (``columns``: only those, the ones it has — the mission page's history
+    reads need 4-5 columns of every day's rows, not all 15)."""
     if table not in schemas.all_tables():
         return []
     try:
-        return wh.read(table, dates=dates, cache=table in HISTORY_TABLES).to_pylist()
+        t = wh.read(table, dates=dates, cache=table in HISTORY_TABLES)
+        if columns is not None:
+            t = t.select([c for c in columns if c in t.column_names])
+        return t.to_pylist()
     except Exception:  # a missing or unreadable table shows as empty on the page, with the stage status
         return []
 
@@ -541,7 +546,8 @@ def mission_context(ctx: StageContext) -> dict:
     sections, summary = [], []
 
     # ground-track error
-    gte = [r for r in _rows(wh, "ground_track_error") if r.get("object_id") in (None, ctx.satellite)]
+    gte = [r for r in _rows(wh, "ground_track_error", columns=("object_id", "source", "epoch_utc", "error_m"))
+           if r.get("object_id") in (None, ctx.satellite)]
     sec = _table_section("Ground-track error at ascending nodes", [], empty="no node crossings")
     if gte:
         series = []
@@ -575,7 +581,8 @@ def mission_context(ctx: StageContext) -> dict:
     sections.append(sec)
 
     # products
-    prods = [p for p in _rows(wh, "products") if p.get("satellite") in (None, ctx.satellite)]
+    prods = [p for p in _rows(wh, "products", columns=("satellite", "date", "kind", "released", "verified"))
+             if p.get("satellite") in (None, ctx.satellite)]
     by_day: dict = {}
     for p in prods:
         by_day.setdefault(str(p["date"])[:10], []).append(p)

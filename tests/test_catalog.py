@@ -1,0 +1,79 @@
+"""The DuckDB catalog (``Warehouse.refresh_catalog``): a table whose partitions were all written with one
+schema is viewed without ``union_by_name`` (which opens every file's footer: 1.4 s for a year of
+``runs``), and a table holding a partition of an older schema (an unrecorded one, as a warehouse from
+before ``_schemas.json`` has, whose footer is then read once and recorded) is still viewed by column
+name, its missing column NULL. Checked against
+pyarrow's reading of the same files (independent of DuckDB)."""
+from __future__ import annotations
+
+import duckdb
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from pipeline.warehouse import Warehouse, parquet_bytes
+from schemas import base as schemas
+
+TABLE = "coverage_summary"
+
+
+def _rows(n: int, date: str) -> pa.Table:
+    """``n`` rows of ``coverage_summary`` for ``date`` (every column filled by type)."""
+    spec = schemas.get(TABLE)
+    cols = {}
+    for f in spec.schema:
+        t = f.type
+        if pa.types.is_timestamp(t):
+            cols[f.name] = pa.array(np.full(n, np.datetime64(f"{date}T06:00:00", "ns")), pa.timestamp("ns")).cast(t)
+        elif pa.types.is_floating(t):
+            cols[f.name] = pa.array(np.arange(n) + 0.5, t)
+        elif pa.types.is_integer(t):
+            cols[f.name] = pa.array(np.arange(n), t)
+        elif pa.types.is_boolean(t):
+            cols[f.name] = pa.array([True] * n, t)
+        elif pa.types.is_list(t):
+            cols[f.name] = pa.array([[1, 2]] * n, t)
+        else:
+            cols[f.name] = pa.array([date if f.name == "date" else "L99"] * n, t)
+    return spec.conform(pa.table(cols))
+
+
+def _view_sql(root) -> str:
+    con = duckdb.connect(str(root / "catalog.duckdb"), read_only=True)
+    try:
+        return con.execute("SELECT sql FROM duckdb_views() WHERE view_name = ?", [TABLE]).fetchone()[0]
+    finally:
+        con.close()
+
+
+def test_one_schema_is_viewed_without_union_by_name_and_reads_the_same_rows(tmp_path):
+    wh = Warehouse(tmp_path, auto_refresh=False)
+    for d in ("2025-10-01", "2025-10-02"):
+        wh.write(TABLE, _rows(2, d), date=d)
+    wh.refresh_catalog()
+    assert "(union_by_name = false)" in _view_sql(tmp_path)
+    con = wh.connect_readonly()
+    got = con.execute(f'SELECT n_crossings FROM "{TABLE}" ORDER BY date, n_crossings').fetchall()
+    con.close()
+    want = pa.concat_tables([pq.read_table(p) for p in wh.files(TABLE)]).column("n_crossings").to_pylist()
+    assert [r[0] for r in got] == want == [0, 1, 0, 1]
+
+
+def test_a_partition_of_an_older_schema_is_viewed_by_column_name(tmp_path):
+    wh = Warehouse(tmp_path, auto_refresh=False)
+    wh.write(TABLE, _rows(2, "2025-10-02"), date="2025-10-02")
+    old = _rows(1, "2025-10-01").drop_columns(["gap_max_km"])          # a column added later
+    path = wh.partition_path(TABLE, "2025-10-01", "data")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    blob = parquet_bytes(old)
+    path.write_bytes(blob)
+    import hashlib
+    wh._record_checksum(TABLE, path, hashlib.sha256(blob).hexdigest())   # recorded as the old code did: no schema id
+    wh.refresh_catalog()
+    assert "(union_by_name = true)" in _view_sql(tmp_path)
+    ids = wh._recorded_schemas(TABLE)          # the old partition's footer read once and recorded
+    assert len(ids) == 2 and len(set(ids.values())) == 2
+    con = wh.connect_readonly()
+    got = con.execute(f'SELECT CAST(date AS VARCHAR), gap_max_km FROM "{TABLE}" ORDER BY 1, 2').fetchall()
+    con.close()
+    assert got == [("2025-10-01", None), ("2025-10-02", 0.5), ("2025-10-02", 1.5)]
