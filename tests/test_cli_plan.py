@@ -23,7 +23,7 @@ def _run(capsys, *argv):
 
 
 def test_plan_burns_lee_table2(capsys):
-    """Lee Table 2 rows 1-5 through the CLI: ΔV 0.002 m/s, Δm 0.002 kg, burn time 0.2 s."""
+    """Lee Table 2 rows 1-5 through the CLI: ΔV within 0.0012 m/s, Δm 0.0008 kg, burn time 0.08 s (2x the measured worst)."""
     rc, out, _ = _run(capsys, "plan", "burns", "--mission", ACQ, "--delta-sma-m", "1544,1381,2918,1209,322",
                       "--format", "json")
     assert rc == 0

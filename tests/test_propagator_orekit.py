@@ -121,7 +121,7 @@ def test_numba_integrator_matches_scipy_dop853():
     d = np.linalg.norm(a.r_m - b.r_m, axis=1)
     print(f"6 h full model, numba DOP853 vs scipy DOP853 (both with the 7th-order dense output): {d.max()*1e3:.3f} mm")
     # same method, tolerances and max step; different step-size sequences (error norms): measured
-    # 0.007 mm (README 0.008 mm), limit 0.015 mm (2x)
+    # 0.007 mm (as the README), limit 0.015 mm (2x)
     assert d.max() < 1.5e-5
 
 

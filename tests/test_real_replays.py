@@ -99,7 +99,7 @@ def test_fit_and_24h_prediction(warehouses, sat, day, next_day, rms_limits, para
 def test_spot5_real_unflagged_maneuver_is_found(warehouses):
     """README: the 2010-06-29 fit finds SPOT-5's real maneuver in the 06-28 positions, which carry no SP3
     'M' flag — "unflagged maneuver detected at 2010-06-28T18:07:56Z (residual velocity jump 8.60 mm/s,
-    R/T/N +0.67/+8.57/-0.31 mm/s, 140× the noise)", an along-track raise; 5.8 h of data follow it
+    R/T/N +0.67/+8.57/-0.31 mm/s, 141× the noise)", an along-track raise; 5.8 h of data follow it
     (< fit.min_arc_s 6 h), so the arc before it is fitted and the stage is partial. Asserted: the epoch
     within the 60-s sampling, the jump within 1 mm/s, along-track within 1 mm/s and dominant."""
     import re
