@@ -79,15 +79,17 @@ def schema_id(schema: pa.Schema) -> str:
     return hashlib.sha256(schema.serialize().to_pybytes()).hexdigest()[:16]
 
 
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically (temp file in the same folder, fsync, rename)."""
+def atomic_write_bytes(path: Path, data: bytes, durable: bool = True) -> None:
+    """Write ``data`` to ``path`` atomically (temp file in the same folder, fsync, rename); ``durable``
+    false skips the fsync (a cache that is rebuilt when lost)."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()
-            os.fsync(fh.fileno())
+            if durable:
+                os.fsync(fh.fileno())
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     except BaseException:
@@ -172,35 +174,47 @@ class Warehouse:
         record of a year is 0.45 MB: 7 s a day were spent parsing it). Shared: do not change it."""
         return _parsed_json(self._checksum_file(table))
 
-    def _recorded_schemas(self, table: str) -> dict[str, str]:
-        """The schema id (:func:`schema_id`) each partition was written with (``_schemas.json``; a
-        partition written before the record existed has none). Shared: do not change it."""
+    def _recorded_schemas(self, table: str) -> dict[str, list]:
+        """{partition: [its sha256, its schema id]} (``_schemas.json``): a cache beside the checksum
+        record, used only while the sha256 is the recorded one. Shared: do not change it."""
         return _parsed_json(self._schema_file(table))
 
-    def _record_schema(self, table: str, path: Path, sid: str | None) -> None:
+    def _record_schema(self, table: str, path: Path, digest: str | None, sid: str | None) -> None:
+        """Best effort (a cache: an entry whose sha256 is not the recorded one is ignored, so a failed
+        or missing write costs one footer read later, never a wrong view)."""
         ids = dict(self._recorded_schemas(table))
         rel = str(path.relative_to(self.table_dir(table)))
         if sid is None:
             ids.pop(rel, None)
         else:
-            ids[rel] = sid
-        atomic_write_bytes(self._schema_file(table), json.dumps(ids, indent=1, sort_keys=True).encode())
+            ids[rel] = [digest, sid]
+        with contextlib.suppress(OSError):
+            atomic_write_bytes(self._schema_file(table), json.dumps(ids, indent=1, sort_keys=True).encode(),
+                               durable=False)
 
     def _schema_ids(self, table: str, files: list[Path]) -> list[str]:
-        """The schema id of each file, from ``_schemas.json``; a file without one (written before the
-        record existed) has its footer read once and its id recorded (the caller holds the lock)."""
+        """The schema id of each file: from ``_schemas.json`` while its sha256 there is the recorded one;
+        otherwise (written before the cache existed, or the cache is stale) its footer is read and the
+        cache updated (the caller holds the lock)."""
         ids = self._recorded_schemas(table)
+        sums = self._recorded(table)
         base = self.table_dir(table)
         rels = [str(f.relative_to(base)) for f in files]
-        missing = [(r, f) for r, f in zip(rels, files) if r not in ids]
-        if missing:
-            new = dict(ids)
-            for r, f in missing:
-                new[r] = schema_id(pq.read_schema(f))
+        out, new = [], None
+        for r, f in zip(rels, files):
+            e = ids.get(r)
+            if isinstance(e, list) and len(e) == 2 and e[0] is not None and e[0] == sums.get(r):
+                out.append(e[1])
+                continue
+            new = dict(ids) if new is None else new
+            sid = schema_id(pq.read_schema(f))
+            new[r] = [sums.get(r), sid]
+            out.append(sid)
+        if new is not None:
             with contextlib.suppress(OSError):      # a read-only warehouse: use them unrecorded
-                atomic_write_bytes(self._schema_file(table), json.dumps(new, indent=1, sort_keys=True).encode())
-            ids = new
-        return [ids[r] for r in rels]
+                atomic_write_bytes(self._schema_file(table), json.dumps(new, indent=1, sort_keys=True).encode(),
+                                   durable=False)
+        return out
 
     def _record_checksum(self, table: str, path: Path, digest: str | None) -> None:
         sums = self._load_checksums(table)
@@ -219,13 +233,44 @@ class Warehouse:
         conformed = spec.conform(data)
         path = self.partition_path(table, date, part)
         blob = parquet_bytes(conformed)
+        digest = hashlib.sha256(blob).hexdigest()
         with self.lock():
-            atomic_write_bytes(path, blob)
-            self._record_checksum(table, path, hashlib.sha256(blob).hexdigest())
-            self._record_schema(table, path, schema_id(pq.read_schema(pa.BufferReader(blob))))
+            self._put_recorded(table, path, blob, digest)
+            self._record_schema(table, path, digest, schema_id(pq.read_schema(pa.BufferReader(blob))))
         if self.auto_refresh if refresh is None else refresh:
             self.refresh_catalog()
         return path
+
+    def _put_recorded(self, table: str, path: Path, blob: bytes, digest: str) -> None:
+        """The new partition and its recorded sha256, or neither: the partition is renamed into place
+        (``atomic_write_bytes``), then its checksum recorded; should that record fail (disk full), the
+        previous partition is put back (kept as a hard link until then) or the new one removed, so no
+        partition is ever visible without its record, and what was stored before stays intact."""
+        backup = None
+        if path.exists():
+            fd, tmp = tempfile.mkstemp(prefix=".tmp-prev-", dir=path.parent)
+            os.close(fd)
+            os.unlink(tmp)
+            try:
+                os.link(path, tmp)
+            except OSError:                        # no hard links here: a copy
+                shutil.copy2(path, tmp)
+            backup = Path(tmp)
+        try:
+            atomic_write_bytes(path, blob)
+            self._record_checksum(table, path, digest)
+        except BaseException:
+            if backup is not None:
+                os.replace(backup, path)
+                backup = None
+            else:
+                with contextlib.suppress(FileNotFoundError):
+                    path.unlink()
+            raise
+        finally:
+            if backup is not None:
+                with contextlib.suppress(FileNotFoundError):
+                    backup.unlink()
 
     def delete_partition(self, table: str, date: str | None, part: str = "data", refresh: bool | None = None) -> None:
         path = self.partition_path(table, date, part)
@@ -233,7 +278,7 @@ class Warehouse:
             with contextlib.suppress(FileNotFoundError):
                 path.unlink()
             self._record_checksum(table, path, None)
-            self._record_schema(table, path, None)
+            self._record_schema(table, path, None, None)
         if self.auto_refresh if refresh is None else refresh:
             self.refresh_catalog()
 

@@ -6,8 +6,11 @@ name, its missing column NULL. Checked against
 pyarrow's reading of the same files (independent of DuckDB)."""
 from __future__ import annotations
 
+from pathlib import Path
+
 import duckdb
 import numpy as np
+import pytest
 import pyarrow as pa
 import pyarrow.parquet as pq
 
@@ -72,8 +75,39 @@ def test_a_partition_of_an_older_schema_is_viewed_by_column_name(tmp_path):
     wh.refresh_catalog()
     assert "(union_by_name = true)" in _view_sql(tmp_path)
     ids = wh._recorded_schemas(TABLE)          # the old partition's footer read once and recorded
-    assert len(ids) == 2 and len(set(ids.values())) == 2
+    assert len(ids) == 2 and len({sid for _, sid in ids.values()}) == 2
     con = wh.connect_readonly()
     got = con.execute(f'SELECT CAST(date AS VARCHAR), gap_max_km FROM "{TABLE}" ORDER BY 1, 2').fetchall()
     con.close()
     assert got == [("2025-10-01", None), ("2025-10-02", 0.5), ("2025-10-02", 1.5)]
+
+
+def test_a_checksum_record_that_cannot_be_written_leaves_the_previous_partition(tmp_path, monkeypatch):
+    """Disk full between a partition's rename and its checksum record: the write raises, and the
+    partition stored before is back, byte for byte and verifying; a new partition is not left visible
+    without its record (no partition ever fails its checksum)."""
+    import errno
+
+    import pipeline.warehouse as W
+
+    wh = Warehouse(tmp_path, auto_refresh=False)
+    wh.write(TABLE, _rows(2, "2025-10-01"), date="2025-10-01")
+    path = wh.partition_path(TABLE, "2025-10-01", "data")
+    before = path.read_bytes()
+    real = W.atomic_write_bytes
+
+    def full(p, data, durable=True):
+        if Path(p).name == "_checksums.json":
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(p, data, durable)
+
+    monkeypatch.setattr(W, "atomic_write_bytes", full)
+    with pytest.raises(OSError):
+        wh.write(TABLE, _rows(3, "2025-10-01"), date="2025-10-01")
+    with pytest.raises(OSError):
+        wh.write(TABLE, _rows(1, "2025-10-02"), date="2025-10-02")
+    monkeypatch.undo()
+    assert path.read_bytes() == before
+    wh.verify_file(TABLE, path)
+    assert not wh.partition_path(TABLE, "2025-10-02", "data").exists()
+    assert list(tmp_path.rglob(".tmp-*")) == []

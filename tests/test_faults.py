@@ -50,31 +50,31 @@ orig = W.atomic_write_bytes
 seen = [0]
 def die():
     sys.stdout.flush(); os.kill(os.getpid(), signal.SIGKILL)
-def hooked(path, data):
+def hooked(path, data, *args, **kw):
     path = Path(path)
     try:
         rel = str(path.resolve().relative_to(root))
     except ValueError:
         rel = str(path)
     if mode == "after_runs":
-        orig(path, data)
+        orig(path, data, *args, **kw)
         if rel == "runs/_checksums.json":
             seen[0] += 1
             if seen[0] >= n:
                 die()
         return
     if not fnmatch.fnmatch(rel, pat):
-        return orig(path, data)
+        return orig(path, data, *args, **kw)
     seen[0] += 1
     if seen[0] < n:
-        return orig(path, data)
+        return orig(path, data, *args, **kw)
     if mode == "mid_write":
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=path.parent)
         with os.fdopen(fd, "wb") as fh:
             fh.write(data[: max(1, len(data) // 2)]); fh.flush(); os.fsync(fh.fileno())
         print("KILLED mid-write of", rel); die()
-    orig(path, data)
+    orig(path, data, *args, **kw)
     print("KILLED after rename, before checksum of", rel); die()
 W.atomic_write_bytes = hooked
 from pipeline.cli import main
