@@ -241,6 +241,31 @@ class _FixedPV:
         return P()
 
 
+def test_compact_aem_splits_at_a_kink_the_flags_do_not_know():
+    """An impulsive burn turns the orbit frame with the velocity: the commanded attitude jumps between
+    two epochs flagged smooth (here by 3 arcsec about the boresight axis between rows 3699 and 3700 —
+    a 0.1 m/s radial Δv turns the 7.5 km/s velocity by 2.7 arcsec). The first LAGRANGE run fails, is
+    split at its worst epoch until the jump sits in a 1 Hz LINEAR piece, and the rest stays at 60 s; the
+    whole-run fallback this replaces wrote all 7200 epochs (a burn day's AEM was 10.4 MB)."""
+    from products.ccsds.aem import AemBlock, check_against, compact_segments, write_aem_segments
+
+    t, q, _ = _day_case(slew=(8000, 8000))          # no slew
+    step = Rotation.from_rotvec(np.where((np.arange(t.size) >= 3700)[:, None], [0.0, 0.0, 3.0 / ARCSEC], 0.0))
+    q = A.quat_normalize((Rotation.from_quat(q) * step).as_quat())
+    segs = compact_segments(t, q, np.ones(t.size, bool), step_s=60.0, degree=7, tolerance_rad=0.005 / ARCSEC)
+    methods = [m for _, m, _ in segs]
+    n_rec = sum(len(i) for i, _, _ in segs)
+    lin = [i for i, m, _ in segs if m == "LINEAR"]
+    assert methods[0] == "LAGRANGE" and methods[-1] == "LAGRANGE" and lin
+    assert any(i[0] <= 3699 and 3700 <= i[-1] for i in lin)     # the jump is inside a 1 Hz piece
+    ep = ts.tt_s_to_utc(t)
+    f = parse_aem(write_aem_segments([AemBlock(ep[i], q[i], m, d) for i, m, d in segs], object_name="X",
+                                     object_id="Y", creation_utc=EP0))
+    ok, msg, figs = check_against(f, ep, q, 0.01)
+    print(f"\njump: {len(segs)} segments ({methods}), {n_rec} records; {msg}")
+    assert ok and n_rec < 800
+
+
 def test_compact_aem_writes_every_epoch_where_interpolation_cannot_hold_the_tolerance():
     """A 1-arcsec jitter on the smooth rows (e.g. a roll from a rough topography grid): LAGRANGE over 60 s
     cannot give it back, so those runs are written at every epoch (LINEAR), and the product still checks."""
@@ -250,12 +275,12 @@ def test_compact_aem_writes_every_epoch_where_interpolation_cannot_hold_the_tole
     rng = np.random.default_rng(3)
     q = A.quat_normalize((Rotation.from_rotvec(rng.normal(0, 1.0 / ARCSEC, (t.size, 3))) * Rotation.from_quat(q)).as_quat())
     segs = compact_segments(t, q, smooth, step_s=60.0, degree=7, tolerance_rad=0.005 / ARCSEC)
-    assert [m for _, m, _ in segs] == ["LINEAR", "LINEAR", "LINEAR"]
+    assert {m for _, m, _ in segs} == {"LINEAR"}               # split max_splits times, then every epoch
     ep = ts.tt_s_to_utc(t)
     txt = write_aem_segments([AemBlock(ep[i], q[i], m, d) for i, m, d in segs], object_name="X", object_id="Y",
                              creation_utc=EP0)
     ok, msg, figs = check_against(parse_aem(txt), ep, q, 0.01)
-    assert ok and figs["records"] == t.size + 2    # the slew segment shares its two boundary epochs
+    assert ok and figs["epochs_checked"] == t.size             # every epoch a record: exact
 
 
 def test_aem_check_catches_a_changed_attitude_between_records():

@@ -4,7 +4,8 @@ Standard: CCSDS 504.0-B-1 (ADM 1.0, 2008) section 4 and CCSDS 504.0-B-2 (ADM 2.0
 writes one segment (every epoch given, ``LINEAR``), :func:`write_aem_segments` several, each with its
 own interpolation. The daily product uses the latter (:func:`compact_segments`): the smooth nominal
 attitude every ``step_s`` with ``LAGRANGE`` interpolation, slews and target tracks at every epoch with
-``LINEAR``, split where the attitude's rate jumps. One segment reads::
+``LINEAR``, split where the attitude's rate jumps (flagged, or found where the interpolation fails: the
+orbit frame turns at an impulsive burn). One segment reads::
 
     CCSDS_AEM_VERS = 1.0            (or 2.0)
     COMMENT ...
@@ -156,19 +157,21 @@ class AemBlock:
     degree: int = 1
 
 
-def compact_segments(t_s, q, smooth, *, step_s: float, degree: int, tolerance_rad: float) -> list:
+def compact_segments(t_s, q, smooth, *, step_s: float, degree: int, tolerance_rad: float,
+                     max_splits: int = 32) -> list:
     """The daily AEM's segments as (record indices, method, degree), from N epochs ``t_s`` (s,
     increasing), their (N,4) quaternions and a boolean ``smooth`` per epoch (False where the attitude's
     rate may jump: slews, target tracks, epochs without roll).
 
     Each maximal run of smooth epochs becomes a ``LAGRANGE`` segment of ``degree`` holding one epoch
-    every ``step_s`` (on the run's own grid) and its last; it is kept only if that interpolation gives
-    every epoch of the run back within ``tolerance_rad`` — otherwise, and for runs too short, the run is
-    written at every epoch, ``LINEAR``. Each run of non-smooth epochs becomes a ``LINEAR`` segment at every
-    epoch, widened by one epoch on each side, so consecutive segments share their boundary epochs and
-    the segments cover t_s[0]..t_s[-1] without a gap. ``step_s`` <= 0: one LINEAR segment of every epoch."""
-    from ops.pointing import quat_angle_rad
-
+    every ``step_s`` (on the run's own grid) and its last, kept only if that interpolation gives every
+    epoch of the run back within ``tolerance_rad``. A run that does not is split at its worst epoch,
+    which is treated as non-smooth (a kink the flags do not know of: the orbit frame turns with the
+    velocity at an impulsive burn), and its parts are tried again, up to ``max_splits`` times a day;
+    what still fails, and runs too short, are written at every epoch, ``LINEAR``. Each run of
+    non-smooth epochs becomes a ``LINEAR`` segment at every epoch, widened by one epoch on each side, so
+    consecutive segments share their boundary epochs and the segments cover t_s[0]..t_s[-1] without a
+    gap. ``step_s`` <= 0: one LINEAR segment of every epoch."""
     t = np.asarray(t_s, float)
     q = np.asarray(q, float)
     n = t.size
@@ -176,9 +179,23 @@ def compact_segments(t_s, q, smooth, *, step_s: float, degree: int, tolerance_ra
         return []
     if step_s <= 0:
         return [(np.arange(n), "LINEAR", 1)]
-    sm = np.asarray(smooth, bool)
+    sm = np.asarray(smooth, bool).copy()
+    for _ in range(max_splits):
+        segs, worst = _segments(t, q, sm, step_s, degree, tolerance_rad)
+        if not worst:
+            return segs
+        sm[worst] = False
+    return _segments(t, q, sm, step_s, degree, tolerance_rad, give_up=True)[0]
+
+
+def _segments(t, q, sm, step_s, degree, tolerance_rad, give_up=False):
+    """One pass of :func:`compact_segments`: (segments, the worst epoch of every smooth run whose
+    LAGRANGE check failed — empty when none did; with ``give_up`` those runs are LINEAR instead)."""
+    from ops.pointing import quat_angle_rad
+
+    n = t.size
     cuts = np.flatnonzero(sm[1:] != sm[:-1]) + 1
-    out = []
+    out, worst = [], []
     for a, b in zip(np.r_[0, cuts], np.r_[cuts, n]):
         if not sm[a]:
             out.append((np.arange(max(a - 1, 0), min(b + 1, n)), "LINEAR", 1))
@@ -190,11 +207,15 @@ def compact_segments(t_s, q, smooth, *, step_s: float, degree: int, tolerance_ra
         idx = run[keep]
         if idx.size > degree:
             back = lagrange_quaternions(t[idx], q[idx], t[run], degree)
-            if float(np.max(quat_angle_rad(back, q[run]))) <= tolerance_rad:
+            err = quat_angle_rad(back, q[run])
+            if float(np.max(err)) <= tolerance_rad:
                 out.append((idx, "LAGRANGE", int(degree)))
                 continue
+            if not give_up:
+                worst.append(int(run[int(np.argmax(err))]))
+                continue
         out.append((run, "LINEAR", 1))
-    return out
+    return out, worst
 
 
 def _fmt_epoch(label) -> str:
