@@ -72,7 +72,7 @@ def test_solver_closes_a_short_exact_repeat_to_a_centimetre(capsys, inclination_
 
 
 @pytest.mark.parametrize("mission,limit_m,limit_mps", [(None, 0.01, 1e-5),
-                                                       ("pipeline/missions/icesat2.toml", 0.015, 1.5e-5),
+                                                       ("pipeline/missions/icesat2.toml", 0.003, 4e-6),
                                                        ("pipeline/missions/sentinel3a.toml", 0.015, 1.5e-5),
                                                        ("pipeline/missions/spot5.toml", 0.015, 1.5e-5),
                                                        ("pipeline/missions/jason2.toml", 0.015, 1.5e-5)])
@@ -80,7 +80,8 @@ def test_stored_reference_orbits_close(mission, limit_m, limit_mps):
     """The stored solutions, re-measured by one full propagation of the stored state: the demo's 25-day
     cycle within 1 cm / 0.01 mm/s (measured 4.2 mm, 0.005 mm/s: limit ~2x, the solver's own convergence
     target; the issue asked for 1 m / 1 mm/s); ICESat-2's 91-day cycle
-    to 1.3 mm / 0.002 mm/s (solved on the node section; the earlier fixed-epoch solver stalled at 7.7 m).
+    to 1.3 mm / 0.002 mm/s (solved on the node section; the earlier fixed-epoch solver stalled at 7.7 m;
+    limit ~2x: 3 mm, 0.004 mm/s).
     The replays' cycles (anchored on their SP3 files' first ascending nodes) closed to 6.3 mm / 0.0066
     mm/s (Sentinel-3A, 385 revs / 27 days), 6.8 mm / 0.0071 mm/s (SPOT-5, 369 / 26), 4.8 mm / 0.0009
     mm/s (Jason-2, 127 / 10): limit about 2× the worst, 15 mm and 0.015 mm/s."""
