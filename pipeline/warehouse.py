@@ -163,10 +163,6 @@ class Warehouse:
     def _schema_file(self, table: str) -> Path:
         return self.table_dir(table) / "_schemas.json"
 
-    def _load_checksums(self, table: str) -> dict[str, str]:
-        """A copy of :meth:`_recorded` (for a caller that changes it)."""
-        return dict(self._recorded(table))
-
     def _recorded(self, table: str) -> dict[str, str]:
         """The table's recorded sha256 per partition (``_checksums.json``). Parsed once per process while
         the file's (size, mtime_ns, inode) are unchanged — every write replaces it (atomic rename, a new
@@ -182,15 +178,20 @@ class Warehouse:
     def _record_schema(self, table: str, path: Path, digest: str | None, sid: str | None) -> None:
         """Best effort (a cache: an entry whose sha256 is not the recorded one is ignored, so a failed
         or missing write costs one footer read later, never a wrong view)."""
-        ids = dict(self._recorded_schemas(table))
-        rel = str(path.relative_to(self.table_dir(table)))
-        if sid is None:
-            ids.pop(rel, None)
-        else:
-            ids[rel] = [digest, sid]
         with contextlib.suppress(OSError):
-            atomic_write_bytes(self._schema_file(table), json.dumps(ids, indent=1, sort_keys=True).encode(),
-                               durable=False)
+            self._update_record(self._schema_file(table), self._recorded_schemas(table), table, path,
+                                None if sid is None else [digest, sid], durable=False)
+
+    def _update_record(self, file: Path, record: dict, table: str, path: Path, value, durable: bool = True) -> None:
+        """Write ``record`` with ``path``'s entry set to ``value`` (removed for None) to ``file``
+        atomically: the one way both per-table records (checksums, schema ids) change."""
+        new = dict(record)
+        rel = str(path.relative_to(self.table_dir(table)))
+        if value is None:
+            new.pop(rel, None)
+        else:
+            new[rel] = value
+        atomic_write_bytes(file, json.dumps(new, indent=1, sort_keys=True).encode(), durable=durable)
 
     def _schema_ids(self, table: str, files: list[Path]) -> list[str]:
         """The schema id of each file: from ``_schemas.json`` while its sha256 there is the recorded one;
@@ -217,13 +218,7 @@ class Warehouse:
         return out
 
     def _record_checksum(self, table: str, path: Path, digest: str | None) -> None:
-        sums = self._load_checksums(table)
-        rel = str(path.relative_to(self.table_dir(table)))
-        if digest is None:
-            sums.pop(rel, None)
-        else:
-            sums[rel] = digest
-        atomic_write_bytes(self._checksum_file(table), json.dumps(sums, indent=1, sort_keys=True).encode())
+        self._update_record(self._checksum_file(table), self._recorded(table), table, path, digest)
 
     # ---- writes ------------------------------------------------------------------------------
     def write(self, table: str, data: pa.Table, date: str | None = None, part: str = "data",
