@@ -88,12 +88,8 @@ def layout(html: Path, width: int = 1400, height: int = 2400) -> dict:
 
 def require_chromium():
     """Skip without headless Chromium, except under CI=true where a missing browser is a failure."""
-    import os
-
-    import pytest
+    from ci import missing
 
     if chromium():
         return
-    if os.environ.get("CI") == "true":
-        pytest.fail("headless Chromium not installed (apt-get install chromium): required under CI=true")
-    pytest.skip("headless Chromium not installed (apt-get install chromium): browser check not run")
+    missing("headless Chromium not installed (apt-get install chromium): browser check not run")

@@ -152,10 +152,34 @@ def test_query_and_table_dataframes(demo_run):
 
 @pytest.mark.slow
 @pytest.mark.xdist_group("demo")
+def test_readme_api_example_prints_what_the_demo_gives(demo_run):
+    """A documentation check, not an accuracy check: the README's Python-API example (section "The
+    Python API") shows the demo's output — 15 nodes on each of 2025-10-01 / 02 with their error range, and
+    the roll set's largest fit error 0.412 arcsec on the second day. The demo is seeded and deterministic,
+    so the README's printed digits must be what the same queries return (to the last printed digit:
+    1e-6 m, 0.0005 arcsec); the error values' accuracy is asserted elsewhere (nodes vs Orekit,
+    test_propagator_orekit; the roll vs a ray intersection, test_roll)."""
+    root, cfg, dates = demo_run
+    assert dates[:2] == ["2025-10-01", "2025-10-02"]
+    con = api.connect(root)
+    gte = con.sql("""SELECT date, count(*) AS nodes, min(error_m) AS min_m, max(error_m) AS max_m
+                     FROM ground_track_error GROUP BY date ORDER BY date""").df()
+    con.close()
+    print("\n" + gte.head(2).to_string())
+    assert gte["nodes"].tolist()[:2] == [15, 15]
+    np.testing.assert_allclose(gte[["min_m", "max_m"]].to_numpy()[:2],
+                               [[-504.811309, -416.236950], [-500.520540, -319.006698]], atol=1e-6)
+    roll = api.table(root, "roll_polynomials", start="2025-10-02", end="2025-10-02")
+    print(f"roll_polynomials max_error_arcsec on 2025-10-02: {roll['max_error_arcsec'].max():.4f}")
+    assert abs(roll["max_error_arcsec"].max() - 0.412) < 0.0005
+
+
+@pytest.mark.slow
+@pytest.mark.xdist_group("demo")
 def test_products_load_back(demo_run):
     """Products parsed back by the project's parsers, as DataFrames, against independent arithmetic:
     the roll load's Chebyshev coefficients evaluated with numpy reproduce the 1 Hz truth within the
-    tolerance (measured 0.45 arcsec on the demo; GLAS requirement 5 arcsec); the quaternion load's
+    tolerance (measured 0.315 arcsec on the demo's third day, limit 2x; GLAS requirement 5 arcsec); the quaternion load's
     records and the AEM's quaternions are the stored attitude (scipy angle, measured 0.0 arcsec: both
     formats carry 16-17 significant digits); the OEM's states are the predicted ephemeris to 1 µm."""
     from products.ccsds.oem import write_oem
@@ -177,7 +201,7 @@ def test_products_load_back(demo_run):
     fit = np.array([np.polynomial.chebyshev.chebval(x, c) for x, c in zip(tau, coef)])
     dev = np.abs(fit - y)
     print(f"\nroll load vs 1 Hz truth: max {dev.max():.3f} arcsec over {dev.size} s")
-    assert dev.size == 86400 and dev.max() < 1.0
+    assert dev.size == 86400 and dev.max() < 0.63
 
     att = api.table(root, "attitude_quaternions", start=d, end=d).sort_values("epoch_tt_s")
     q_truth = att[["q_x", "q_y", "q_z", "q_w"]].to_numpy()

@@ -40,6 +40,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from ci import require_path
 from pipeline.cli import build_parser, main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -397,10 +398,7 @@ def _tiny(path: Path) -> Path:
 
 @pytest.fixture(scope="module")
 def env(tmp_path_factory):
-    if not DATA.exists():
-        if os.environ.get("CI") == "true":
-            pytest.fail(f"shared data folder not found at {DATA} (CI=true: a missing reference fails)")
-        pytest.skip(f"shared data folder not found at {DATA}")
+    require_path(DATA)
     from ops import timescales as ts
     from ops.geodesy import ecef_to_geodetic
     from pipeline.ingest.base import IngestOptions
@@ -720,6 +718,8 @@ def test_item7_nonsense_is_refused_or_warned(env):
     res = env.run(["plan", "burns", "--delta-sma-m", "500000"], memo=False)
     _check_refused(env, res, ["spacecraft.fuel_kg"])
     assert "burn arc" in res.err
+    # the README's example figures (Maneuver commands): 115.8 kg asked of 100 kg on board, a 3526° arc
+    assert "115.8 kg" in res.err and "3526 deg" in res.err, res.err
     st = json.loads(Path(env.paths["STATE"]).read_text())
     for year, want in (("2035", "EOP: epochs pass the end of the table"), ("1950", "before 1960")):
         f = env.root / "inputs" / f"state{year}.json"

@@ -42,6 +42,13 @@ def test_burns_are_spaced_maintenance_pairs(flown):
     assert np.all(dv_t > 0) and np.all(dv_t < 0.1), dv_t                # raises of a few cm/s
     gaps_days = np.diff(t[::2]) / 86400.0
     assert gaps_days.min() > 5.0, gaps_days
+    # README (Start here): the first burn on 2025-10-05, then about every 11 days (measured mean of the
+    # 3 gaps printed; limit a factor 2 either way). 2025-10-01T00:00:00 UTC = 812505669.184 s TT past
+    # J2000 (TT − UTC = 69.184 s since 2017).
+    first_day = int((t[0] - 812_505_669.184) // 86400.0)
+    print(f"\nfirst burn on day {first_day} after 2025-10-01; maneuver gaps {np.round(gaps_days, 2)} days")
+    assert first_day == 4, first_day
+    assert 5.5 < gaps_days.mean() < 22.0, gaps_days
     # the 'M' flag is on the first sample at or after each burn, nowhere else
     flagged = np.flatnonzero(f.maneuver)
     expect = np.searchsorted(f.t_tt_s, t)

@@ -164,10 +164,11 @@ def test_sigkill_mid_write(demo_ingested, reference, tmp_path):
                 assert not p.name.startswith(".tmp-")
     leftovers = sorted(victim.rglob(".tmp-*"))
     assert leftovers, "a kill between the temp write and the rename leaves its temp file"
-    for p in leftovers:                    # as if the killed run ended an hour ago
-        os.utime(p, (p.stat().st_atime - 3600, p.stat().st_mtime - 3600))
-    fresh = victim / "runs" / ".tmp-live-writer"      # a temp file of a write in flight: not swept
-    fresh.write_bytes(b"x")
+    for p in leftovers:                    # as if the killed run ended 11 minutes ago (README: swept
+        os.utime(p, (p.stat().st_atime - 660, p.stat().st_mtime - 660))   # once older than 10 minutes)
+    fresh = victim / "runs" / ".tmp-live-writer"      # a temp file of a write in flight, 9 minutes old:
+    fresh.write_bytes(b"x")                           # not swept
+    os.utime(fresh, (fresh.stat().st_atime - 540, fresh.stat().st_mtime - 540))
     final = runner.run_batch(victim, dates[:1], cfg)
     assert all(o.status != "failed" for o in final), [(o.stage, o.message) for o in final]
     assert not any(p.exists() for p in leftovers), "the next run (holding the batch lock) sweeps old temp files"

@@ -82,11 +82,15 @@ def test_subdaily_series_vs_orekit_tidal_correction(ok):
     print(f"\nsub-daily EOP vs Orekit IERS_2010 tidal correction, {t.size} epochs: pole {dxy:.1e} μas "
           f"(signal up to {np.abs(ref[:, :2]).max() / uas:.0f} μas), UT1 {dut1:.1e} μs (signal "
           f"{np.abs(ref[:, 2]).max() * 1e6:.1f} μs), LOD {dlod:.1e} μs")
-    # measured 3e-9 μas, 2e-10 μs (float rounding of the argument polynomials), LOD 1e-3 μs (the product's
-    # ±30 s central difference of ΔUT1 against Orekit's analytic derivative)
+    # measured 4.6e-9 μas, 2.7e-10 μs (float rounding of the argument polynomials), LOD 1.2e-3 μs (the
+    # product's ±30 s central difference of ΔUT1 against Orekit's analytic derivative); limits ~2x
     assert dxy < 1e-8
-    assert dut1 < 1e-9
-    assert dlod < 3e-3
+    assert dut1 < 6e-10
+    assert dlod < 2.5e-3
+    # the size of what is checked (README, Frames: "up to ~0.9 mas and 80 µs"): measured 896 µas on the
+    # pole and 80.3 µs on UT1 over these 3 days; within 2x either way (the ocean-tide amplitudes of
+    # Tables 8.2/8.3 do not move: a factor 2 means a unit or sign slip, not a different day)
+    assert 450.0 < np.abs(ref[:, :2]).max() / uas < 1800.0 and 40.0 < np.abs(ref[:, 2]).max() * 1e6 < 160.0
     # libration (Table 5.1a): diurnal, a few tens of μas at most
     lib = eop.subdaily_eop(t)
     dl = np.hypot(lib.dxp_rad - got.dxp_rad, lib.dyp_rad - got.dyp_rad) / uas

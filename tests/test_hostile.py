@@ -151,6 +151,7 @@ def test_kml_with_a_million_vertices_in_linear_memory(data_dir):
 def test_kml_over_the_coordinate_limit_is_refused_with_a_limit_message(data_dir, monkeypatch):
     from pipeline.ingest import kml_rgt
 
+    assert kml_rgt.MAX_COORDINATES == 2_000_000             # the limit the README states (Ingest formats)
     monkeypatch.setattr(kml_rgt, "MAX_COORDINATES", 150)   # the same check as 2e6, on a small file
     with pytest.raises(IngestError, match="size limit") as ei:
         kml_rgt.parse(_kml(data_dir), _src("limit.kml"), IngestOptions())

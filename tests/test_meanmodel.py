@@ -65,7 +65,7 @@ def test_tmla_table5_runs34_dlong_pairs_with_figure14_mean_sma():
 def test_repeat_design_path_is_meanmodel_at_equal_inclination():
     """``ops.repeat`` (the design path: R = 78, k = 5, 5.8 km spacing → DLONG 23.0762551) and
     ``ops.meanmodel.sma_for_dlong_m`` are one computation: at the design's own inclination they agree
-    to < 1 m (measured 9 cm, from ops.repeat's constants: Re 6378136.3 m vs 6378137 m, ωe rounded to
+    to < 0.2 m (measured 9 cm, from ops.repeat's constants: Re 6378136.3 m vs 6378137 m, ωe rounded to
     7.292115e-5). The design gives 6759.524 km, 92 m below Table 5's i = 97.0116 deg, because it solves
     the Sun-synchronous inclination (96.962 deg): at fixed DLONG, Δa = −(∂DL/∂i)/(∂DL/∂a)·Δi, computed
     here with the independent first-order formula, reproduces the 92 m to < 1 m."""
@@ -87,7 +87,7 @@ def test_repeat_design_path_is_meanmodel_at_equal_inclination():
     a_mm = sma_for_dlong_m(c.dlong_deg, i_sso, 0.0)   # meanmodel's own constants
     print(f"design {c.mean_sma_m / 1e3:.4f} km at i {c.inclination_deg:.5f} deg; meanmodel at that i "
           f"{a_mm / 1e3:.4f} km ({a_mm - c.mean_sma_m:+.3f} m)")
-    assert abs(a_mm - c.mean_sma_m) < 1.0
+    assert abs(a_mm - c.mean_sma_m) < 0.2               # 2x the measured 9 cm (the constants' difference)
     assert abs(_sma_first_order_m(c.dlong_deg, i_sso, 0.0, re_m=rp.RE_GRAV_M, we_radps=rp.OMEGA_EARTH_RADPS)
                - c.mean_sma_m) < 1e-3
     # the 92 m: Table 5's inclination vs the Sun-synchronous one, at the same DLONG

@@ -30,6 +30,7 @@ from pathlib import Path
 
 import pytest
 
+from ci import require_module
 from pipeline import config as cfgmod
 from pipeline import orchestration, runner
 from pipeline.warehouse import Warehouse
@@ -214,8 +215,7 @@ def test_fingerprints_cover_the_earlier_days_read_and_a_changed_day_reruns_the_n
 
 
 def _airflow_env(tmp_path: Path, warehouse: Path, mission: Path) -> dict:
-    if os.environ.get("CI") != "true":
-        pytest.importorskip("airflow", reason="apache-airflow is not installed (dependency group 'airflow')")
+    require_module("airflow", "apache-airflow is not installed (dependency group 'airflow')")
     env = dict(os.environ)
     env.update(AIRFLOW_HOME=str(tmp_path / "airflow"), AIRFLOW__CORE__LOAD_EXAMPLES="False",
                AIRFLOW__CORE__DAGS_FOLDER=str(ROOT / "dags"), AIRFLOW__CORE__UNIT_TEST_MODE="False",

@@ -7,6 +7,7 @@ The truth here is the precise orbit itself (an independent product: CNES's DORIS
 Under CI=true a missing ../shared data folder fails instead of skipping."""
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -70,17 +71,29 @@ def test_sentinel3a_fit_and_24h_prediction_on_real_days(s3a_warehouse):
     assert c["horizon_s"][k] == 86400.0 and c["n_points"][k] >= 1400      # a whole day of 60-s epochs
     for d, f in fits.items():
         # Measured on these days (40x40, NRLMSISE-00, Sun/Moon, SRP with C_R fitted, solid tides):
-        # R/T/N 0.08-0.11 / 0.33-0.47 / 0.29-0.33 m. The DORIS orbit is good to a few cm radially: what is
+        # R/T/N 0.08-0.11 / 0.31-0.47 / 0.18-0.29 m. The DORIS orbit is good to a few cm radially: what is
         # left is our model (cannonball SRP and drag on a box-wing spacecraft, no Earth albedo/IR, no
         # empirical accelerations). Limits ~1.5x the worst day measured.
         assert f["rms_radial_m"] < 0.2 and f["rms_along_m"] < 0.75 and f["rms_cross_m"] < 0.5, f
         assert 0.3 < f["drag_scale"] < 3.0 and 1.0 < f["cr"] < 3.0, f      # physical, not absorbing junk
         assert f["maneuver_note"] == ""             # no maneuver in these days (none found in the whole file)
-    # 24-h prediction error of the 2018-12-27 prediction against the real 2018-12-27 orbit: measured
-    # max along-track 2.97 m, 3-D 2.98 m (the goal is ≤ 5 m); the limit is the goal itself — the day
-    # pairs of the replay range 1.5-7.3 m (README), so this asserts the good case stays good.
+    # 24-h prediction error of the 2018-12-27 prediction against the real 2018-12-28 orbit: measured
+    # max along-track 3.19 m, 3-D 3.19 m, RMS R/N 0.39 / 0.71 m (the same day pair as the README's replay
+    # row 2018-12-28); the limit is the goal itself (≤ 5 m, 1.6x) — the replay's day pairs range
+    # 2.2-7.9 m (README, Real orbits), so this asserts the good case stays good.
     assert c["max_abs_along_m"][k] < 5.0 and c["max_3d_m"][k] < 5.5
     assert c["rms_radial_m"][k] < 0.6 and c["rms_cross_m"][k] < 1.2
+    # No maneuver on real days: with the detection thresholds at zero the largest velocity jump in the
+    # residuals is reported: measured 0.15 mm/s (10x the noise) on 12-27, 0.13 mm/s (9x) on 12-28.
+    # Limits 2x: 0.30 mm/s, 20x — still below fit.maneuver_min_dv_mps (0.5 mm/s) and at
+    # fit.maneuver_k_sigma (20), the margin the README claims for the detection's thresholds.
+    for d in fits:
+        orbit_fit.run(_ctx(wh, d, ["fit.maneuver_min_dv_mps=0.0", "fit.maneuver_k_sigma=0.0"]))
+        note = _row(wh, "orbit_fit", d)["maneuver_note"][0]
+        m = re.search(r"residual velocity jump ([0-9.]+) mm/s, .*, ([0-9]+)× the noise", note)
+        assert m, note
+        print(f"{d}: largest residual velocity jump {m.group(1)} mm/s, {m.group(2)}x the noise")
+        assert float(m.group(1)) < 0.30 and int(m.group(2)) < 20, note
 
 
 def test_no_maneuver_flag_in_the_three_real_files():
@@ -142,6 +155,9 @@ def test_inserted_maneuver_is_detected_and_the_arc_cut(tmp_path):
     # the Δv estimate from the residual kink: 2.00 mm/s inserted, 2.00 measured (noise ~0.015 mm/s)
     dv_est = float(note.split("velocity jump ")[1].split(" mm/s")[0])
     assert abs(dv_est - 2.0) < 0.05, note
+    # and how far above the noise it stands: README 129x (the noise ~0.015 mm/s); 2x either way
+    snr = int(re.search(r"([0-9]+)× the noise", note).group(1))
+    assert 65 <= snr <= 260, note
     # the arc after the burn (18 h) was fitted: it starts at the first epoch after 06:00:30 (06:01:23), or
     # one 60-s sample later after the thinning to fit.max_points (every 2nd point, counted from the end)
     start = np.datetime64(row["fit_start_utc"].replace(tzinfo=None), "ns")

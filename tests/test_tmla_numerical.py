@@ -28,8 +28,8 @@ def test_hohmann_pair_lag_fraction_vs_propagator():
     # A Hohmann raise, half at the ascending node and half at the next descending node, lengthens the
     # next node-to-node interval by 3/4 of the full period change and the one after by all of it
     # (Kepler: the first half-orbit is half a transfer-orbit period at a + da/2). Measured with the
-    # numerical propagator (J2, no drag) against the same arc without burns. Tolerance 0.01 on the
-    # fraction: J2 short-period terms change the period change of a 200 m raise by < 0.5 %.
+    # numerical propagator (J2, no drag) against the same arc without burns: 0.7497, 3e-4 from Kepler
+    # (J2 short-period terms change the period change of a 200 m raise by < 0.5 %); tolerance 6e-4 (2x).
     from ops import propagator as prop
     from ops.elements import keplerian_to_cartesian
     a, inc = 6759.7e3, math.radians(97.0116)
@@ -56,7 +56,7 @@ def test_hohmann_pair_lag_fraction_vs_propagator():
     frac = d[0] / d[1]
     print(f"\nHohmann pair of {da:.0f} m: node intervals longer by {d[0]:.4f} s and {d[1]:.4f} s; "
           f"first-orbit fraction {frac:.4f} (Kepler 0.75)")
-    assert frac == pytest.approx(1.0 - HOHMANN_LAG_FRACTION, abs=0.001)   # measured 0.7497: 3e-4 off
+    assert frac == pytest.approx(1.0 - HOHMANN_LAG_FRACTION, abs=6e-4)   # measured 0.7497: 3e-4 off (2x)
     # the full change is the period change of da: dP/da = 3P/(2a)
     assert d[1] == pytest.approx(1.5 * pn / a * da, rel=0.01)
 
@@ -114,7 +114,17 @@ def test_lag_compensation_restores_pc_loop_roots():
     # plant is 5e-5 below it: limit 1e-4 (2x)
     assert pc == pytest.approx(z_pc, abs=1e-4)
     assert comp == pytest.approx(z_pc, abs=1e-4)
-    assert growth > 2.0            # 1.0074**250 = 6.3: the uncompensated loop diverges
+    # Uncompensated: the same loop with the raise reaching the next step by w = HOHMANN_LAG_FRACTION,
+    # e_{j+1} - 2e_j + e_{j-1} = -(1-w)u_j - w u_{j-1}, has the cubic
+    # z^3 + ((1-w)(k_d+c) - 2) z^2 + (1 - (1-w)c + w(k_d+c)) z - wc = 0, written here (README: 1.0074).
+    w, kd = HOHMANN_LAG_FRACTION, 0.12
+    z_unc = float(np.abs(np.roots([1.0, (1 - w) * (kd + c) - 2.0, 1.0 - (1 - w) * c + w * (kd + c), -w * c])).max())
+    print(f"uncompensated closed-form root {z_unc:.5f} per orbit: {z_unc ** 250:.2f}x over 250 orbits")
+    assert z_unc == pytest.approx(1.0074, abs=5e-5)
+    # the controller's loop diverges at that rate: measured x5.20 against the closed form's 6.39 over 250
+    # orbits (window peaks of an 18-orbit oscillation with its transient); limit a factor 2 either way
+    # (the root within +-0.0028 per orbit; a damped loop gives < 1, a doubled lag ~x40)
+    assert z_unc ** 250 / 2.0 < growth < 2.0 * z_unc ** 250
 
 
 def test_node_signature_fit_recovers_constructed_harmonics():
@@ -213,7 +223,7 @@ def _short_numerical_run(eccentricity):
 @pytest.mark.slow
 def test_numerical_run8_short_run_coverage():
     """Table 5 run 8 (e 0.00001, not frozen), 1000 orbits. Measured: spanned coverage 99.855 % (largest
-    gap 337 m), dV 6.48 m/s, 65.6 % of orbits with a raise, error -390..361 m. Limits: uncovered at most
+    gap 339 m), dV 6.48 m/s, 65.8 % of orbits with a raise, error -390..362 m. Limits: uncovered at most
     2x the measured 0.145 % (99.71 %); |error| < 550 m (TMLA Figure 10's ±400 m with all perturbations,
     +150 m for a different noise draw and flux, as the 400-orbit test above); dV ±10 % (seeded and
     deterministic; a density model change moves it by a few %). The full cycle's 98.9-99.1 % is lower:
@@ -222,6 +232,7 @@ def test_numerical_run8_short_run_coverage():
     s, cov, gap_max_km, n_inner = _short_numerical_run(0.00001)
     assert s["n_orbits"] == N_ORBITS_SHORT and n_inner > 1800
     assert cov > 100.0 - 2 * 0.145
+    assert gap_max_km < 2 * 0.337          # the largest gap, 2x the measured 337-339 m
     assert s["max_abs_error_m"] < 550.0
     assert abs(s["dv_total_mps"] - 6.48) / 6.48 < 0.10
     assert abs(s["maneuver_orbit_fraction"] - 0.656) < 0.10
@@ -232,7 +243,7 @@ def test_numerical_run9_frozen_short_run_coverage():
     """Table 5 run 9 (frozen, e 0.001398), 1000 orbits. Measured: spanned coverage 99.9992 % (largest
     gap 22 m), dV 6.36 m/s, error -367..377 m. Limits: largest gap < 50 m and uncovered < 0.002 %
     (2x); the frozen orbit has no descending-node swing, so the gaps stay tens of metres where run 8's
-    reach 337 m — the reason run 9 holds 99.54 % over the full cycle (paper 99.610 %)."""
+    reach 339 m — the reason run 9 holds 99.54 % over the full cycle (paper 99.610 %)."""
     s, cov, gap_max_km, n_inner = _short_numerical_run(0.001398)
     assert s["n_orbits"] == N_ORBITS_SHORT and n_inner > 1800
     assert gap_max_km < 0.050
