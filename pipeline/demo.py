@@ -179,17 +179,21 @@ def generate_inputs(folder: Path, cfg: dict, progress=None) -> DemoInputs:
     t_gps = np.arange(t_start - 86400.0, t_start + 86400.0 * days, GPS_STEP_S)
     act = fly_with_maintenance(cfg, t0, ra, va, t_gps, space_weather=builtin_series(), progress=say, grid=grid)
     rng = np.random.default_rng(SEED)
-    r_itrf, v_itrf = frames.transform_state(act.t_tt_s, act.r_m, act.v_mps, "GCRF", "ITRF")
-    r_itrf = r_itrf + rng.normal(0.0, NOISE_POS_M, r_itrf.shape)
-    v_itrf = v_itrf + rng.normal(0.0, NOISE_VEL_MPS, v_itrf.shape)
+    noise_r = rng.normal(0.0, NOISE_POS_M, act.r_m.shape)     # drawn for the whole span first: the same
+    noise_v = rng.normal(0.0, NOISE_VEL_MPS, act.v_mps.shape)  # draws whatever the number of days
     from products.sp3 import write_sp3d
 
     labels = ts.tt_s_to_utc(act.t_tt_s).astype("datetime64[D]")
     for day in np.unique(labels):
-        k = labels == day
+        k = np.flatnonzero(labels == day)
+        k = slice(int(k[0]), int(k[-1]) + 1)                    # labels are sorted: one day is contiguous
+        # GCRF -> ITRF one day at a time (the frame matrices of a year of 10-s epochs at once took ~1 GiB;
+        # each epoch's transform is independent of the others, so the bytes are the same)
+        r_itrf, v_itrf = frames.transform_state(act.t_tt_s[k], act.r_m[k], act.v_mps[k], "GCRF", "ITRF")
+        r_itrf, v_itrf = r_itrf + noise_r[k], v_itrf + noise_v[k]
         name = f"gps_{str(day).replace('-', '')}.sp3"
         files.append(_write(folder / name, write_sp3d(
-            cfg["mission"]["satellite"], act.t_tt_s[k], r_itrf[k], v_itrf[k], maneuver=act.maneuver[k],
+            cfg["mission"]["satellite"], act.t_tt_s[k], r_itrf, v_itrf, maneuver=act.maneuver[k],
             comments=(f"rgtops demo mission {cfg['mission']['name']}: simulated GPS-derived orbit",
                       f"noise sigma {NOISE_POS_M} m, {NOISE_VEL_MPS} m/s; seed {SEED}"))))
     files += command_files(folder / "maneuvers", cfg, act.commands)
