@@ -1,8 +1,10 @@
 """Batch least-squares orbit determination from GPS-derived positions (ops.propagator dynamics).
 
 Estimated parameters: the GCRF state (r, v) at ``epoch_tt_s`` and, when the force model has drag,
-a drag scale factor k (density multiplied by k, ``Spacecraft.drag_scale``) and, when it has solar
-radiation pressure (``ops.srp``), the radiation-pressure coefficient C_R (``Spacecraft.cr``).
+a drag scale factor k (density multiplied by k, ``Spacecraft.drag_scale``), when it has solar
+radiation pressure (``ops.srp``), the radiation-pressure coefficient C_R (``Spacecraft.cr``) and, when
+asked (``estimate_along_accel``), a constant empirical along-track acceleration a_T [m/s²]
+(``Spacecraft.along_accel_mps2``, ops.propagator).
 Observations: GCRF positions [m] at TT epochs, equal weights.
 
 Algorithm (Gauss-Newton, Montenbruck & Gill, *Satellite Orbits*, sect. 8.1, eqs. 8.15-8.22 without a
@@ -10,7 +12,8 @@ priori information; Tapley, Schutz & Born, *Statistical Orbit Determination*, se
 
 1. propagate the current estimate to every observation epoch (both sides of the epoch);
 2. the design matrix H = ∂r(t_j)/∂x by one-sided finite differences — one extra propagation per
-   parameter (δr = 1 m, δv = 1 mm/s, δk = 0.05, δC_R = 0.05);
+   parameter (δr = 1 m, δv = 1 mm/s, δk = 0.05, δC_R = 0.05, δa_T = 1e-9 m/s²: ~10 m along-track
+   after a day, far above the integrator's noise and small enough to stay linear);
 3. solve the column-scaled linear least-squares problem H Δx = y − r(x) (numpy lstsq, SVD);
 4. edit: after the first iteration, a point is rejected when one of its x/y/z residuals exceeds
    ``outlier_sigma`` times that axis's RMS over the accepted points (re-evaluated every iteration, so
@@ -63,6 +66,12 @@ class OrbitFitResult:
     covariance: np.ndarray | None = None          # formal covariance of the parameters (scaled by σ²)
     cr: float = float("nan")                      # radiation-pressure coefficient (fitted or given)
     estimate_cr: bool = False
+    along_accel_mps2: float = 0.0                 # empirical along-track acceleration [m/s²] (fitted or given)
+    estimate_along_accel: bool = False
+
+
+# the parameters beyond the state: Spacecraft attribute -> finite-difference step (module docstring)
+_STEPS = {"drag_scale": 0.05, "cr": 0.05, "along_accel_mps2": 1e-9}
 
 
 def rtn_basis(r_m, v_mps) -> np.ndarray:
@@ -82,10 +91,9 @@ def to_rtn(d_gcrf, r_ref_m, v_ref_mps) -> np.ndarray:
     return np.einsum("nij,nj->ni", B, np.atleast_2d(d_gcrf))
 
 
-def _positions(epoch, x, t_obs, force, sc, space_weather, with_drag, integrator, i_cr=None):
-    s = replace(sc, drag_scale=float(x[6])) if with_drag else sc
-    if i_cr is not None:
-        s = replace(s, cr=float(x[i_cr]))
+def _positions(epoch, x, t_obs, force, sc, space_weather, names, integrator):
+    """Positions and velocities at ``t_obs`` for the parameter vector ``x`` (state, then ``names``)."""
+    s = replace(sc, **{n: float(x[6 + j]) for j, n in enumerate(names)}) if names else sc
     tr = prop.propagate(epoch, x[:3], x[3:6], t_obs, force, s, space_weather=space_weather,
                         integrator=integrator)
     return tr.r_m, tr.v_mps
@@ -95,9 +103,11 @@ def fit_orbit(t_obs_tt_s, r_obs_gcrf_m, epoch_tt_s: float, r0_gcrf_m, v0_gcrf_mp
               force: "prop.ForceModel", spacecraft: "prop.Spacecraft", *, estimate_drag_scale: bool = True,
               max_iterations: int = 10, outlier_sigma: float = 4.0, convergence_m: float = 1e-3,
               min_points: int = 20, space_weather=None, integrator: str = "numba",
-              partials_force: "prop.ForceModel | None" = None, estimate_cr: bool = True) -> OrbitFitResult:
-    """Fit the GCRF state at ``epoch_tt_s`` (initial guess r0, v0) and optionally the drag scale and
-    (``estimate_cr`` with ``force.srp_model`` set) C_R, starting from ``spacecraft.cr``.
+              partials_force: "prop.ForceModel | None" = None, estimate_cr: bool = True,
+              estimate_along_accel: bool = False) -> OrbitFitResult:
+    """Fit the GCRF state at ``epoch_tt_s`` (initial guess r0, v0) and optionally the drag scale,
+    (``estimate_cr`` with ``force.srp_model`` set) C_R, starting from ``spacecraft.cr``, and
+    (``estimate_along_accel``) the empirical along-track acceleration from ``spacecraft.along_accel_mps2``.
 
     t_obs_tt_s (N,) TT s; r_obs_gcrf_m (N, 3) m. ``outlier_sigma`` ≤ 0 disables editing.
     ``partials_force``: a cheaper force model (J2 only) for the six state partials — the Jacobian
@@ -111,21 +121,20 @@ def fit_orbit(t_obs_tt_s, r_obs_gcrf_m, epoch_tt_s: float, r0_gcrf_m, v0_gcrf_mp
     t, y = t[ok], y[ok]
     with_drag = bool(estimate_drag_scale) and force.drag_model != "none"
     with_cr = bool(estimate_cr) and force.srp_model != "none"
-    n_par = 6 + int(with_drag) + int(with_cr)
-    i_cr = n_par - 1 if with_cr else None
+    names = tuple(n for n, on in (("drag_scale", with_drag), ("cr", with_cr),
+                                  ("along_accel_mps2", bool(estimate_along_accel))) if on)
+    n_par = 6 + len(names)
     if t.size < max(min_points, 2 * n_par):
         raise OrbitFitError(f"too few observations for an orbit fit: {t.size} (need {max(min_points, 2 * n_par)})")
     x = np.concatenate([np.asarray(r0_gcrf_m, float).reshape(3), np.asarray(v0_gcrf_mps, float).reshape(3),
-                        [float(spacecraft.drag_scale)]] + ([[float(spacecraft.cr)]] if with_cr else []))
-    if with_cr and not with_drag:
-        x = np.delete(x, 6)
-    steps = np.array([1.0, 1.0, 1.0, 1e-3, 1e-3, 1e-3] + [0.05] * (n_par - 6))
+                        [float(getattr(spacecraft, n)) for n in names]])
+    steps = np.array([1.0, 1.0, 1.0, 1e-3, 1e-3, 1e-3] + [_STEPS[n] for n in names])
     used = np.ones(t.size, bool)
     history: list[float] = []
     prev_rms = np.inf
     cov = None
     for it in range(1, max_iterations + 1):
-        rc, _ = _positions(epoch_tt_s, x, t, force, spacecraft, space_weather, with_drag, integrator, i_cr)
+        rc, _ = _positions(epoch_tt_s, x, t, force, spacecraft, space_weather, names, integrator)
         res = y - rc
         if it > 1 and outlier_sigma and outlier_sigma > 0:
             ax_rms = np.sqrt(np.mean(res[used] ** 2, axis=0))
@@ -138,16 +147,15 @@ def fit_orbit(t_obs_tt_s, r_obs_gcrf_m, epoch_tt_s: float, r0_gcrf_m, v0_gcrf_mp
             raise OrbitFitError(f"orbit fit diverged: RMS {rms:.3g} m at iteration {it}", history)
         H = np.empty((t.size, 3, n_par))
         if partials_force is not None:
-            pw = partials_force.drag_model != "none"
-            rbase, _ = _positions(epoch_tt_s, x, t, partials_force, spacecraft, space_weather, pw, integrator)
+            rbase, _ = _positions(epoch_tt_s, x, t, partials_force, spacecraft, space_weather, names, integrator)
         for k in range(n_par):
             xk = x.copy()
             xk[k] += steps[k]
             if k < 6 and partials_force is not None:
-                rk, _ = _positions(epoch_tt_s, xk, t, partials_force, spacecraft, space_weather, pw, integrator)
+                rk, _ = _positions(epoch_tt_s, xk, t, partials_force, spacecraft, space_weather, names, integrator)
                 H[:, :, k] = (rk - rbase) / steps[k]
             else:
-                rk, _ = _positions(epoch_tt_s, xk, t, force, spacecraft, space_weather, with_drag, integrator, i_cr)
+                rk, _ = _positions(epoch_tt_s, xk, t, force, spacecraft, space_weather, names, integrator)
                 H[:, :, k] = (rk - rc) / steps[k]
         A = H[used].reshape(-1, n_par)
         b = res[used].reshape(-1)
@@ -168,19 +176,21 @@ def fit_orbit(t_obs_tt_s, r_obs_gcrf_m, epoch_tt_s: float, r0_gcrf_m, v0_gcrf_mp
         raise OrbitFitError(f"orbit fit did not converge in {max_iterations} iterations "
                             f"(RMS history {', '.join(f'{h:.4g}' for h in history)} m)", history)
     # final residuals at the solution
-    rc, vc = _positions(epoch_tt_s, x, t, force, spacecraft, space_weather, with_drag, integrator, i_cr)
+    rc, vc = _positions(epoch_tt_s, x, t, force, spacecraft, space_weather, names, integrator)
     res = y - rc
     rtn = to_rtn(res, rc, vc)
+    fitted = {n: float(x[6 + j]) for j, n in enumerate(names)}
     r_used = res[used]
     return OrbitFitResult(
         epoch_tt_s=float(epoch_tt_s), r_gcrf_m=x[:3].copy(), v_gcrf_mps=x[3:6].copy(),
-        drag_scale=float(x[6]) if with_drag else float(spacecraft.drag_scale), iterations=it,
+        drag_scale=fitted.get("drag_scale", float(spacecraft.drag_scale)), iterations=it,
         n_points=int(t.size), n_used=int(used.sum()), n_rejected=int((~used).sum()),
         rms_m=float(np.sqrt(np.mean(np.sum(r_used ** 2, axis=1)))),
         rms_xyz_m=np.sqrt(np.mean(r_used ** 2, axis=0)), rms_rtn_m=np.sqrt(np.mean(rtn[used] ** 2, axis=0)),
         residuals_gcrf_m=res, residuals_rtn_m=rtn, used=used, estimate_drag_scale=with_drag,
-        history=history, covariance=cov, cr=float(x[i_cr]) if with_cr else float(spacecraft.cr),
-        estimate_cr=with_cr)
+        history=history, covariance=cov, cr=fitted.get("cr", float(spacecraft.cr)), estimate_cr=with_cr,
+        along_accel_mps2=fitted.get("along_accel_mps2", float(spacecraft.along_accel_mps2)),
+        estimate_along_accel="along_accel_mps2" in fitted)
 
 
 def initial_state_from_ephemeris(t_tt_s, r_gcrf_m, v_gcrf_mps, epoch_tt_s: float):

@@ -11,7 +11,12 @@ Equations of motion in GCRF: r'' = a_grav + a_3body + a_drag + a_srp + a_tides, 
   indirect term included;
 - drag (``ops.atmosphere``) with the co-rotating atmosphere, v_rel = v - ω⊕ × r, ω⊕ along the CIP.
 - solar radiation pressure (``ops.srp``: cannonball, conical Earth shadow, C_R from ``Spacecraft.cr``)
-  and solid Earth tides (``ops.tides``: IERS 2010 eq. 6.6 step 1, degree 2, Sun and Moon), optional.
+  and solid Earth tides (``ops.tides``: IERS 2010 eq. 6.6 step 1, degree 2, Sun and Moon), optional;
+- an empirical along-track acceleration, constant in magnitude along the GCRF velocity
+  (``Spacecraft.along_accel_mps2``, estimated by the fit when asked: what the force model misses along
+  the track — attitude-dependent radiation pressure on a box-wing spacecraft, albedo, thermal — as
+  the constant along-track term of empirical-acceleration orbit determination; 0 = off). It is Orekit's
+  ``ParametricAcceleration`` along the TNW frame's T axis with a degree-0 ``PolynomialAccelerationModel``.
 
 Integrator: Dormand-Prince 8(5,3) (Hairer, Nørsett & Wanner, *Solving ODEs I*, sect. II.10; the
 coefficients are scipy's ``dop853_coefficients``) compiled with numba (fast path), and scipy
@@ -245,7 +250,8 @@ class ForceModel:
 class Spacecraft:
     """Mass [kg], drag reference area [m²], drag coefficient, drag scale factor (estimated by the fit),
     optional specific impulse [s] for burn mass bookkeeping, radiation-pressure coefficient C_R
-    (estimated by the fit when the force model has SRP) and SRP cross-section [m²] (None = area_m2)."""
+    (estimated by the fit when the force model has SRP), SRP cross-section [m²] (None = area_m2) and
+    the empirical along-track acceleration [m/s²] along the GCRF velocity (module docstring; 0 = off)."""
 
     mass_kg: float
     area_m2: float
@@ -254,6 +260,7 @@ class Spacecraft:
     isp_s: float | None = None
     cr: float = 1.0
     srp_area_m2: float | None = None
+    along_accel_mps2: float = 0.0
 
     def srp_k(self, mass_kg: float | None = None) -> float:
         """P☉·AU²·C_R·A/m [m³/s²] (ops.srp)."""
@@ -326,7 +333,8 @@ class Trajectory:
 # ----------------------------------------------------------------------------------------------
 # par:  0 mu, 1 re, 2 bc (Cd A/m * scale), 3 rho_const, 4 tmla_a, 5 tmla_b, 6 hp_n, 7 eo_t0, 8 eo_step,
 #       9 bg_t0, 10 bg_step, 11 msis_scale, 12 gm_sun, 13 gm_moon, 14 msis_scale slope, 15 its t_ref,
-#       16 SRP k = P☉ AU² C_R A/m (ops.srp), 17 permanent ΔC̄20 removed from the tides (ops.tides)
+#       16 SRP k = P☉ AU² C_R A/m (ops.srp), 17 permanent ΔC̄20 removed from the tides (ops.tides),
+#       18 empirical along-track acceleration [m/s²] along the GCRF velocity (0 = off)
 # ipar: 0 nmax, 1 mmax, 2 drag model, 3 sun, 4 moon, 5 n_eo, 6 n_bg, 7 two_body, 8 H-P height mode,
 #       9 SRP on, 10 solid tides on
 
@@ -464,7 +472,8 @@ def _itrf_hp_many(tq, r, par, ipar, eo_q, eo_w, eo_era, bg, hp_tab, r_itrf, rho_
 def _accel(t, y, out, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw, qtab):
     """Total acceleration [m/s²] GCRF at TT t for state y (6,) [m, m/s]; writes out (3,)."""
     rx, ry, rz = y[0], y[1], y[2]
-    if ipar[7] == 1 and ipar[2] == 0 and ipar[3] == 0 and ipar[4] == 0 and ipar[9] == 0 and ipar[10] == 0:
+    if (ipar[7] == 1 and ipar[2] == 0 and ipar[3] == 0 and ipar[4] == 0 and ipar[9] == 0 and ipar[10] == 0
+            and par[18] == 0.0):
         r2 = rx * rx + ry * ry + rz * rz
         r3 = r2 * math.sqrt(r2)
         out[0] = -par[0] * rx / r3
@@ -522,6 +531,11 @@ def _accel(t, y, out, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw,
         vy = y[4] - (wz * rx - wx * rz)
         vz = y[5] - (wx * ry - wy * rx)
         atm.drag_accel(rho, vx, vy, vz, par[2], a)
+    if par[18] != 0.0:
+        vn = math.sqrt(y[3] * y[3] + y[4] * y[4] + y[5] * y[5])
+        a[0] += par[18] * y[3] / vn
+        a[1] += par[18] * y[4] / vn
+        a[2] += par[18] * y[5] / vn
     out[0] = a[0]
     out[1] = a[1]
     out[2] = a[2]
@@ -841,7 +855,7 @@ class _Context:
 
 
 def _build_context(force: ForceModel, sc: Spacecraft, t_lo: float, t_hi: float, space_weather=None) -> _Context:
-    par = np.zeros(18)
+    par = np.zeros(19)
     ipar = np.zeros(11, dtype=np.int64)
     if force.gravity_model == "field":
         fld = force.field(0.5 * (t_lo + t_hi))
@@ -878,6 +892,7 @@ def _build_context(force: ForceModel, sc: Spacecraft, t_lo: float, t_hi: float, 
     par[16] = sc.srp_k() if ipar[9] else 0.0
     ipar[10] = 1 if force.solid_tides == "iers2010_step1" else 0
     par[17] = tides.permanent_dc20_norm() if force.tide_system == "zero_tide" else 0.0
+    par[18] = float(sc.along_accel_mps2)
     # Earth orientation grid
     t0 = math.floor(t_lo / _EO_STEP_S) * _EO_STEP_S - 3 * _EO_STEP_S
     ne = int(math.ceil((t_hi - t0) / _EO_STEP_S)) + 4

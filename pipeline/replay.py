@@ -110,7 +110,8 @@ def replay(mission_path, warehouse, cfg: dict, *, progress=None, force: bool = F
 
 
 def summary(warehouse, dates: list[str], sat: str) -> list[dict]:
-    """Per day: fit RMS R/T/N, the 24-h prediction check (largest along-track and 3-D), the ground-track
+    """Per day: fit RMS R/T/N (and the fitted empirical along-track acceleration, nm/s², when estimated),
+    the 24-h prediction check (largest along-track and 3-D), the ground-track
     error range against the grid, and the kinds of product released (the ``products`` table)."""
     wh = Warehouse(warehouse)
     rows = []
@@ -129,6 +130,8 @@ def summary(warehouse, dates: list[str], sat: str) -> list[dict]:
             for k in ("rms_radial_m", "rms_along_m", "rms_cross_m", "drag_scale", "cr"):
                 r[f"fit_{k}" if k.startswith("rms") else k] = f.column(k)[0].as_py()
             r["maneuver_note"] = f.column("maneuver_note")[0].as_py() or ""
+            if "along_accel_estimated" in f.column_names and f.column("along_accel_estimated")[0].as_py():
+                r["fit_along_accel_nmps2"] = f.column("along_accel_mps2")[0].as_py() * 1e9   # nm/s²
         c = read("prediction_check", d)
         if c is not None and c.num_rows:
             h = c.column("horizon_s").to_numpy()

@@ -2,7 +2,8 @@
 
 ``orbit_fit`` — one row per (date D, satellite): batch least squares (``ops.orbit_fit``) of the GPS-derived
 positions in [D − fit.span_s, D): the fitted GCRF state at ``epoch_utc`` (the last observation), the drag
-scale factor, C_R (v2), the maneuver found in the span (v2), residual RMS per GCRF axis and radial/along-track/cross-track, iterations, points used
+scale factor, C_R (v2), the maneuver found in the span (v2), the empirical along-track acceleration (v3),
+residual RMS per GCRF axis and radial/along-track/cross-track, iterations, points used
 and rejected, ``status`` (``converged`` | ``failed``) and ``message``. Partition: D.
 
 ``predicted_ephemeris`` — states propagated from day D's fitted state over [D, D + prediction.days) at
@@ -16,7 +17,7 @@ measured). Null (v1 partitions): the rows are the product grid itself.
 """
 from schemas.base import BOOL, F64, I64, STR, TS_UTC, col, table
 
-ORBIT_FIT = table("orbit_fit", 2, [
+ORBIT_FIT = table("orbit_fit", 3, [
     col("object_id", STR, doc="satellite id", nullable=False),
     col("date", STR, doc="product date D (YYYY-MM-DD)", nullable=False),
     col("epoch_utc", TS_UTC, "s", scale="UTC", doc="epoch of the fitted state"),
@@ -31,6 +32,9 @@ ORBIT_FIT = table("orbit_fit", 2, [
     col("drag_scale_estimated", BOOL, doc="false when the force model has no drag or the fit did not estimate it"),
     col("cr", F64, doc="radiation-pressure coefficient C_R (cannonball SRP; fitted when cr_estimated)"),
     col("cr_estimated", BOOL, doc="false when the force model has no SRP or the fit did not estimate C_R"),
+    col("along_accel_mps2", F64, frame="GCRF", doc="empirical along-track acceleration along the velocity "
+        "(ops.propagator; fitted when along_accel_estimated, else the a priori, 0 = none); null in v2 partitions"),
+    col("along_accel_estimated", BOOL, doc="true when the fit estimated along_accel_mps2 (fit.estimate_along_accel)"),
     col("maneuver_note", STR, doc="maneuver found in the fit span (SP3 flag or detected jump) and how the arc was cut; '' = none"),
     col("rms_m", F64, doc="3-D RMS of the accepted position residuals"),
     col("rms_x_m", F64, frame="GCRF"), col("rms_y_m", F64, frame="GCRF"), col("rms_z_m", F64, frame="GCRF"),

@@ -72,7 +72,7 @@ def _pair(wh, sat, day, next_day):
 # (satellite, fit day, check day, fit RMS R/T/N limits m, fitted parameter and its physical range,
 #  24 h limit m): the README rows, limits ~2× the measured figures (in the test's docstring)
 PAIRS = [
-    ("L27", "2008-09-01", "2008-09-02", (0.1, 0.4, 0.1), ("cr", 0.5, 1.0), 11.0),
+    ("L27", "2008-09-01", "2008-09-02", (0.1, 0.25, 0.1), ("cr", 0.5, 1.0), 3.4),
     ("L94", "2010-06-21", "2010-06-22", (0.16, 0.6, 0.26), ("drag_scale", 2.0, 4.0), 14.0),
 ]
 
@@ -81,9 +81,9 @@ PAIRS = [
 @pytest.mark.parametrize("sat,day,next_day,rms_limits,param,limit_24h_m", PAIRS, ids=["jason2", "spot5"])
 def test_fit_and_24h_prediction(warehouses, sat, day, next_day, rms_limits, param, limit_24h_m):
     """README rows, measured (the replay's 10-s products; here at 60 s):
-    - Jason-2 2008-09-01/02: fit RMS R/T/N 0.05/0.18/0.05 m, C_R 0.757; the 2008-09-01 prediction 5.42 m
-      along-track (5.44 m 3-D) after 24 h against the real orbit. At 1336 km the error is the cannonball
-      SRP's (README).
+    - Jason-2 2008-09-01/02: fit RMS R/T/N 0.05/0.12/0.05 m, C_R 0.755, along-track acceleration
+      -0.158 nm/s² (fit.estimate_along_accel: without it 0.18 m along-track RMS and 5.42 m after 24 h);
+      the 2008-09-01 prediction 1.67 m along-track (1.72 m 3-D) after 24 h against the real orbit.
     - SPOT-5 2010-06-21/22: fit RMS 0.08/0.29/0.13 m, drag scale 2.70 (2.5-3.4 over the replay: the
       20 m² area class is too small for SPOT-5); 7.12 m along-track (7.13 m 3-D) after 24 h.
     Limits ~2× those: the RMS per axis, the 24 h along-track and 3-D error; the fitted parameter within
@@ -93,6 +93,9 @@ def test_fit_and_24h_prediction(warehouses, sat, day, next_day, rms_limits, para
     name, lo, hi = param
     assert lo < fit[name] < hi, fit
     assert chk["max_abs_along_m"] < limit_24h_m and chk["max_3d_m"] < limit_24h_m, chk
+    if sat == "L27":   # the empirical along-track term: there, and a small part of the SRP it corrects
+        # (Jason-2's SRP acceleration is ~1.4e-7 m/s²: 1 nm/s² is 0.7 % of it; measured -0.158 nm/s²)
+        assert fit["along_accel_estimated"] and 0.1e-9 < abs(fit["along_accel_mps2"]) < 1e-9, fit
 
 
 @pytest.mark.slow

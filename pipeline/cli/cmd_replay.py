@@ -9,7 +9,8 @@ from pipeline.cli import UserError
 from pipeline.cli.output import add_format_option, emit_rows, resolve_format
 
 COLUMNS = ["date", "fit_rms_radial_m", "fit_rms_along_m", "fit_rms_cross_m", "drag_scale", "cr",
-           "pred_max_abs_along_m", "pred_along_at_end_m", "pred_max_3d_m", "gte_min_m", "gte_max_m", "maneuver_note", "released"]
+           "pred_max_abs_along_m", "pred_along_at_end_m", "pred_max_3d_m", "gte_min_m", "gte_max_m", "maneuver_note", "released",
+           "fit_along_accel_nmps2"]
 
 
 def register(sub, common) -> None:

@@ -116,7 +116,8 @@ def run(ctx: StageContext) -> StageResult:
                              max_iterations=int(fc["max_iterations"]), outlier_sigma=float(fc["outlier_sigma"]),
                              convergence_m=float(fc["convergence_m"]), min_points=int(fc["min_points"]),
                              space_weather=sw, partials_force=prop.ForceModel(gravity_model="j2"),
-                             estimate_cr=bool(fc.get("estimate_cr", True)) and estimate_drag)
+                             estimate_cr=bool(fc.get("estimate_cr", True)) and estimate_drag,
+                             estimate_along_accel=bool(fc.get("estimate_along_accel", False)) and estimate_drag)
         except of.OrbitFitError as exc:
             f, fail = None, exc
         if detected is not None or not bool(fc.get("detect_maneuvers", True)):
@@ -141,6 +142,7 @@ def run(ctx: StageContext) -> StageResult:
         "vx_mps": f.v_gcrf_mps[0], "vy_mps": f.v_gcrf_mps[1], "vz_mps": f.v_gcrf_mps[2],
         "drag_scale": f.drag_scale, "drag_scale_estimated": f.estimate_drag_scale, "rms_m": f.rms_m,
         "cr": f.cr, "cr_estimated": f.estimate_cr,
+        "along_accel_mps2": f.along_accel_mps2, "along_accel_estimated": f.estimate_along_accel,
         "rms_x_m": f.rms_xyz_m[0], "rms_y_m": f.rms_xyz_m[1], "rms_z_m": f.rms_xyz_m[2],
         "rms_radial_m": f.rms_rtn_m[0], "rms_along_m": f.rms_rtn_m[1], "rms_cross_m": f.rms_rtn_m[2],
         "iterations": f.iterations, "n_used": f.n_used, "n_rejected": f.n_rejected, "status": "converged",
@@ -154,6 +156,7 @@ def run(ctx: StageContext) -> StageResult:
                        message=f"fit of {f.n_used}/{f.n_points} positions: RMS {f.rms_m:.2f} m "
                                f"(R/T/N {f.rms_rtn_m[0]:.2f}/{f.rms_rtn_m[1]:.2f}/{f.rms_rtn_m[2]:.2f}), "
                                f"drag scale {f.drag_scale:.3f}" + (f", C_R {f.cr:.3f}" if f.estimate_cr else "")
+                               + (f", along-track {f.along_accel_mps2 * 1e9:+.3f} nm/s²" if f.estimate_along_accel else "")
                                + f", {f.iterations} iterations"
                                + (f"; {arc_note}" if arc_note else ""))
 
@@ -172,7 +175,7 @@ def _unflagged_maneuver(e, idx, f, force, craft, sw, fc):
     t = e.t_tt_s[idx]
     if f is not None:
         epoch, r0, v0 = f.epoch_tt_s, f.r_gcrf_m, f.v_gcrf_mps
-        craft = replace(craft, drag_scale=f.drag_scale, cr=f.cr)
+        craft = replace(craft, drag_scale=f.drag_scale, cr=f.cr, along_accel_mps2=f.along_accel_mps2)
     elif e.v_gcrf_mps is not None:
         epoch, r0, v0 = float(t[-1]), e.r_gcrf_m[idx[-1]], e.v_gcrf_mps[idx[-1]]
     else:

@@ -74,6 +74,8 @@ def run(ctx: StageContext) -> StageResult:
     craft = replace(craft, drag_scale=float(f["drag_scale"]))
     if f.get("cr") is not None and np.isfinite(f["cr"]):
         craft = replace(craft, cr=float(f["cr"]))
+    if f.get("along_accel_mps2") is not None and np.isfinite(f["along_accel_mps2"]):   # null in v2 rows
+        craft = replace(craft, along_accel_mps2=float(f["along_accel_mps2"]))
     r0 = np.array([f["x_m"], f["y_m"], f["z_m"]])
     v0 = np.array([f["vx_mps"], f["vy_mps"], f["vz_mps"]])
     from pipeline.maneuver_inputs import commanded_burns

@@ -228,7 +228,7 @@ def build_context(ctx: StageContext) -> dict:
     sections.append(_table_section(
         "Orbit fit to GPS data", fit,
         ["epoch_utc", "status", "n_used", "n_rejected", "iterations", "rms_m", "rms_radial_m", "rms_along_m",
-         "rms_cross_m", "drag_scale", "fit_start_utc", "fit_end_utc", "message"],
+         "rms_cross_m", "drag_scale", "cr", "along_accel_mps2", "fit_start_utc", "fit_end_utc", "message"],
         note="residuals of the fitted orbit to the GPS-derived positions (radial / along-track / cross-track)",
         empty="no orbit fit for this date", bad=lambda r: r.get("status") not in ("ok", "converged")))
     if resid_plot:
