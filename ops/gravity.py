@@ -246,7 +246,8 @@ def parse_egm(text: str, name: str = "<egm>", mu_m3ps2: float = 3.986004415e14,
     return GravityField(name, mu_m3ps2, re_m, cc, ss, nmax, nmax, "tide_free")
 
 
-_CACHE: dict = {}
+_CACHE: dict = {}      # (file, degree, order, epoch) -> field; the last _CACHE_MAX (a propagation's epoch is in the key)
+_CACHE_MAX = 64
 
 
 def load_gravity(file: str = DEFAULT_MODEL, degree: int | None = None, order: int | None = None,
@@ -275,6 +276,8 @@ def load_gravity(file: str = DEFAULT_MODEL, degree: int | None = None, order: in
     if deg > field.degree:
         raise ValueError(f"{name}: degree {deg} asked, model has {field.degree}")
     field = field.truncated(deg, ordr)
+    if len(_CACHE) >= _CACHE_MAX:          # a long backfill propagates at ever new epochs: keep it bounded
+        _CACHE.pop(next(iter(_CACHE)))
     _CACHE[key] = field
     return field
 
