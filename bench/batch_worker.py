@@ -11,7 +11,8 @@ The worker generates and ingests the demo inputs for DAYS days (``pipeline.demo.
 --date D1 --through D2`` code path) and writes JSON: per day and stage the wall time and this
 process's CPU time (``time.process_time``, less sensitive to other jobs on a shared machine),
 statuses, bytes stored per top-level folder of the warehouse (``demo_inputs`` excluded; ``release``
-hard links to ``products`` counted once, by inode), the peak RSS (``ru_maxrss``) and, with
+hard links to ``products`` counted once, by inode), the peak RSS (``ru_maxrss``; also its value when
+the inputs are generated and ingested, and the resident set after each day) and, with
 ``--profile-day K``, the top of a cProfile of day K (0-based) by internal time.
 """
 from __future__ import annotations
@@ -45,6 +46,14 @@ def tree_bytes(root: Path, skip=("demo_inputs",)) -> dict:
         seen.add((st.st_dev, st.st_ino))
         per[top] = per.get(top, 0) + st.st_size
     return per
+
+
+def _rss_now_mib() -> float:
+    """The process's resident set now (Linux /proc/self/statm; ru_maxrss is the peak so far)."""
+    try:
+        return int(Path("/proc/self/statm").read_text().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+    except (OSError, ValueError, IndexError):
+        return float("nan")
 
 
 def main(argv: list[str]) -> int:
@@ -99,7 +108,7 @@ def main(argv: list[str]) -> int:
                 res["profile"] = s.getvalue()
             res["per_day"].append({"date": date, "wall_s": time.perf_counter() - t,
                                    "cpu_s": time.process_time() - c, "stages": stages,
-                                   "profiled": prof is not None})
+                                   "profiled": prof is not None, "rss_mib": _rss_now_mib()})
             print(f"  [{src.name}] {date}: {res['per_day'][-1]['wall_s']:.2f} s wall, "
                   f"{res['per_day'][-1]['cpu_s']:.2f} s CPU", flush=True)
         res["peak_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024

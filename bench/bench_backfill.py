@@ -40,7 +40,9 @@ def summary(res: dict) -> dict:
             "flat_wall": statistics.mean(d["wall_s"] for d in last10) / statistics.mean(d["wall_s"] for d in first10),
             "stage_cpu_s": {s: statistics.mean(v) for s, v in by_stage.items()},
             "mib_per_day": {k_: v / 2**20 / len(days) for k_, v in res["bytes_per_folder"].items()},
-            "peak_rss_mib": res["peak_rss_mib"], "statuses": _statuses(days)}
+            "peak_rss_mib": res["peak_rss_mib"], "statuses": _statuses(days),
+            "rss_inputs_mib": res.get("rss_before_batches_mib", float("nan")),
+            "rss_after_day_max_mib": max((d.get("rss_mib", float("nan")) for d in days), default=float("nan"))}
 
 
 def _statuses(days) -> dict:
@@ -60,7 +62,8 @@ def show(name: str, s: dict) -> None:
         f"{k} {v:.2f}" for k, v in sorted(s["stage_cpu_s"].items(), key=lambda kv: -kv[1])))
     print(f"[{name}] stored {tot:.2f} MiB/day (" + ", ".join(
         f"{k} {v:.2f}" for k, v in sorted(s["mib_per_day"].items(), key=lambda kv: -kv[1])[:8]) +
-          f"); peak RSS {s['peak_rss_mib']:.0f} MiB; a year at this rate: "
+          f"); peak RSS {s['peak_rss_mib']:.0f} MiB (inputs generated and ingested: {s['rss_inputs_mib']:.0f}; "
+          f"largest resident set after a day {s['rss_after_day_max_mib']:.0f}); a year at this rate: "
           f"{s['total_wall_s'] / s['n'] * 365 / 60:.1f} min, {tot * 365 / 1024:.2f} GiB")
 
 
