@@ -128,6 +128,26 @@ def parquet_bytes(table: pa.Table) -> bytes:
     return sink.getvalue().to_pybytes()
 
 
+def _record_bytes(record: dict, compact: bool = False) -> bytes:
+    """A per-table record as JSON in key order: ``_checksums.json`` indented, one entry per line (an
+    operator reads it); ``compact`` for the ``_schemas.json`` cache (the C encoder: ~1/4 of the indented
+    one's 20 ms on a year's ``runs`` record, which is rewritten at every stage record)."""
+    if compact:
+        return json.dumps(record, sort_keys=True, separators=(",", ":")).encode()
+    return json.dumps(record, indent=1, sort_keys=True).encode()
+
+
+def _relative(files: list[Path], base: Path) -> list[str]:
+    """``str(f.relative_to(base))`` for files listed under ``base`` (string slicing: pathlib's
+    relative_to parsed every path again, ~18 000 a batch on a year's warehouse)."""
+    prefix = str(base).rstrip(os.sep) + os.sep
+    out = []
+    for f in files:
+        s = str(f)
+        out.append(s[len(prefix):] if s.startswith(prefix) else str(f.relative_to(base)))
+    return out
+
+
 def _walk(base: Path, keep) -> list[Path]:
     """Every file under ``base`` whose name passes ``keep(name)`` (os.walk, symlinks not followed):
     the same files ``Path.rglob`` finds in a warehouse, at a tenth of its cost (a year's warehouse has
@@ -190,9 +210,10 @@ class Warehouse:
         or missing write costs one footer read later, never a wrong view)."""
         with contextlib.suppress(OSError):
             self._update_record(self._schema_file(table), self._recorded_schemas(table), table, path,
-                                None if sid is None else [digest, sid], durable=False)
+                                None if sid is None else [digest, sid], durable=False, compact=True)
 
-    def _update_record(self, file: Path, record: dict, table: str, path: Path, value, durable: bool = True) -> None:
+    def _update_record(self, file: Path, record: dict, table: str, path: Path, value, durable: bool = True,
+                       compact: bool = False) -> None:
         """Write ``record`` with ``path``'s entry set to ``value`` (removed for None) to ``file``
         atomically: the one way both per-table records (checksums, schema ids) change."""
         new = dict(record)
@@ -201,7 +222,7 @@ class Warehouse:
             new.pop(rel, None)
         else:
             new[rel] = value
-        atomic_write_bytes(file, json.dumps(new, indent=1, sort_keys=True).encode(), durable=durable)
+        atomic_write_bytes(file, _record_bytes(new, compact=compact), durable=durable)
 
     def _schema_ids(self, table: str, files: list[Path]) -> list[str]:
         """The schema id of each file: from ``_schemas.json`` while its sha256 there is the recorded one;
@@ -210,7 +231,7 @@ class Warehouse:
         ids = self._recorded_schemas(table)
         sums = self._recorded(table)
         base = self.table_dir(table)
-        rels = [str(f.relative_to(base)) for f in files]
+        rels = _relative(files, base)
         out, new = [], None
         for r, f in zip(rels, files):
             e = ids.get(r)
@@ -223,8 +244,7 @@ class Warehouse:
             out.append(sid)
         if new is not None:
             with contextlib.suppress(OSError):      # a read-only warehouse: use them unrecorded
-                atomic_write_bytes(self._schema_file(table), json.dumps(new, indent=1, sort_keys=True).encode(),
-                                   durable=False)
+                atomic_write_bytes(self._schema_file(table), _record_bytes(new, compact=True), durable=False)
         return out
 
     def _record_checksum(self, table: str, path: Path, digest: str | None) -> None:
@@ -421,7 +441,7 @@ class Warehouse:
                 for name, spec in schemas.all_tables().items():
                     files = self.files(name)
                     if files:
-                        lst = ", ".join(_sql_str(str(f.relative_to(self.root))) for f in files)
+                        lst = ", ".join(_sql_str(r) for r in _relative(files, self.root))
                         hive = "true" if spec.partition == "date" else "false"
                         # union_by_name reads every file's footer (1.4 s for a year of `runs`): only
                         # needed when the partitions were not all written with one schema
