@@ -170,8 +170,18 @@ def _windowed(t_tab_s, y, dy, t_q_s, n_points):
         df = np.repeat(np.asarray(dy, float)[win] * h[:, None, None], 2, axis=1)
     coef = _divided_differences(z, f, df)
     x = (tq - t0[inv]) / h[inv]
-    p, dp = _newton_eval(coef[inv], z[inv], x)
-    return p, dp / h[inv][:, None]
+    # evaluated in blocks of queries: coef[inv] for a 2-day 1 Hz grid is (172 800, 12, 3) — 50 MB with
+    # its temporaries ~190 MB a call; per query the arithmetic is the same, so are the results
+    p = np.empty((tq.size, y.shape[1]))
+    dp = np.empty_like(p)
+    for a in range(0, tq.size, _BLOCK):
+        k = inv[a:a + _BLOCK]
+        p[a:a + _BLOCK], d = _newton_eval(coef[k], z[k], x[a:a + _BLOCK])
+        dp[a:a + _BLOCK] = d / h[k][:, None]
+    return p, dp
+
+
+_BLOCK = 8192      # queries per block of _windowed's evaluation
 
 
 def hermite(t_tab_s, r_tab, v_tab, t_q_s, n_points: int = 6) -> tuple[np.ndarray, np.ndarray]:
