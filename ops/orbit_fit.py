@@ -70,8 +70,9 @@ class OrbitFitResult:
     estimate_along_accel: bool = False
 
 
-# the parameters beyond the state: Spacecraft attribute -> finite-difference step (module docstring)
-_STEPS = {"drag_scale": 0.05, "cr": 0.05, "along_accel_mps2": 1e-9}
+# the parameters beyond the state: Spacecraft attribute (also the OrbitFitResult field and the orbit_fit
+# column) -> finite-difference step (module docstring)
+FITTED_PARAMETERS = {"drag_scale": 0.05, "cr": 0.05, "along_accel_mps2": 1e-9}
 
 
 def rtn_basis(r_m, v_mps) -> np.ndarray:
@@ -128,7 +129,7 @@ def fit_orbit(t_obs_tt_s, r_obs_gcrf_m, epoch_tt_s: float, r0_gcrf_m, v0_gcrf_mp
         raise OrbitFitError(f"too few observations for an orbit fit: {t.size} (need {max(min_points, 2 * n_par)})")
     x = np.concatenate([np.asarray(r0_gcrf_m, float).reshape(3), np.asarray(v0_gcrf_mps, float).reshape(3),
                         [float(getattr(spacecraft, n)) for n in names]])
-    steps = np.array([1.0, 1.0, 1.0, 1e-3, 1e-3, 1e-3] + [_STEPS[n] for n in names])
+    steps = np.array([1.0, 1.0, 1.0, 1e-3, 1e-3, 1e-3] + [FITTED_PARAMETERS[n] for n in names])
     used = np.ones(t.size, bool)
     history: list[float] = []
     prev_rms = np.inf

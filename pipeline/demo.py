@@ -187,7 +187,7 @@ def generate_inputs(folder: Path, cfg: dict, progress=None) -> DemoInputs:
     for day in np.unique(labels):
         k = np.flatnonzero(labels == day)
         k = slice(int(k[0]), int(k[-1]) + 1)                    # labels are sorted: one day is contiguous
-        # GCRF -> ITRF one day at a time (the frame matrices of a year of 10-s epochs at once took ~1 GiB;
+        # GCRF -> ITRF one day at a time (the frame matrices of a year of 30-s epochs at once took 1.2 GiB;
         # each epoch's transform is independent of the others, so the bytes are the same)
         r_itrf, v_itrf = frames.transform_state(act.t_tt_s[k], act.r_m[k], act.v_mps[k], "GCRF", "ITRF")
         r_itrf, v_itrf = r_itrf + noise_r[k], v_itrf + noise_v[k]

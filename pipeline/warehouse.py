@@ -128,13 +128,16 @@ def parquet_bytes(table: pa.Table) -> bytes:
     return sink.getvalue().to_pybytes()
 
 
-def _record_bytes(record: dict, compact: bool = False) -> bytes:
-    """A per-table record as JSON in key order: ``_checksums.json`` indented, one entry per line (an
-    operator reads it); ``compact`` for the ``_schemas.json`` cache (the C encoder: ~1/4 of the indented
-    one's 20 ms on a year's ``runs`` record, which is rewritten at every stage record)."""
-    if compact:
-        return json.dumps(record, sort_keys=True, separators=(",", ":")).encode()
-    return json.dumps(record, indent=1, sort_keys=True).encode()
+def _write_record(file: Path, record: dict, cache: bool = False) -> None:
+    """A per-table record written atomically as JSON in key order: ``_checksums.json`` indented, one
+    entry per line (an operator reads it), fsynced; with ``cache`` (``_schemas.json``, rebuilt when
+    lost) compact by the C encoder (~1/4 of the indented one's 20 ms on a year's ``runs`` record, which
+    is rewritten at every stage record) and not fsynced."""
+    if cache:
+        data = json.dumps(record, sort_keys=True, separators=(",", ":")).encode()
+    else:
+        data = json.dumps(record, indent=1, sort_keys=True).encode()
+    atomic_write_bytes(file, data, durable=not cache)
 
 
 def _relative(files: list[Path], base: Path) -> list[str]:
@@ -210,10 +213,9 @@ class Warehouse:
         or missing write costs one footer read later, never a wrong view)."""
         with contextlib.suppress(OSError):
             self._update_record(self._schema_file(table), self._recorded_schemas(table), table, path,
-                                None if sid is None else [digest, sid], durable=False, compact=True)
+                                None if sid is None else [digest, sid], cache=True)
 
-    def _update_record(self, file: Path, record: dict, table: str, path: Path, value, durable: bool = True,
-                       compact: bool = False) -> None:
+    def _update_record(self, file: Path, record: dict, table: str, path: Path, value, cache: bool = False) -> None:
         """Write ``record`` with ``path``'s entry set to ``value`` (removed for None) to ``file``
         atomically: the one way both per-table records (checksums, schema ids) change."""
         new = dict(record)
@@ -222,7 +224,7 @@ class Warehouse:
             new.pop(rel, None)
         else:
             new[rel] = value
-        atomic_write_bytes(file, _record_bytes(new, compact=compact), durable=durable)
+        _write_record(file, new, cache)
 
     def _schema_ids(self, table: str, files: list[Path]) -> list[str]:
         """The schema id of each file: from ``_schemas.json`` while its sha256 there is the recorded one;
@@ -244,7 +246,7 @@ class Warehouse:
             out.append(sid)
         if new is not None:
             with contextlib.suppress(OSError):      # a read-only warehouse: use them unrecorded
-                atomic_write_bytes(self._schema_file(table), _record_bytes(new, compact=True), durable=False)
+                _write_record(self._schema_file(table), new, cache=True)
         return out
 
     def _record_checksum(self, table: str, path: Path, digest: str | None) -> None:

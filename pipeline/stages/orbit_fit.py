@@ -26,6 +26,7 @@ row message and the stage message (and a run warning) say when, how large and wh
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pyarrow as pa
@@ -58,6 +59,15 @@ def mission_force_and_spacecraft(cfg: dict, warehouse=None):
 
         sw = series_from_config(cfg["atmosphere"], warehouse)
     return force, craft, sw
+
+
+def fitted_spacecraft(craft, fit):
+    """``craft`` with the fitted parameters (``ops.orbit_fit.FITTED_PARAMETERS``) of ``fit``, an
+    ``OrbitFitResult`` or an ``orbit_fit`` row as a dict; a value that is null (a column newer than the
+    partition) or NaN keeps ``craft``'s own."""
+    get = fit.get if isinstance(fit, dict) else (lambda n: getattr(fit, n, None))
+    vals = {n: float(get(n)) for n in of.FITTED_PARAMETERS if get(n) is not None and np.isfinite(get(n))}
+    return replace(craft, **vals)
 
 
 def _one_row(row: dict) -> pa.Table:
@@ -170,12 +180,10 @@ def _unflagged_maneuver(e, idx, f, force, craft, sw, fc):
     """A velocity jump in the full-rate residuals of the arc ``idx`` against the fitted orbit
     (``ops.orbit_fit.detect_velocity_jump``); when the fit failed, against the orbit propagated from the
     last tabulated state (its smooth error only raises the noise floor). None without velocities."""
-    from dataclasses import replace
-
     t = e.t_tt_s[idx]
     if f is not None:
         epoch, r0, v0 = f.epoch_tt_s, f.r_gcrf_m, f.v_gcrf_mps
-        craft = replace(craft, drag_scale=f.drag_scale, cr=f.cr, along_accel_mps2=f.along_accel_mps2)
+        craft = fitted_spacecraft(craft, f)
     elif e.v_gcrf_mps is not None:
         epoch, r0, v0 = float(t[-1]), e.r_gcrf_m[idx[-1]], e.v_gcrf_mps[idx[-1]]
     else:

@@ -15,7 +15,6 @@ its warnings go into the run record; a refused (too stale) EOP table fails the s
 from __future__ import annotations
 
 import json
-from dataclasses import replace
 
 import numpy as np
 import pyarrow as pa
@@ -25,7 +24,7 @@ from ops import propagator as prop
 from pipeline import refdata
 from pipeline.stages.base import StageContext, StageResult
 from pipeline.stages.nodes import _round_us
-from pipeline.stages.orbit_fit import mission_force_and_spacecraft
+from pipeline.stages.orbit_fit import fitted_spacecraft, mission_force_and_spacecraft
 from schemas import base as schemas
 
 NAME = "prediction"
@@ -71,11 +70,7 @@ def run(ctx: StageContext) -> StageResult:
         ref = refdata.assess(ctx.date, cfg, space_weather=sw)
     except refdata.StaleReferenceError as exc:
         return StageResult("failed", message=str(exc), warnings=[f"refused: {exc}"])
-    craft = replace(craft, drag_scale=float(f["drag_scale"]))
-    if f.get("cr") is not None and np.isfinite(f["cr"]):
-        craft = replace(craft, cr=float(f["cr"]))
-    if f.get("along_accel_mps2") is not None and np.isfinite(f["along_accel_mps2"]):   # null in v2 rows
-        craft = replace(craft, along_accel_mps2=float(f["along_accel_mps2"]))
+    craft = fitted_spacecraft(craft, f)
     r0 = np.array([f["x_m"], f["y_m"], f["z_m"]])
     v0 = np.array([f["vx_mps"], f["vy_mps"], f["vz_mps"]])
     from pipeline.maneuver_inputs import commanded_burns
