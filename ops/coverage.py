@@ -19,7 +19,7 @@ because the paper states them so.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, asdict
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -50,7 +50,10 @@ class CoverageReport:
     order: np.ndarray | None = field(default=None, repr=False)
 
     def summary(self, with_histogram: bool = True) -> dict:
-        d = {k: v for k, v in asdict(self).items() if k not in ("lon_sorted_deg", "spacing_km", "order")}
+        # the scalar fields and copies of the histogram lists (dataclasses.asdict would deep-copy the
+        # per-crossing arrays only to drop them: 0.2 s a day for a cycle of crossings)
+        d = {f.name: (list(getattr(self, f.name)) if isinstance(getattr(self, f.name), list) else getattr(self, f.name))
+             for f in fields(self) if f.name not in ("lon_sorted_deg", "spacing_km", "order")}
         if not with_histogram:
             for k in ("histogram_edges_km", "histogram_counts"):
                 d.pop(k)

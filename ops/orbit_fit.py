@@ -13,7 +13,12 @@ priori information; Tapley, Schutz & Born, *Statistical Orbit Determination*, se
 1. propagate the current estimate to every observation epoch (both sides of the epoch);
 2. the design matrix H = ∂r(t_j)/∂x by one-sided finite differences — one extra propagation per
    parameter (δr = 1 m, δv = 1 mm/s, δk = 0.05, δC_R = 0.05, δa_T = 1e-9 m/s²: ~10 m along-track
-   after a day, far above the integrator's noise and small enough to stay linear);
+   after a day, far above the integrator's noise and small enough to stay linear); recomputed only
+   while the previous correction moved the position by more than ``REUSE_PARTIALS_M`` (10 m): below
+   that the partials change by ~1e-6 of themselves (the dynamics are linear over 10 m), so the
+   iteration converges to the same solution (a chord / frozen-Jacobian Gauss-Newton step; the
+   state partials are J2 approximations anyway, ``partials_force``) and the fit costs 1-2
+   propagations an iteration instead of 8-10;
 3. solve the column-scaled linear least-squares problem H Δx = y − r(x) (numpy lstsq, SVD);
 4. edit: after the first iteration, a point is rejected when one of its x/y/z residuals exceeds
    ``outlier_sigma`` times that axis's RMS over the accepted points (re-evaluated every iteration, so
@@ -100,6 +105,27 @@ def _positions(epoch, x, t_obs, force, sc, space_weather, names, integrator):
     return tr.r_m, tr.v_mps
 
 
+REUSE_PARTIALS_M = 10.0
+
+
+def _design_matrix(epoch, x, t, rc, steps, force, partials_force, sc, space_weather, names, integrator):
+    """H = ∂r(t_j)/∂x (N, 3, n_par) by one-sided finite differences (module docstring, step 2); the six
+    state columns with ``partials_force`` when given, the others (and all without it) with ``force``
+    about the nominal positions ``rc``."""
+    n_par = len(x)
+    H = np.empty((t.size, 3, n_par))
+    rbase = None
+    if partials_force is not None:
+        rbase, _ = _positions(epoch, x, t, partials_force, sc, space_weather, names, integrator)
+    for k in range(n_par):
+        xk = x.copy()
+        xk[k] += steps[k]
+        cheap = k < 6 and partials_force is not None
+        rk, _ = _positions(epoch, xk, t, partials_force if cheap else force, sc, space_weather, names, integrator)
+        H[:, :, k] = (rk - (rbase if cheap else rc)) / steps[k]
+    return H
+
+
 def fit_orbit(t_obs_tt_s, r_obs_gcrf_m, epoch_tt_s: float, r0_gcrf_m, v0_gcrf_mps,
               force: "prop.ForceModel", spacecraft: "prop.Spacecraft", *, estimate_drag_scale: bool = True,
               max_iterations: int = 10, outlier_sigma: float = 4.0, convergence_m: float = 1e-3,
@@ -134,6 +160,7 @@ def fit_orbit(t_obs_tt_s, r_obs_gcrf_m, epoch_tt_s: float, r0_gcrf_m, v0_gcrf_mp
     history: list[float] = []
     prev_rms = np.inf
     cov = None
+    H, moved_m = None, np.inf
     for it in range(1, max_iterations + 1):
         rc, _ = _positions(epoch_tt_s, x, t, force, spacecraft, space_weather, names, integrator)
         res = y - rc
@@ -146,18 +173,9 @@ def fit_orbit(t_obs_tt_s, r_obs_gcrf_m, epoch_tt_s: float, r0_gcrf_m, v0_gcrf_mp
         history.append(rms)
         if not np.isfinite(rms) or (it > 1 and rms > 1e5 and rms > history[-2]):
             raise OrbitFitError(f"orbit fit diverged: RMS {rms:.3g} m at iteration {it}", history)
-        H = np.empty((t.size, 3, n_par))
-        if partials_force is not None:
-            rbase, _ = _positions(epoch_tt_s, x, t, partials_force, spacecraft, space_weather, names, integrator)
-        for k in range(n_par):
-            xk = x.copy()
-            xk[k] += steps[k]
-            if k < 6 and partials_force is not None:
-                rk, _ = _positions(epoch_tt_s, xk, t, partials_force, spacecraft, space_weather, names, integrator)
-                H[:, :, k] = (rk - rbase) / steps[k]
-            else:
-                rk, _ = _positions(epoch_tt_s, xk, t, force, spacecraft, space_weather, names, integrator)
-                H[:, :, k] = (rk - rc) / steps[k]
+        if H is None or moved_m > REUSE_PARTIALS_M:
+            H = _design_matrix(epoch_tt_s, x, t, rc, steps, force, partials_force, spacecraft, space_weather,
+                               names, integrator)
         A = H[used].reshape(-1, n_par)
         b = res[used].reshape(-1)
         scale = np.linalg.norm(A, axis=0)
@@ -170,6 +188,7 @@ def fit_orbit(t_obs_tt_s, r_obs_gcrf_m, epoch_tt_s: float, r0_gcrf_m, v0_gcrf_mp
         except np.linalg.LinAlgError:
             cov = None
         x[:n_par] += dx
+        moved_m = float(np.linalg.norm(dx[:3]))
         if abs(prev_rms - rms) < convergence_m and np.linalg.norm(dx[:3]) < 10 * convergence_m:
             break
         prev_rms = rms

@@ -41,6 +41,10 @@ NRLMSISE-00: pymsis cannot be called inside compiled code, so the numba path wri
 ρ(t, x) = q(t) · ρ_HP(x) — the Harris-Priester shape carries the fast spatial variation and
 q = ρ_MSIS/ρ_HP is tabulated every 60 s along a first pass (itself run with q fixed at its initial
 value), with one vectorized pymsis call, and interpolated linearly in the second, final pass. The
+first pass only places the table's samples, so it runs at a loose tolerance (rtol ≥ 1e-9, steps up to
+600 s: ``_MSIS_PASS1_RTOL``, ``_MSIS_PASS1_MAX_STEP_S``): on the demo's 20-day planning horizon that
+moves the result by 0.003 mm after 1 day, 0.05 mm after 2 and 0.4 m after 20, 2-3 % of what one more
+pass of the scheme itself would change (0.15 mm, 1.8 mm, 31 m) — tests/test_propagator.py. The
 scipy path calls MSIS at every stage (exact); tests/test_propagator_orekit.py measures the difference
 (0.03 % of the drag displacement over 3 h; 0.13 m of 685 m in a day at 590 km, F10.7 150, Ap 15).
 MSIS geomagnetic mode: constant space weather (one daily Ap) runs the daily-Ap mode (switch 9 = 1, like
@@ -854,6 +858,42 @@ class _Context:
         return m, pole, om
 
 
+_EO_CACHE: dict = {}
+_EO_CACHE_MAX = 16
+
+
+def _eo_tables(t0: float, ne: int, rotation: str):
+    """The hourly Earth-orientation tables from TT ``t0`` (``ne`` nodes): GCRF→CIRS Q and polar motion W
+    (rows of 9) and the unwrapped ERA with ω (``_earth_matrix``'s layout). The nodes are multiples of the
+    hour, so propagations over the same span (an orbit fit's iterations and partials) share one table:
+    cached, keyed by the grid and the EOP table in use (a different table is a different key)."""
+    from ops import eop as _eop
+
+    table = _eop.load_eop() if rotation != "uniform" else None
+    key = (float(t0), int(ne), rotation, id(table))
+    hit = _EO_CACHE.get(key)
+    if hit is not None and hit[0] is table:
+        return hit[1]
+    tg = t0 + _EO_STEP_S * np.arange(ne)
+    if rotation == "uniform":
+        # the RGT design's ideal Earth (ops.rgt.UNIFORM_OMEGA_RADPS): rotation about a fixed pole at a
+        # constant rate, no precession-nutation or polar motion; "GCRF" is then that ideal inertial frame
+        from ops.rgt import UNIFORM_OMEGA_RADPS
+        eye = np.broadcast_to(np.eye(3), (ne, 3, 3)).copy()
+        eo = SimpleNamespace(rc2i=eye, rpom=eye.copy())
+        eo_era = np.concatenate([UNIFORM_OMEGA_RADPS * tg, np.full(ne, UNIFORM_OMEGA_RADPS)])
+    else:
+        eo = frames.earth_orientation(tg, table)
+        era = np.unwrap(eo.era_rad)
+        eo_era = np.concatenate([era, eo.omega_rad_s])
+    out = (np.ascontiguousarray(eo.rc2i.reshape(ne, 9)), np.ascontiguousarray(eo.rpom.reshape(ne, 9)),
+           np.ascontiguousarray(eo_era))
+    if len(_EO_CACHE) >= _EO_CACHE_MAX:
+        _EO_CACHE.pop(next(iter(_EO_CACHE)))
+    _EO_CACHE[key] = (table, out)       # the table is held, so its id cannot be reused while cached
+    return out
+
+
 def _build_context(force: ForceModel, sc: Spacecraft, t_lo: float, t_hi: float, space_weather=None) -> _Context:
     par = np.zeros(19)
     ipar = np.zeros(11, dtype=np.int64)
@@ -896,18 +936,7 @@ def _build_context(force: ForceModel, sc: Spacecraft, t_lo: float, t_hi: float, 
     # Earth orientation grid
     t0 = math.floor(t_lo / _EO_STEP_S) * _EO_STEP_S - 3 * _EO_STEP_S
     ne = int(math.ceil((t_hi - t0) / _EO_STEP_S)) + 4
-    tg = t0 + _EO_STEP_S * np.arange(ne)
-    if force.earth_rotation == "uniform":
-        # the RGT design's ideal Earth (ops.rgt.UNIFORM_OMEGA_RADPS): rotation about a fixed pole at a
-        # constant rate, no precession-nutation or polar motion; "GCRF" is then that ideal inertial frame
-        from ops.rgt import UNIFORM_OMEGA_RADPS
-        eye = np.broadcast_to(np.eye(3), (ne, 3, 3)).copy()
-        eo = SimpleNamespace(rc2i=eye, rpom=eye.copy())
-        eo_era = np.concatenate([UNIFORM_OMEGA_RADPS * tg, np.full(ne, UNIFORM_OMEGA_RADPS)])
-    else:
-        eo = frames.earth_orientation(tg)
-        era = np.unwrap(eo.era_rad)
-        eo_era = np.concatenate([era, eo.omega_rad_s])
+    eo_q, eo_w, eo_era = _eo_tables(t0, ne, force.earth_rotation)
     par[7], par[8] = t0, _EO_STEP_S
     ipar[5] = ne
     # body grid
@@ -915,8 +944,7 @@ def _build_context(force: ForceModel, sc: Spacecraft, t_lo: float, t_hi: float, 
     par[9], par[10] = bgr.t0_tt_s, bgr.step_s
     ipar[6] = len(bgr.sun_m)
     bg = np.ascontiguousarray(np.concatenate([bgr.sun_m, bgr.moon_m], axis=1))
-    ctx = _Context(par, ipar, c, s, np.ascontiguousarray(eo.rc2i.reshape(ne, 9)),
-                   np.ascontiguousarray(eo.rpom.reshape(ne, 9)), np.ascontiguousarray(eo_era), bg, force)
+    ctx = _Context(par, ipar, c, s, eo_q, eo_w, eo_era, bg, force)
     nmax = int(ipar[0])
     ctx.gtab = gravity.field_tables(nmax)
     ctx.vw = np.zeros((2, nmax + 2, nmax + 2))
@@ -1098,6 +1126,8 @@ def _rtn_to_gcrf(r, v, dv_rtn):
 
 
 _MSIS_GRID_S = 60.0
+_MSIS_PASS1_RTOL = 1e-9          # the first MSIS pass only places the ratio table (module docstring)
+_MSIS_PASS1_MAX_STEP_S = 600.0
 
 
 def _msis_ratio_many(ctx: _Context, tq: np.ndarray, r_gcrf: np.ndarray) -> np.ndarray:
@@ -1235,7 +1265,8 @@ def _integrate(ctx: _Context, t0, y0, t1, rtol, atol, max_step_s, integrator, h_
         rho0, hp0 = _msis_rho(ctx, float(t0), np.asarray(y0, float)[:3])
         ctx.par[11] = rho0 / hp0 if hp0 > 0 else 0.0
         ctx.qtab = np.ones(1)
-        pred, _h = _integrate(ctx, t0, y0, t1, rtol, atol, max_step_s, "numba_hp", h_init)
+        pred, _h = _integrate(ctx, t0, y0, t1, max(rtol, _MSIS_PASS1_RTOL), atol,
+                              max(max_step_s, _MSIS_PASS1_MAX_STEP_S), "numba_hp", h_init)
         step = _MSIS_GRID_S if t1 >= t0 else -_MSIS_GRID_S
         nq = int(math.floor(abs(t1 - t0) / _MSIS_GRID_S)) + 2
         tg = t0 + step * np.arange(nq)

@@ -15,6 +15,7 @@
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import erfa
@@ -77,6 +78,14 @@ def lagrange_weights(grid_t0: float, step: float, n_pts: int, t: float, order: i
     return i0, w
 
 
+@functools.lru_cache(maxsize=16)
+def _tabulate(t0_tt_s: float, n: int, step_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Sun and Moon GCRF positions at ``t0 + k·step`` (k < n): the nodes are multiples of the step, so
+    propagations over the same span share one table (cached; callers do not write into it)."""
+    t = t0_tt_s + step_s * np.arange(n)
+    return sun_position_gcrf_m(t), moon_position_gcrf_m(t)
+
+
 @dataclass
 class BodyGrid:
     """Sun and Moon GCRF positions tabulated on a regular TT grid covering [t_start, t_end] with margin."""
@@ -91,8 +100,8 @@ class BodyGrid:
         lo, hi = min(t_start_tt_s, t_end_tt_s), max(t_start_tt_s, t_end_tt_s)
         t0 = np.floor(lo / step_s) * step_s - 5 * step_s
         n = int(np.ceil((hi - t0) / step_s)) + 6
-        t = t0 + step_s * np.arange(n)
-        return cls(float(t0), float(step_s), sun_position_gcrf_m(t), moon_position_gcrf_m(t))
+        sun, moon = _tabulate(float(t0), n, float(step_s))
+        return cls(float(t0), float(step_s), sun, moon)
 
     def at(self, t_tt_s) -> tuple[np.ndarray, np.ndarray]:
         t = np.atleast_1d(np.asarray(t_tt_s, dtype=float))

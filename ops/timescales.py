@@ -195,8 +195,7 @@ def parse_iso(text: str) -> np.datetime64:
 def format_iso_utc(labels, digits: int = 6) -> list[str]:
     """UTC labels → ISO 8601 strings with ``Z`` and ``digits`` decimals of seconds."""
     out = []
-    for lab in np.atleast_1d(_labels_ns(labels)):
-        s = np.datetime_as_string(lab, unit="ns")
+    for s in np.datetime_as_string(np.atleast_1d(_labels_ns(labels)), unit="ns").tolist():   # one C call
         head, frac = s.split(".") if "." in s else (s, "0" * 9)
         out.append(f"{head}.{frac[:digits]}Z" if digits > 0 else f"{head}Z")
     return out

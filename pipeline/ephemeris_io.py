@@ -218,6 +218,20 @@ class PredictedStates:
 _PREDICTED_MEMO: dict = {}   # (files' identities, satellite) -> PredictedStates; the last few only
 
 
+def states_on_grid(t_tab, r_tab, v_tab, t_grid):
+    """GCRF states at the grid epochs (TT s): the tabulated rows when every grid epoch is tabulated (to
+    1 µs — the day's 1 s grid inside a 2-day 1 s prediction), else 6-point Hermite interpolation
+    (ops.interpolation)."""
+    t_tab, t_grid = np.asarray(t_tab, float), np.asarray(t_grid, float)
+    if t_tab.size and t_grid.size:
+        k = np.minimum(np.searchsorted(t_tab, t_grid - 1e-6), t_tab.size - 1)
+        if np.all(np.abs(t_tab[k] - t_grid) <= 1e-6):
+            return r_tab[k], v_tab[k]
+    from ops.interpolation import hermite
+
+    return hermite(t_tab, r_tab, v_tab, t_grid, 6)
+
+
 def _restore_grid(tt: np.ndarray, r: np.ndarray, v: np.ndarray, step_s: float):
     """The product grid ``tt[0] + i·step_s`` (i = 0 .. N−1, N from the stored span; the same floats as
     the prediction stage's ``d0 + arange(0, span, step)``) by 6-point Hermite interpolation

@@ -245,6 +245,44 @@ def test_msis_per_step_approximation():
     assert d < 2e-3 * eff + 1e-3     # measured 3.4 mm of 12.9 m (0.03 %); limit 0.2 % of the drag displacement
 
 
+def test_msis_first_pass_tolerance_is_far_below_the_schemes_own_error(monkeypatch):
+    """The first MSIS pass only places the 60 s ratio table, so it runs at rtol 1e-9 with steps up to 600 s
+    (issue 15: it was half of every drag propagation's cost). Its effect on the result must stay small
+    against the scheme's own approximation, measured as what one more pass (the table re-sampled along the
+    final path) would change: 2 days at 590 km, 20×20 field, Sun/Moon, F10.7 150, Ap 15."""
+    r0, v0 = _state()
+    sw = {"f107_sfu": 150.0, "f107a_sfu": 150.0, "ap": 15.0}
+    fm = P.ForceModel(gravity_model="field", degree=20, order=20, drag_model="nrlmsise00", space_weather=sw,
+                      third_body=("sun", "moon"))
+    tq = T0 + np.arange(0.0, 2 * DAY + 1, 3600.0)
+    loose = P.propagate(T0, r0, v0, tq, fm, SC)
+    monkeypatch.setattr(P, "_MSIS_PASS1_RTOL", 1e-11)
+    monkeypatch.setattr(P, "_MSIS_PASS1_MAX_STEP_S", 120.0)
+    tight = P.propagate(T0, r0, v0, tq, fm, SC)
+    orig = P._integrate
+
+    def three_pass(ctx, t0, y0, t1, rtol, atol, max_step_s, integrator, h_init):
+        seg, h = orig(ctx, t0, y0, t1, rtol, atol, max_step_s, integrator, h_init)
+        if integrator != "numba" or ctx.ipar[2] != P.atm.DRAG_MSIS:
+            return seg, h
+        tg = t0 + P._MSIS_GRID_S * np.arange(int(abs(t1 - t0) // P._MSIS_GRID_S) + 2)
+        ctx.qtab = np.ascontiguousarray(P._msis_ratio_many(ctx, tg, seg.states(np.clip(tg, t0, t1))[:, :3]))
+        ctx.par[14], ctx.par[15] = float(t0), P._MSIS_GRID_S
+        seg, h = orig(ctx, t0, y0, t1, rtol, atol, max_step_s, "numba_hp", h_init)
+        ctx.qtab = np.ones(1)
+        return seg, h
+
+    monkeypatch.setattr(P, "_integrate", three_pass)
+    third = P.propagate(T0, r0, v0, tq, fm, SC)
+    d_tol = np.linalg.norm(loose.r_m - tight.r_m, axis=1).max()
+    d_scheme = np.linalg.norm(third.r_m - tight.r_m, axis=1).max()
+    print(f"\n2 days: loose first pass moves the orbit {d_tol * 1e3:.4f} mm; one more pass {d_scheme * 1e3:.3f} mm")
+    # measured 0.059 mm vs 6.0 mm (1 %; on the demo's 20-day planning horizon 0.046 vs 1.8 mm after 2 days).
+    # Limits: 0.1 mm (far below a 1 arcsec pointing error, 2.9 m at 590 km) and 10 % of the scheme's own change
+    assert d_tol < 1e-4
+    assert d_tol < 0.1 * d_scheme
+
+
 @pytest.mark.oracle
 @pytest.mark.slow
 @pytest.mark.xdist_group("orekit")

@@ -105,11 +105,13 @@ def build_table(track_id, cycle, kind, lon_deg, lat_deg, h_m, epoch_utc, source:
     if has.any():
         tt[has] = timescales.utc_to_tt_s(ep[has])
     track_id = np.asarray(track_id, np.int64)
-    idx = np.zeros(len(lat), np.int32)
-    for t in np.unique(track_id):  # 0-based order within each track
-        m = track_id == t
-        idx[m] = np.arange(m.sum())
     n = len(lat)
+    idx = np.zeros(n, np.int32)     # 0-based order within each track (rows of a track in their given order)
+    if n:
+        order = np.argsort(track_id, kind="stable")
+        st = track_id[order]
+        start = np.concatenate([[0], np.flatnonzero(np.diff(st)) + 1])
+        idx[order] = np.arange(n) - np.repeat(start, np.diff(np.concatenate([start, [n]])))
     cols = {
         "track_id": pa.array(track_id, pa.int32()),
         "cycle": (pa.nulls(len(cycle), pa.int32()) if len(set(cycle)) == 1 and cycle[0] is None else

@@ -44,6 +44,10 @@ def parse(data: bytes, source: SourceFile, options: IngestOptions | None = None)
         k += 1
     if k >= len(lines) or lines[k].strip() != rts.CSV_COLUMNS:
         raise IngestError(fname, k + 1, "column line missing or different", rts.CSV_COLUMNS)
+    fast = _parse_rows_fast(lines[k + 1:])
+    if fast is not None:
+        tid, lat, lon, h, epa = fast
+        return _result(tid, lat, lon, h, epa, source)
     tid, lat, lon, h, ep = [], [], [], [], []
     seen_done: set[int] = set()
     last_track = None
@@ -98,9 +102,69 @@ def parse(data: bytes, source: SourceFile, options: IngestOptions | None = None)
                               f"at most {MAX_COORDINATES:,} rows")
     if not tid:
         raise IngestError(fname, len(lines), "no data rows", rts.CSV_COLUMNS)
+    return _result(np.array(tid), lat, lon, h, np.array(ep, "datetime64[ns]"), source)
+
+
+_EPOCH_FAST = r"^\d{4}-\d{2}-\d{2}T\d{2}:\d{2}:\d{2}(\.\d{1,6})?Z$"
+
+
+def _parse_rows_fast(rows: list[str]):
+    """The data rows of a well-formed file, column-wise (pyarrow's CSV reader; floats correctly rounded
+    as Python's ``float``): (track_id, lat, lon, h, epoch datetime64[ns]) equal to the row-by-row reader's,
+    or None at anything irregular — blank, comment or padded lines, a field that does not convert, a
+    value out of range, a track that resumes, an epoch that is not ``YYYY-MM-DDThh:mm:ss[.ffffff]Z`` or
+    does not increase — so that the row-by-row reader reports the first defect with its line."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+    from pyarrow import csv as pacsv
+
+    if not rows or any(not r or r[0] == "#" or r != r.strip() for r in rows) or len(rows) > MAX_COORDINATES:
+        return None
+    try:
+        t = pacsv.read_csv(pa.py_buffer(("\n".join(rows) + "\n").encode()),
+                           read_options=pacsv.ReadOptions(column_names=["t", "e", "la", "lo", "h"]),
+                           parse_options=pacsv.ParseOptions(quote_char=False, double_quote=False),
+                           convert_options=pacsv.ConvertOptions(
+                               column_types={"t": pa.int64(), "e": pa.string(), "la": pa.float64(),
+                                             "lo": pa.float64(), "h": pa.float64()},
+                               null_values=[""], strings_can_be_null=False, quoted_strings_can_be_null=False))
+    except (pa.ArrowInvalid, ValueError):
+        return None
+    if t.num_rows != len(rows) or t.column("t").null_count or t.column("la").null_count or t.column("lo").null_count:
+        return None
+    tid = t.column("t").to_numpy()
+    la, lo = t.column("la").to_numpy(), t.column("lo").to_numpy()
+    h = t.column("h").fill_null(0.0).to_numpy()
+    if (tid.min() < 0 or tid.max() > 2**31 - 1 or not (np.all(np.isfinite(la)) and np.all(np.isfinite(lo))
+                                                        and np.all(np.isfinite(h)))
+            or np.any(np.abs(la) > 90.0) or np.any(lo < -180.0) or np.any(lo >= 360.0) or np.any(np.abs(h) > 1e6)):
+        return None
+    starts = np.flatnonzero(np.diff(tid)) + 1                  # each track's rows consecutive
+    if np.unique(tid).size != starts.size + 1:
+        return None
+    e = t.column("e")
+    has = pc.not_equal(e, "").to_numpy(zero_copy_only=False)
+    ep = np.full(tid.size, np.datetime64("NaT"), "datetime64[ns]")
+    if has.any():
+        txt = pc.filter(e, pa.array(has))
+        if not pc.all(pc.match_substring_regex(txt, _EPOCH_FAST)).as_py():
+            return None
+        try:
+            ep[has] = np.array(pc.utf8_slice_codeunits(txt, 0, -1).to_pylist(), "datetime64[ns]")
+        except ValueError:                                    # e.g. 24:00, second 60, 31 April
+            return None
+        # increasing within each track where given (a time-less row resets nothing: compare tagged rows)
+        idx = np.flatnonzero(has)
+        same = tid[idx[1:]] == tid[idx[:-1]]
+        if np.any(same & (ep[idx[1:]] <= ep[idx[:-1]])):
+            return None
+    return tid, la, lo, h, ep
+
+
+def _result(tid, lat, lon, h, epa, source) -> ParseResult:
     n = len(tid)
-    epa = np.array(ep, "datetime64[ns]")
-    t = build_table(np.array(tid), [None] * n, ["vertex"] * n, lon, lat, h, epa, source)
+    t = build_table(np.asarray(tid), [None] * n, ["vertex"] * n, lon, lat, h, epa, source)
+    tid = np.asarray(tid).tolist()
     has = epa[~np.isnat(epa)]
     return ParseResult(tables={"reference_track": t}, warnings=[],
                        object_id=None, time_start_utc=has.min() if len(has) else None,
@@ -118,7 +182,12 @@ def write_csv(track_id, lat_deg, lon_deg, h_m=None, epoch_utc=None, comments=())
     out = [rts.CSV_MAGIC]
     out += [c if c.startswith("#") else "# " + c for c in comments]
     out.append(rts.CSV_COLUMNS)
-    for i in range(n):
-        e = "" if ep is None or np.isnat(ep[i]) else timescales.format_iso_utc(ep[i], 6)[0]
-        out.append(f"{int(track_id[i])},{e},{float(lat_deg[i])!r},{float(lon_deg[i])!r},{float(h[i])!r}")
+    texts = [""] * n
+    if ep is not None:
+        has = np.flatnonzero(~np.isnat(ep))
+        for i, e in zip(has.tolist(), timescales.format_iso_utc(ep[has], 6)):
+            texts[i] = e
+    tid = np.asarray(track_id).tolist()
+    la, lo, hh = (np.asarray(a, float).tolist() for a in (lat_deg, lon_deg, h))
+    out += [f"{int(tid[i])},{texts[i]},{la[i]!r},{lo[i]!r},{hh[i]!r}" for i in range(n)]
     return ("\n".join(out) + "\n").encode()

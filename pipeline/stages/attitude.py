@@ -31,7 +31,7 @@ import pyarrow as pa
 
 from ops import attitude as A
 from ops import timescales as ts
-from pipeline.ephemeris_io import read_predicted
+from pipeline.ephemeris_io import read_predicted, states_on_grid
 from pipeline.stages.base import StageContext, StageResult
 from pipeline.warehouse import atomic_write_bytes
 from schemas import base as schemas
@@ -55,17 +55,6 @@ def attitude_grid(t_tab_tt_s: np.ndarray, step_s: float, start_tt_s: float | Non
     k0 = int(np.ceil((lo - base) / step_s - 1e-9))
     k1 = int(np.floor((hi - base) / step_s + 1e-9))
     return base + step_s * np.arange(k0, k1 + 1, dtype=float)
-
-
-def states_on_grid(t_tab, r_tab, v_tab, t_grid):
-    """GCRF states at the grid epochs: the tabulated ones when every grid epoch is tabulated (to 1 µs),
-    else 6-point Hermite interpolation (ops.interpolation)."""
-    k = np.clip(np.searchsorted(t_tab, t_grid - 1e-6), 0, t_tab.size - 1)
-    if np.all(np.abs(t_tab[k] - t_grid) <= 1e-6):
-        return r_tab[k], v_tab[k]
-    from ops.interpolation import hermite
-
-    return hermite(t_tab, r_tab, v_tab, t_grid, 6)
 
 
 def roll_on_grid(t_roll, roll_arcsec, t_grid) -> np.ndarray:

@@ -19,7 +19,7 @@ import pyarrow.compute as pc
 from ops import timescales as ts
 from ops.roll import STATUS_NAMES, RollProfile, roll_profile
 from ops.topography import apply_topography
-from pipeline.ephemeris_io import read_predicted
+from pipeline.ephemeris_io import read_predicted, states_on_grid
 from pipeline.stages.base import StageContext, StageResult
 from schemas import base as schemas
 
@@ -140,12 +140,7 @@ def day_grid(t_tab: np.ndarray, step_s: float, d0: float, d1: float) -> np.ndarr
     return d0 + step_s * np.arange(k0, k1 + 1, dtype=float)
 
 
-def states_on(t_tab, r_tab, v_tab, grid):
-    if t_tab.size == grid.size and np.allclose(t_tab, grid, rtol=0, atol=1e-6):
-        return r_tab, v_tab
-    from ops.interpolation import hermite
-
-    return hermite(t_tab, r_tab, v_tab, grid, 6)
+states_on = states_on_grid       # the shared selection-or-Hermite (pipeline.ephemeris_io)
 
 
 def _read_states(ctx: StageContext):
