@@ -15,7 +15,10 @@ _GPS_EPOCH = np.datetime64("1980-01-06T00:00:00", "ns")
 
 
 def _epoch_fields(label: np.datetime64) -> tuple[int, int, int, int, int, float]:
-    s = np.datetime_as_string(label.astype("datetime64[ns]"), unit="ns")
+    return _fields(np.datetime_as_string(label.astype("datetime64[ns]"), unit="ns"))
+
+
+def _fields(s: str) -> tuple[int, int, int, int, int, float]:
     date, time = s.split("T")
     y, mo, d = (int(x) for x in date.split("-"))
     hh, mm, ss = time.split(":")
@@ -56,8 +59,9 @@ def write_sp3d(sat_id: str, t_tt_s: np.ndarray, r_itrf_m: np.ndarray, v_itrf_mps
     man = np.zeros(n, bool) if maneuver is None else np.asarray(maneuver, bool).reshape(n)
     r_km = np.asarray(r_itrf_m, float) / 1e3
     v_dms = np.asarray(v_itrf_mps, float) * 10.0
+    texts = np.datetime_as_string(np.asarray(labels).astype("datetime64[ns]"), unit="ns").tolist()  # one C call
     for k in range(n):
-        y, mo, d, hh, mm, ss = _epoch_fields(labels[k])
+        y, mo, d, hh, mm, ss = _fields(texts[k])
         lines.append(f"*  {y:4d} {mo:2d} {d:2d} {hh:2d} {mm:2d} {ss:11.8f}")
         p = f"P{sat_id}{r_km[k, 0]:14.6f}{r_km[k, 1]:14.6f}{r_km[k, 2]:14.6f}{999999.999999:14.6f}"
         lines.append(p + " " * 18 + "M" if man[k] else p)
