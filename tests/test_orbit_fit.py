@@ -64,6 +64,29 @@ def test_synthetic_truth_recovered_within_noise(synthetic):
     assert np.linalg.norm(f2.r_gcrf_m - f.r_gcrf_m) < 1e-3 and abs(f2.drag_scale - f.drag_scale) < sig[6]
 
 
+def test_reused_partials_reach_the_same_solution(synthetic, monkeypatch):
+    """The design matrix is recomputed only while a correction moves the position by more than
+    ``REUSE_PARTIALS_M`` (10 m; issue 15). Against recomputing it every iteration (threshold 0), from a
+    start 130 m / 0.14 m/s off: the same solution, within a small fraction of the formal sigma."""
+    import ops.orbit_fit as of
+
+    force, r0, v0, t, y, bad = synthetic
+    sc = prop.Spacecraft(500.0, 5.0, 2.2, drag_scale=1.0)
+    j2 = prop.ForceModel(gravity_model="j2")
+    start = (r0 + [100.0, -60.0, 40.0], v0 + [0.1, -0.05, 0.08])
+    reused = fit_orbit(t, y, T0, *start, force, sc, partials_force=j2)
+    monkeypatch.setattr(of, "REUSE_PARTIALS_M", 0.0)
+    fresh = fit_orbit(t, y, T0, *start, force, sc, partials_force=j2)
+    d = np.linalg.norm(reused.r_gcrf_m - fresh.r_gcrf_m)
+    sig = np.linalg.norm(np.sqrt(np.diag(fresh.covariance))[:3])
+    print(f"reused partials: {reused.iterations} vs {fresh.iterations} iterations, state {d * 1e3:.4f} mm apart "
+          f"(sigma {sig:.3f} m)")
+    # both stop within the 1 mm convergence threshold of the same minimum (the limit, as in the J2 case
+    # above); the demo's daily fit measured 0.3 µm apart
+    assert d < 1e-3 and abs(reused.drag_scale - fresh.drag_scale) < 0.01 * np.sqrt(fresh.covariance[6, 6])
+    assert reused.iterations <= fresh.iterations + 1
+
+
 def test_failures_raise_orbit_fit_error(synthetic):
     force, r0, v0, t, y, bad = synthetic
     sc = prop.Spacecraft(500.0, 5.0, 2.2)
