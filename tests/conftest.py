@@ -35,7 +35,24 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if item.fspath.basename.startswith("test_fuzz"):
             item.add_marker(pytest.mark.xdist_group("fuzz"))
+    _order(items)
     _group_nodeids(config, items)
+
+
+FIRST_GROUPS = ("mission_year",)   # the long pole (one 64-day demo): started first, beside everything else
+LAST_GROUPS = ("fuzz",)            # tracemalloc stays on in their worker: nothing should run after them
+
+
+def _order(items) -> None:
+    """Collection order = the order xdist hands tests out: the long pole first, so one worker starts it
+    while the other works through the rest (longest first), and the fuzz group last — their memory
+    measurement leaves tracemalloc running (above), which made whatever that worker ran next ~10x slower
+    (the mission-year fixture: 51 s alone, 626 s after the fuzz tests). Modules stay contiguous; the
+    order inside each part is unchanged."""
+    def rank(item) -> int:
+        groups = {str(m.args[0] if m.args else m.kwargs.get("name", "")) for m in item.iter_markers("xdist_group")}
+        return 0 if groups & set(FIRST_GROUPS) else 2 if groups & set(LAST_GROUPS) else 1
+    items.sort(key=rank)         # stable: everything else keeps its order
 
 
 def _group_nodeids(config, items) -> None:
