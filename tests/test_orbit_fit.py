@@ -81,10 +81,10 @@ def test_reused_partials_reach_the_same_solution(synthetic, monkeypatch):
     sig = np.linalg.norm(np.sqrt(np.diag(fresh.covariance))[:3])
     print(f"reused partials: {reused.iterations} vs {fresh.iterations} iterations, state {d * 1e3:.4f} mm apart "
           f"(sigma {sig:.3f} m)")
-    # both stop within the 1 mm convergence threshold of the same minimum (the limit, as in the J2 case
-    # above); the demo's daily fit measured 0.3 µm apart
-    assert d < 1e-3 and abs(reused.drag_scale - fresh.drag_scale) < 0.01 * np.sqrt(fresh.covariance[6, 6])
-    assert reused.iterations <= fresh.iterations + 1
+    # measured 0.8 µm apart with the same 4 iterations (the demo's daily fit: 0.3 µm); limit 2 µm, five
+    # orders below the 0.1 m formal sigma. The data are seeded, so both runs stop at the same iteration
+    assert reused.iterations == fresh.iterations
+    assert d < 2e-6 and abs(reused.drag_scale - fresh.drag_scale) < 1e-4 * np.sqrt(fresh.covariance[6, 6])
 
 
 def test_failures_raise_orbit_fit_error(synthetic):

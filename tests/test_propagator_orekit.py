@@ -278,9 +278,9 @@ def test_msis_first_pass_tolerance_is_far_below_the_schemes_own_error(monkeypatc
     d_scheme = np.linalg.norm(third.r_m - tight.r_m, axis=1).max()
     print(f"\n2 days: loose first pass moves the orbit {d_tol * 1e3:.4f} mm; one more pass {d_scheme * 1e3:.3f} mm")
     # measured 0.059 mm vs 6.0 mm (1 %; on the demo's 20-day planning horizon 0.046 vs 1.8 mm after 2 days).
-    # Limits: 0.1 mm (far below a 1 arcsec pointing error, 2.9 m at 590 km) and 10 % of the scheme's own change
+    # Limits: 0.1 mm (far below a 1 arcsec pointing error, 2.9 m at 590 km) and 2 % of the scheme's own change
     assert d_tol < 1e-4
-    assert d_tol < 0.1 * d_scheme
+    assert d_tol < 0.02 * d_scheme
 
 
 @pytest.mark.oracle
