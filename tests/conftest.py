@@ -4,7 +4,14 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-import pytest
+# One BLAS thread per test process: two xdist workers (and the CLI/Airflow subprocesses they start) each
+# running OpenBLAS's 2 threads on 2 cores oversubscribe them, and OpenBLAS's waiting threads spin —
+# the Lawson polynomial fits (many small least-squares solves) ran 2.3x slower beside another worker
+# (test_polyfit 16 s vs 7 s). Set here, before numpy is imported, in the controller the workers inherit.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import pytest  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = Path(os.environ.get("RGTOPS_SHARED", ROOT.parent / "shared"))
