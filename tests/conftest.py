@@ -53,8 +53,8 @@ LAST_GROUPS = ("fuzz",)            # tracemalloc stays on in their worker: nothi
 def _order(items) -> None:
     """Collection order = the order xdist hands tests out: the long pole first, so one worker starts it
     while the other works through the rest (longest first), and the fuzz group last — their memory
-    measurement leaves tracemalloc running (above), which made whatever that worker ran next ~10x slower
-    (the mission-year fixture: 51 s alone, 626 s after the fuzz tests). Modules stay contiguous; the
+    measurement leaves tracemalloc running (above), which taxes every allocation of whatever that worker
+    runs next. Modules stay contiguous; the
     order inside each part is unchanged."""
     def rank(item) -> int:
         groups = {str(m.args[0] if m.args else m.kwargs.get("name", "")) for m in item.iter_markers("xdist_group")}
