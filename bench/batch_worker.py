@@ -10,7 +10,7 @@ The worker generates and ingests the demo inputs for DAYS days (``pipeline.demo.
 ``mission.days = DAYS``), runs ``pipeline.runner.run_batch`` one date at a time (the ``rgtops run
 --date D1 --through D2`` code path) and writes JSON: per day and stage the wall time and this
 process's CPU time (``time.process_time``, less sensitive to other jobs on a shared machine),
-statuses, bytes stored per top-level folder of the warehouse (``demo_inputs`` excluded; ``release``
+statuses (CPU: this process and its forked stage workers), bytes stored per top-level folder of the warehouse (``demo_inputs`` excluded; ``release``
 hard links to ``products`` counted once, by inode), the peak RSS (``ru_maxrss``; also its value when
 the inputs are generated and ingested, and the resident set after each day) and, with
 ``--profile-day K``, the top of a cProfile of day K (0-based) by internal time.
@@ -46,6 +46,12 @@ def tree_bytes(root: Path, skip=("demo_inputs",)) -> dict:
         seen.add((st.st_dev, st.st_ino))
         per[top] = per.get(top, 0) + st.st_size
     return per
+
+
+def _cpu_with_children() -> float:
+    """CPU seconds of this process and of its finished children (the runner's forked stage workers)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
 
 
 def _rss_now_mib() -> float:
@@ -89,15 +95,14 @@ def main(argv: list[str]) -> int:
         for k in range(days):
             date = (d0 + dt.timedelta(days=k)).isoformat()
             stages: dict = {}
-            mark = [time.perf_counter(), time.process_time()]
 
-            def progress(o, stages=stages, mark=mark):
-                now, cpu = time.perf_counter(), time.process_time()
-                stages[o.stage] = {"status": o.status, "wall_s": o.duration_s, "cpu_s": cpu - mark[1]}
-                mark[0], mark[1] = now, cpu
+            def progress(o, stages=stages):
+                # the stage's own CPU seconds (its forked worker's when it ran beside another stage)
+                cpu = getattr(o, "cpu_s", None)
+                stages[o.stage] = {"status": o.status, "wall_s": o.duration_s, "cpu_s": cpu or 0.0}
 
             prof = cProfile.Profile() if k == profile_day else None
-            t, c = time.perf_counter(), time.process_time()
+            t, c = time.perf_counter(), _cpu_with_children()
             if prof:
                 prof.enable()
             runner.run_batch(root, [date], cfg, progress=progress)
@@ -107,11 +112,13 @@ def main(argv: list[str]) -> int:
                 pstats.Stats(prof, stream=s).sort_stats("tottime").print_stats(15)
                 res["profile"] = s.getvalue()
             res["per_day"].append({"date": date, "wall_s": time.perf_counter() - t,
-                                   "cpu_s": time.process_time() - c, "stages": stages,
+                                   "cpu_s": _cpu_with_children() - c, "stages": stages,
                                    "profiled": prof is not None, "rss_mib": _rss_now_mib()})
             print(f"  [{src.name}] {date}: {res['per_day'][-1]['wall_s']:.2f} s wall, "
                   f"{res['per_day'][-1]['cpu_s']:.2f} s CPU", flush=True)
         res["peak_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+        # the largest forked stage worker (its resident set counts the pages it shares with this process)
+        res["peak_rss_worker_mib"] = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
         res["bytes_per_folder"] = tree_bytes(root)
     finally:
         if keep is None:

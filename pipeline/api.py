@@ -174,9 +174,10 @@ def _config(mission, sets) -> dict:
 
 
 def run_day(warehouse: str | os.PathLike, date, mission=None, sets=(), *, through=None, force: bool = False,
-            stages: list[str] | None = None) -> pd.DataFrame:
+            stages: list[str] | None = None, stage_jobs: int | None = None) -> pd.DataFrame:
     """The daily batch for ``date`` (through ``through``) exactly as ``rgtops run --date D [--through E]
-    [--mission FILE] [--set k=v] [--stage S] [--force]`` runs it (:func:`pipeline.runner.run_batch`).
+    [--mission FILE] [--set k=v] [--stage S] [--force] [--stage-jobs N]`` runs it
+    (:func:`pipeline.runner.run_batch`).
     ``mission``: a TOML path, None for the default mission, or an already loaded config dict.
     Returns one row per (date, stage): status, reason, message, duration_s, rows."""
     for s in stages or []:
@@ -184,7 +185,7 @@ def run_day(warehouse: str | os.PathLike, date, mission=None, sets=(), *, throug
             raise ValueError(f"unknown stage {s!r}; one of {', '.join(runner.STAGES)}")
     cfg = _config(mission, sets)
     dates = runner.dates_between(_day(date, "date"), _day(through, "through"))
-    return _outcomes_frame(runner.run_batch(warehouse, dates, cfg, force=force, stages=stages))
+    return _outcomes_frame(runner.run_batch(warehouse, dates, cfg, force=force, stages=stages, stage_jobs=stage_jobs))
 
 
 def run_stage(warehouse: str | os.PathLike, stage: str, date, mission=None, sets=(), *, force: bool = False

@@ -81,6 +81,7 @@ class StageOutcome:
     message: str
     duration_s: float
     rows: int = 0
+    cpu_s: float | None = None       # CPU seconds of the stage's own process (its worker's, when forked)
 
 
 def available_stages() -> list:
@@ -290,12 +291,24 @@ def run_lock(wh: Warehouse, wait_s: float = 0.0):
         fh.close()
 
 
-def run_stage(wh: Warehouse, stage, date: str, cfg: dict, satellite: str, run_id: str,
-              force: bool = False, failed_tables: set | None = None, deferred_tables: set | None = None,
-              wait_for: set[str] | None = None) -> StageOutcome:
-    """Run (or skip, or defer) one stage for one date and record it. The one code path of CLI, tests and
-    Airflow. ``deferred`` (nothing written) when an earlier day it reads is not final
-    (:func:`pending_earlier_days`) or a same-day input's producer was deferred (``deferred_tables``)."""
+@dataclasses.dataclass
+class _Due:
+    """A stage of a date that must run (:func:`_prepare`): what its ``runs`` record needs."""
+    stage: object
+    date: str
+    satellite: str
+    reason: str
+    inputs: list
+    fp: str
+    config_sha: str
+    started: float
+    blocked: list
+
+
+def _prepare(wh: Warehouse, stage, date: str, cfg: dict, satellite: str, run_id: str, force: bool,
+             failed_tables: set | None, deferred_tables: set | None, wait_for: set[str] | None):
+    """The runner's decision for one stage and date: a finished :class:`StageOutcome` (skipped, or
+    deferred and recorded) or a :class:`_Due` to run."""
     config_sha = cfgmod.config_hash(cfg)
     inputs = stage_inputs(wh, stage, date)
     fp = fingerprint(stage, inputs, config_sha)
@@ -318,18 +331,246 @@ def run_stage(wh: Warehouse, stage, date: str, cfg: dict, satellite: str, run_id
     if reason is None:
         return StageOutcome(stage.NAME, date, "skipped", "inputs, config and outputs unchanged", "", 0.0)
     blocked = sorted(set(getattr(stage, "REQUIRES", stage.INPUTS)) & (failed_tables or set()))
-    if blocked:
-        result = StageResult("no_input", message=f"upstream stage failed for {', '.join(blocked)}")
-    else:
-        ctx = StageContext(date=date, config=cfg, warehouse=wh, satellite=satellite)
+    return _Due(stage, date, satellite, reason, inputs, fp, config_sha, started, blocked)
+
+
+def _execute(wh: Warehouse, cfg: dict, due: _Due) -> tuple[StageResult, float]:
+    """Run a due stage (never raises: an exception is a ``failed`` result with its text). Returns the
+    result and the CPU seconds it took in this process."""
+    cpu = time.process_time()
+    if due.blocked:
+        return StageResult("no_input", message=f"upstream stage failed for {', '.join(due.blocked)}"), 0.0
+    ctx = StageContext(date=due.date, config=cfg, warehouse=wh, satellite=due.satellite)
+    try:
+        result = due.stage.run(ctx)
+    except Exception as exc:  # a stage failure is recorded, never a traceback on the console
+        tb = traceback.format_exception_only(type(exc), exc)[-1].strip()
+        result = StageResult("failed", message=tb)
+    return result, time.process_time() - cpu
+
+
+def _finish(wh: Warehouse, run_id: str, due: _Due, result: StageResult, cpu_s: float | None,
+            ended: float | None = None) -> StageOutcome:
+    """Record a stage that ran (``ended``: when it ended, if not now — a worker's result is collected
+    once the batch process is free)."""
+    ended = time.time() if ended is None else ended
+    _record(wh, run_id, due.stage, due.date, due.satellite, result, due.reason, due.inputs, due.fp,
+            due.config_sha, due.started, ended)
+    return StageOutcome(due.stage.NAME, due.date, result.status, due.reason, result.message, ended - due.started,
+                        result.rows, cpu_s)
+
+
+def run_stage(wh: Warehouse, stage, date: str, cfg: dict, satellite: str, run_id: str,
+              force: bool = False, failed_tables: set | None = None, deferred_tables: set | None = None,
+              wait_for: set[str] | None = None) -> StageOutcome:
+    """Run (or skip, or defer) one stage for one date and record it. The one code path of CLI, tests and
+    Airflow. ``deferred`` (nothing written) when an earlier day it reads is not final
+    (:func:`pending_earlier_days`) or a same-day input's producer was deferred (``deferred_tables``)."""
+    due = _prepare(wh, stage, date, cfg, satellite, run_id, force, failed_tables, deferred_tables, wait_for)
+    if isinstance(due, StageOutcome):
+        return due
+    result, cpu_s = _execute(wh, cfg, due)
+    return _finish(wh, run_id, due, result, cpu_s)
+
+
+# --- two stages of a date at once (stage_jobs > 1) ---------------------------------------------------
+
+def _conflict(a, b) -> bool:
+    """Whether two stages of one date must not overlap: one writes a table the other reads or writes
+    (their declared ``INPUTS``/``OUTPUTS``), or either reads the whole day (``WHOLE_DAY``: ``products``,
+    ``report``, which read what every earlier stage made — product files, ``runs`` records — so they run
+    alone, after every stage before them)."""
+    if getattr(a, "WHOLE_DAY", False) or getattr(b, "WHOLE_DAY", False):
+        return True
+    ia, oa, ib, ob = set(a.INPUTS), set(a.OUTPUTS), set(b.INPUTS), set(b.OUTPUTS)
+    return bool(oa & ib or ob & ia or oa & ob)
+
+
+def _leaves(mods: list) -> set[str]:
+    """Stages whose outputs no later stage of the list reads except the day-summary stages: the ones a
+    worker process may take (the batch process goes on with the chain that the others form)."""
+    out = set()
+    for i, m in enumerate(mods):
+        if getattr(m, "WHOLE_DAY", False):
+            continue
+        later = [n for n in mods[i + 1:] if not getattr(n, "WHOLE_DAY", False)]
+        if not any(set(m.OUTPUTS) & set(n.INPUTS) for n in later):
+            out.add(m.NAME)
+    return out
+
+
+def default_stage_jobs() -> int:
+    """``RGTOPS_STAGE_JOBS`` when set, else 2 on a machine with two or more cores, else 1."""
+    env = os.environ.get("RGTOPS_STAGE_JOBS", "").strip()
+    if env:
         try:
-            result = stage.run(ctx)
-        except Exception as exc:  # a stage failure is recorded, never a traceback on the console
-            tb = traceback.format_exception_only(type(exc), exc)[-1].strip()
-            result = StageResult("failed", message=tb)
-    ended = time.time()
-    _record(wh, run_id, stage, date, satellite, result, reason, inputs, fp, config_sha, started, ended)
-    return StageOutcome(stage.NAME, date, result.status, reason, result.message, ended - started, result.rows)
+            n = int(env)
+        except ValueError:
+            raise ValueError(f"RGTOPS_STAGE_JOBS={env!r}: expected a positive integer") from None
+        if n < 1:
+            raise ValueError(f"RGTOPS_STAGE_JOBS={env!r}: expected a positive integer")
+        return n
+    return 2 if (os.cpu_count() or 1) >= 2 else 1
+
+
+@dataclasses.dataclass
+class _Worker:
+    pid: int
+    fd: int
+    due: _Due
+
+
+def _die_with_parent(parent: int) -> None:
+    """A worker ends with the batch process (Linux PR_SET_PDEATHSIG): a killed batch leaves no stage
+    writing behind the run lock; a batch started again redoes the stage (it was never recorded)."""
+    try:
+        import ctypes
+        import signal
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL), 0, 0, 0)   # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+    if os.getppid() != parent:          # the parent died before the call above
+        os._exit(1)
+
+
+def _spawn(wh: Warehouse, cfg: dict, due: _Due) -> _Worker:
+    """Fork a worker that runs ``due`` and sends back its result, CPU seconds and end time as JSON on a
+    pipe. Forked, not spawned: the imports, the compiled propagator and the caches are already in memory."""
+    parent = os.getpid()
+    r, w = os.pipe()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    pid = os.fork()
+    if pid == 0:                        # the worker: run, report, leave without the parent's atexit
+        code = 0
+        try:
+            os.close(r)
+            _die_with_parent(parent)
+            result, cpu_s = _execute(wh, cfg, due)
+            try:
+                data = json.dumps([dataclasses.asdict(result), cpu_s, time.time()]).encode()
+            except (TypeError, ValueError) as exc:    # a result JSON cannot carry: say so, keep the stage
+                bad = StageResult("failed", message=f"stage result could not be sent back: {exc}")
+                data = json.dumps([dataclasses.asdict(bad), cpu_s, time.time()]).encode()
+            with os.fdopen(w, "wb") as fh:
+                fh.write(data)
+        except BaseException:           # noqa: BLE001 — nothing may escape a forked child
+            code = 1
+        finally:
+            os._exit(code)
+    os.close(w)
+    return _Worker(pid, r, due)
+
+
+def _reap(worker: _Worker) -> tuple[StageResult, float | None, float | None]:
+    """Wait for a worker: (its result, its CPU s, when it ended), or a ``failed`` result naming how the
+    worker ended."""
+    chunks = []
+    while True:
+        b = os.read(worker.fd, 1 << 20)
+        if not b:
+            break
+        chunks.append(b)
+    os.close(worker.fd)
+    _, status = os.waitpid(worker.pid, 0)
+    try:
+        res, cpu_s, ended = json.loads(b"".join(chunks))
+        return StageResult(**res), cpu_s, ended
+    except (ValueError, TypeError):     # no (complete) result came back
+        how = (f"signal {os.WTERMSIG(status)}" if os.WIFSIGNALED(status)
+               else f"exit status {os.WEXITSTATUS(status)}")
+        return (StageResult("failed", message=f"the stage's worker process (pid {worker.pid}) ended ({how}) "
+                                              "without a result"), None, None)
+
+
+def _run_date(wh: Warehouse, mods: list, date: str, cfg: dict, satellite: str, run_id: str, force: bool,
+              wait_for: set[str] | None, stage_jobs: int, progress) -> list[StageOutcome]:
+    """One date's stages. With ``stage_jobs`` = 1 in order, one at a time. With more, the batch process
+    still takes the stages in order, each once every earlier stage it conflicts with
+    (:func:`_conflict`) is done, and hands a *leaf* stage (:func:`_leaves`: e.g. ``maneuver_plan``
+    beside the pointing chain) that is ready to a forked worker, up to ``stage_jobs - 1`` at once. No
+    two stages that overlap touch a common table, and each stage starts from the same files as in the
+    serial order, so the tables, products and ``runs`` statuses are those of the serial run. Outcomes
+    (and ``progress``) come in stage order."""
+    failed: set[str] = set()
+    deferred: set[str] = set()
+    names = [m.NAME for m in mods]
+    leaves = _leaves(mods) if stage_jobs > 1 else set()
+    done: dict[str, StageOutcome] = {}
+    started: set[str] = set()
+    workers: list[_Worker] = []
+    emitted = 0
+
+    def complete(out: StageOutcome, stage) -> None:
+        nonlocal emitted
+        if out.status in ("failed", "no_input"):
+            failed.update(stage.OUTPUTS)
+        if out.status == "deferred":
+            deferred.update(stage.OUTPUTS)
+        done[stage.NAME] = out
+        while emitted < len(names) and names[emitted] in done:
+            if progress:
+                progress(done[names[emitted]])
+            emitted += 1
+
+    def ready(i: int) -> bool:
+        return all(mods[j].NAME in done for j in range(i) if _conflict(mods[j], mods[i]))
+
+    def reap(block: bool) -> None:
+        """Record every worker that has finished (``block``: wait for at least one)."""
+        import select
+
+        fds = {w.fd: w for w in workers}
+        rd, _, _ = select.select(list(fds), [], [], None if block else 0.0)
+        for fd in rd:
+            w = fds[fd]
+            workers.remove(w)
+            result, cpu_s, ended = _reap(w)
+            complete(_finish(wh, run_id, w.due, result, cpu_s, ended), w.due.stage)
+
+    try:
+        while len(done) < len(mods):
+            if workers:
+                reap(block=False)
+            if len(done) == len(mods):
+                break
+            cand = [i for i, m in enumerate(mods) if m.NAME not in started and ready(i)]
+            if not cand:
+                if not workers:         # cannot happen: the first stage not started waits only for workers
+                    raise RuntimeError(f"stage schedule of {date} stuck: {sorted(set(names) - set(done))} not done")
+                reap(block=True)
+                continue
+            i = cand[0]
+            # a leaf that is ready beside the stage taken here goes to a worker (if one is free); being
+            # ready, it conflicts with no stage that is not done (this one and the workers' included)
+            for k in cand[1:]:
+                if len(workers) >= stage_jobs - 1:
+                    break
+                if mods[k].NAME not in leaves:
+                    continue
+                due = _prepare(wh, mods[k], date, cfg, satellite, run_id, force, failed, deferred, wait_for)
+                started.add(mods[k].NAME)
+                if isinstance(due, StageOutcome):
+                    complete(due, mods[k])
+                elif due.blocked:
+                    complete(_finish(wh, run_id, due, *_execute(wh, cfg, due)), mods[k])
+                else:
+                    workers.append(_spawn(wh, cfg, due))
+            stage = mods[i]
+            started.add(stage.NAME)
+            complete(run_stage(wh, stage, date, cfg, satellite, run_id, force, failed, deferred, wait_for), stage)
+        while workers:
+            reap(block=True)
+    finally:                            # an exception here (e.g. KeyboardInterrupt): no worker outlives it
+        import signal
+
+        for w in workers:
+            with contextlib.suppress(OSError):
+                os.kill(w.pid, signal.SIGKILL)
+                os.waitpid(w.pid, 0)
+                os.close(w.fd)
+    return [done[n] for n in names]
 
 
 def dates_between(first: str, last: str | None) -> list[str]:
@@ -341,28 +582,23 @@ def dates_between(first: str, last: str | None) -> list[str]:
 
 
 def run_batch(warehouse: str | Path, dates: list[str], cfg: dict, *, force: bool = False,
-              stages: list[str] | None = None, progress=None, lock_wait_s: float = 0.0) -> list[StageOutcome]:
+              stages: list[str] | None = None, progress=None, lock_wait_s: float = 0.0,
+              stage_jobs: int | None = None) -> list[StageOutcome]:
     """Run the stage graph for each date in order, under the warehouse run lock (``lock_wait_s`` > 0
-    waits that long for it, as Airflow retries do)."""
+    waits that long for it, as Airflow retries do). ``stage_jobs``: processes for one date's stages
+    (:func:`_run_date`; None = :func:`default_stage_jobs`, 1 = strictly one after the other)."""
     wh = Warehouse(warehouse, auto_refresh=False)  # the catalog is rebuilt once per date below
     satellite = cfg["mission"]["satellite"]
     run_id = uuid.uuid4().hex[:12]
     mods = [m for m in available_stages() if stages is None or m.NAME in stages]
     wait_for = None if stages is None else {m.NAME for m in mods}
     outcomes: list[StageOutcome] = []
+    jobs = default_stage_jobs() if stage_jobs is None else int(stage_jobs)
+    if jobs < 1:
+        raise ValueError(f"stage_jobs {stage_jobs}: expected a positive number of processes")
     with run_lock(wh, wait_s=lock_wait_s):
         for date in dates:
-            failed: set[str] = set()
-            deferred: set[str] = set()
-            for stage in mods:
-                out = run_stage(wh, stage, date, cfg, satellite, run_id, force, failed, deferred, wait_for)
-                if out.status in ("failed", "no_input"):
-                    failed.update(stage.OUTPUTS)
-                if out.status == "deferred":
-                    deferred.update(stage.OUTPUTS)
-                outcomes.append(out)
-                if progress:
-                    progress(out)
+            outcomes.extend(_run_date(wh, mods, date, cfg, satellite, run_id, force, wait_for, jobs, progress))
             wh.refresh_catalog()
     return outcomes
 
@@ -379,26 +615,29 @@ def satellite_warehouse(warehouse: str | Path, satellite: str) -> Path:
 
 
 def _backfill_one(job) -> tuple[str, list[StageOutcome]]:
-    warehouse, dates, cfg, satellite, force, stages, progress, lock_wait_s = job
+    warehouse, dates, cfg, satellite, force, stages, progress, lock_wait_s, stage_jobs = job
     cfg = json.loads(json.dumps(cfg))
     cfg["mission"]["satellite"] = satellite
     return satellite, run_batch(satellite_warehouse(warehouse, satellite), dates, cfg, force=force, stages=stages,
-                                progress=progress, lock_wait_s=lock_wait_s)
+                                progress=progress, lock_wait_s=lock_wait_s, stage_jobs=stage_jobs)
 
 
 def run_backfill(warehouse: str | Path, dates: list[str], cfg: dict, *, satellites: list[str] | None = None,
                  jobs: int = 1, force: bool = False, stages: list[str] | None = None, progress=None,
-                 lock_wait_s: float = 0.0) -> dict[str, list[StageOutcome]]:
+                 lock_wait_s: float = 0.0, stage_jobs: int | None = None) -> dict[str, list[StageOutcome]]:
     """A date range for every satellite: dates in order within each satellite (stages carry state from
     the previous day: attitude regimes, coverage to date), satellites in parallel over ``jobs``
     processes. More than one satellite needs ``{satellite}`` in ``warehouse``
-    (:func:`satellite_warehouse`). Returns {satellite: outcomes} in the satellites' order."""
+    (:func:`satellite_warehouse`). ``stage_jobs`` as :func:`run_batch` (None: 1 when the satellites run
+    in parallel, which already uses the cores). Returns {satellite: outcomes} in the satellites' order."""
     sats = satellites or mission_satellites(cfg)
     if len(sats) > 1 and "{satellite}" not in str(warehouse):
         raise ValueError(f"{len(sats)} satellites need one warehouse each: put {{satellite}} in the warehouse "
                          f"path (got {warehouse})")
-    jobs_ = [(str(warehouse), list(dates), cfg, s, force, stages, progress, lock_wait_s) for s in sats]
-    if jobs <= 1 or len(sats) == 1:
+    parallel = jobs > 1 and len(sats) > 1
+    sj = stage_jobs if stage_jobs is not None else (1 if parallel else None)
+    jobs_ = [(str(warehouse), list(dates), cfg, s, force, stages, progress, lock_wait_s, sj) for s in sats]
+    if not parallel:
         return dict(_backfill_one(j) for j in jobs_)
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor

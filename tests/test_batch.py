@@ -25,20 +25,37 @@ def _copy(src: Path, dst: Path) -> Path:
     return dst
 
 
+def _runs_rows(root: Path, date: str) -> dict:
+    t = Warehouse(root).read("runs", [date])
+    return {r["stage"]: r for r in t.to_pylist()}
+
+
 def test_rerun_changes_no_byte(demo_ingested, tmp_path):
+    """Same inputs, same bytes — and one stage at a time (stage_jobs=1) or two at once (stage_jobs=2,
+    maneuver_plan in a forked worker beside the pointing chain) make the same tables and products."""
     src, cfg, dates = demo_ingested
     root = _copy(src, tmp_path / "wh")
-    first = runner.run_batch(root, dates[:1], cfg)
+    first = runner.run_batch(root, dates[:1], cfg, stage_jobs=1)
     assert runner.exit_status(first) in (0, 3), [(o.stage, o.status, o.message) for o in first]
+    serial = _runs_rows(root, dates[0])
     before = snapshot(root)
     again = runner.run_batch(root, dates[:1], cfg)
     assert {o.status for o in again} == {"skipped"}, [(o.stage, o.status, o.reason) for o in again]
-    forced = runner.run_batch(root, dates[:1], cfg, force=True)
+    forced = runner.run_batch(root, dates[:1], cfg, force=True, stage_jobs=2)
     assert all(o.status != "failed" for o in forced)
+    assert [o.stage for o in forced] == [o.stage for o in first] == runner.STAGES   # stage order kept
+    assert [(o.status, o.message) for o in forced] == [(o.status, o.message) for o in first]
     after = snapshot(root)
     assert sorted(before) == sorted(after)
     changed = [k for k in before if before[k] != after[k]]
     assert not changed, f"re-running {dates[0]} changed {changed}"
+    # the two-process run did overlap: maneuver_plan started before the pointing chain ended (and the
+    # serial run did not); the stage's CPU seconds came back from its worker
+    par = _runs_rows(root, dates[0])
+    assert par["maneuver_plan"]["started_utc"] < par["attitude"]["ended_utc"]
+    assert serial["maneuver_plan"]["started_utc"] >= serial["attitude"]["ended_utc"]
+    mp = next(o for o in forced if o.stage == "maneuver_plan")
+    assert mp.cpu_s is not None and mp.cpu_s > 0.1, mp.cpu_s
 
 
 def test_sigkill_then_resume_matches_uninterrupted(demo_ingested, demo_day, tmp_path):

@@ -1,5 +1,5 @@
 """``rgtops run --date YYYY-MM-DD [--through YYYY-MM-DD] [--stage NAME ...] [--force] [--quiet]
-[--jobs N] [--create] [--mission FILE] [--set k=v] [--format table|csv|json]`` — the daily batch.
+[--jobs N] [--stage-jobs N] [--create] [--mission FILE] [--set k=v] [--format table|csv|json]`` — the daily batch.
 
 ``--warehouse`` must be an existing warehouse (made by ``rgtops ingest``/``rgtops demo``) unless
 ``--create`` is given: a typo'd folder is an error, not a batch of ``no_input`` stages. ``--stage``
@@ -25,6 +25,10 @@ def register(sub, common) -> None:
     p.add_argument("--jobs", type=int, default=1, metavar="N",
                    help="satellites of a constellation run in parallel on N processes (dates stay in order "
                         "within each satellite; --warehouse must contain {satellite})")
+    p.add_argument("--stage-jobs", type=int, default=None, metavar="N",
+                   help="processes for one date's stages: independent stages (maneuver_plan beside the "
+                        "pointing chain) overlap, with the serial run's results (default: "
+                        "RGTOPS_STAGE_JOBS, else 2 on a machine with 2+ cores; 1 = one stage at a time)")
     p.add_argument("--create", action="store_true", help="make the --warehouse folder if it is not a "
                    "warehouse yet (otherwise that is an error)")
     cfgmod.add_mission_options(p)
@@ -58,6 +62,8 @@ def run(args) -> int:
             raise UserError(f"--stage {bad[0]}: unknown stage; stages: {', '.join(known)}")
     if args.jobs < 1:
         raise UserError(f"--jobs {args.jobs}: expected a positive number of processes")
+    if args.stage_jobs is not None and args.stage_jobs < 1:
+        raise UserError(f"--stage-jobs {args.stage_jobs}: expected a positive number of processes")
     sats = runner.mission_satellites(cfg)
     if args.jobs > 1 and len(sats) == 1 and "{satellite}" not in str(args.warehouse):
         raise UserError(f"--jobs {args.jobs}: runs the satellites of a constellation in parallel; this mission "
@@ -74,11 +80,13 @@ def run(args) -> int:
     try:
         if len(sats) > 1 or "{satellite}" in str(args.warehouse):
             by_sat = runner.run_backfill(args.warehouse, dates, cfg, jobs=args.jobs, force=args.force,
-                                         stages=args.stages, progress=None if args.quiet else runner.print_progress)
+                                         stages=args.stages, progress=None if args.quiet else runner.print_progress,
+                                         stage_jobs=args.stage_jobs)
             outcomes = [o for s in sats for o in by_sat[s]]
         else:
             outcomes = runner.run_batch(args.warehouse, dates, cfg, force=args.force, stages=args.stages,
-                                        progress=None if args.quiet else runner.print_progress)
+                                        progress=None if args.quiet else runner.print_progress,
+                                        stage_jobs=args.stage_jobs)
     except runner.RunLockedError as exc:
         raise UserError(str(exc)) from None
     except ValueError as exc:

@@ -5,6 +5,9 @@ Each module in ``pipeline/stages/`` defines
 - ``NAME`` (the stage name in the ``runs`` table), ``INPUTS`` (tables it reads) and ``OUTPUTS``
   (tables it writes);
 - ``run(ctx: StageContext) -> StageResult``.
+- optionally ``WHOLE_DAY = True`` when it reads what every earlier stage of its date made beyond its
+  ``INPUTS`` (product files, ``runs`` records: ``products``, ``report``): the runner then never overlaps
+  it with another stage (``pipeline.runner._run_date``).
 
 A stage reads only through ``ctx.warehouse`` and ``ctx.config``, writes only through
 ``ctx.warehouse.write`` (one partition per output table for ``ctx.date``), and returns a result whose

@@ -22,6 +22,7 @@ VERSION = 1
 INPUTS = ["roll_polynomials", "attitude_quaternions", "maneuver_plan", "predicted_ephemeris"]
 OUTPUTS = ["products"]
 REQUIRES: list[str] = []  # catalog whatever was rendered, even when a product stage failed
+WHOLE_DAY = True          # reads what every earlier stage of the date made (pipeline.runner._conflict)
 INPUT_DAYS = {t: (0, 0) for t in INPUTS}
 
 

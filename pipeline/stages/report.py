@@ -32,6 +32,7 @@ NAME = "report"
 VERSION = 1
 OUTPUTS: list[str] = []
 REQUIRES: list[str] = []  # always report, failures included
+WHOLE_DAY = True          # reads what every earlier stage of the date made (pipeline.runner._conflict)
 _WANTED = ["ingest_log", "ephemeris", "predicted_ephemeris", "orbit_fit", "ground_track_error", "node_crossings", "maneuver_plan",
            "roll_profile", "roll_polynomials", "attitude_quaternions", "coverage_summary", "products",
            "reference_track"]

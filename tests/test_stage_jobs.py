@@ -1,0 +1,72 @@
+"""The runner's two-process schedule of a date (``stage_jobs`` > 1, pipeline.runner._run_date): which
+stages may overlap, and a stage worker that fails, raises or dies is recorded as the stage's failure —
+the batch goes on, nothing is left running. (That the tables and products are those of the serial run
+is ``tests/test_batch.py::test_rerun_changes_no_byte``.)"""
+from __future__ import annotations
+
+import os
+import signal
+
+import pytest
+
+from pipeline import config as cfgmod
+from pipeline import runner
+from pipeline.stages import coverage
+
+
+def test_only_stages_without_shared_tables_overlap():
+    mods = runner.available_stages()
+    by = {m.NAME: m for m in mods}
+    # the pointing chain and the maneuver plan share no table: they may run at once
+    for s in ("roll_profile", "roll_polynomials", "attitude"):
+        assert not runner._conflict(by[s], by["maneuver_plan"]), s
+    # a reader and the writer of its input never overlap, and the day-summary stages overlap nothing
+    assert runner._conflict(by["prediction"], by["maneuver_plan"])
+    assert runner._conflict(by["roll_profile"], by["roll_polynomials"])
+    for s in runner.STAGES:
+        if s not in ("products", "report"):
+            assert runner._conflict(by[s], by["products"]) and runner._conflict(by[s], by["report"]), s
+    # a worker takes only a stage that no later stage of the day reads (products/report aside)
+    assert runner._leaves(mods) == {"prediction_check", "roll_polynomials", "attitude", "maneuver_plan", "coverage"}
+
+
+def _empty_batch(tmp_path, monkeypatch, run):
+    """orbit_fit (in the batch process) beside coverage (in a worker, its ``run`` replaced) on an empty
+    warehouse."""
+    monkeypatch.setattr(coverage, "run", run)
+    cfg = cfgmod.load_mission(None)
+    return runner.run_batch(tmp_path / "wh", ["2025-10-01"], cfg, stages=["orbit_fit", "coverage"], stage_jobs=2)
+
+
+def test_a_worker_killed_by_a_signal_is_the_stage_failing(tmp_path, monkeypatch):
+    def die(ctx):
+        os.kill(os.getpid(), signal.SIGKILL)
+
+    outs = _empty_batch(tmp_path, monkeypatch, die)
+    assert [o.stage for o in outs] == ["orbit_fit", "coverage"]
+    cov = outs[1]
+    assert cov.status == "failed"
+    assert "worker process" in cov.message and "signal 9" in cov.message, cov.message
+    assert outs[0].status == "no_input"            # the batch process went on with its own stage
+    rec = runner._last_run(runner.Warehouse(tmp_path / "wh"), "coverage", "2025-10-01", cfgmod.load_mission(None)["mission"]["satellite"])
+    assert rec["status"] == "failed" and "signal 9" in rec["message"]
+
+
+def test_an_exception_in_a_worker_is_recorded_like_one_in_the_batch(tmp_path, monkeypatch):
+    def boom(ctx):
+        raise ValueError("coverage: bad crossing table")
+
+    outs = _empty_batch(tmp_path, monkeypatch, boom)
+    cov = outs[1]
+    assert cov.status == "failed" and cov.message == "ValueError: coverage: bad crossing table"
+    assert runner.exit_status(outs) == 1
+
+
+def test_stage_jobs_setting_is_checked(tmp_path, monkeypatch):
+    monkeypatch.setenv("RGTOPS_STAGE_JOBS", "zero")
+    with pytest.raises(ValueError, match="RGTOPS_STAGE_JOBS"):
+        runner.default_stage_jobs()
+    monkeypatch.setenv("RGTOPS_STAGE_JOBS", "1")
+    assert runner.default_stage_jobs() == 1
+    with pytest.raises(ValueError, match="stage_jobs 0"):
+        runner.run_batch(tmp_path / "wh", ["2025-10-01"], cfgmod.load_mission(None), stage_jobs=0)
