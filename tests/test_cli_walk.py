@@ -256,6 +256,8 @@ FLAG_CASES = {
                          ["run", "--warehouse", "{TINYC}", "--date", "2020-06-01", "--stage", "nodes", "--quiet"] + RUNF),
     ("run", "--jobs"): (O, ["run", "--warehouse", "{TINYC}", "--date", "2020-06-01", "--quiet", "--stage", "nodes", "--jobs", "1"] + RUNF,
                         ["run", "--warehouse", "{TINYC}", "--date", "2020-06-01", "--quiet", "--stage", "nodes", "--jobs", "2"] + RUNF),
+    ("run", "--stage-jobs"): (O, ["run", "--warehouse", "{TINYC}", "--date", "2020-06-01", "--quiet", "--stage", "nodes", "--stage-jobs", "1"] + RUNF,
+                              ["run", "--warehouse", "{TINYC}", "--date", "2020-06-01", "--quiet", "--stage", "nodes", "--stage-jobs", "0"] + RUNF),
     ("run", "--create"): (O, ["run", "--warehouse", "{NEW}r", "--date", "2020-06-01", "--quiet", "--stage", "nodes"] + RUNF,
                           ["run", "--warehouse", "{NEW}r", "--date", "2020-06-01", "--quiet", "--stage", "nodes", "--create"] + RUNF),
     ("run", "--mission"): (O, ["run", "--warehouse", "{TINYC}", "--date", "2020-06-01", "--quiet", "--stage", "nodes"] + RUNF,
