@@ -359,13 +359,13 @@ def _lag4(u, n):
 
 @njit(cache=True)
 def _earth_matrix(t, par, ipar, eo_q, eo_w, eo_era, m, pole):
-    """GCRF→ITRF matrix ``m`` (3,3) at TT t, and the CIP direction in GCRF ``pole`` (3,). Returns ω."""
+    """GCRF→ITRF matrix ``m`` (3,3) at TT t, and the CIP direction in GCRF ``pole`` (3,). Returns ω.
+    ``m`` holds Q, then R3(era)·Q, then W·R3(era)·Q (no temporaries: this runs at every force call)."""
     n = ipar[5]
     u = (t - par[7]) / par[8]
     i0, w0, w1, w2, w3 = _lag4(u, n)
-    q = np.empty(9)
     for k in range(9):
-        q[k] = w0 * eo_q[i0, k] + w1 * eo_q[i0 + 1, k] + w2 * eo_q[i0 + 2, k] + w3 * eo_q[i0 + 3, k]
+        m[k // 3, k % 3] = w0 * eo_q[i0, k] + w1 * eo_q[i0 + 1, k] + w2 * eo_q[i0 + 2, k] + w3 * eo_q[i0 + 3, k]
     era = w0 * eo_era[i0] + w1 * eo_era[i0 + 1] + w2 * eo_era[i0 + 2] + w3 * eo_era[i0 + 3]
     om = w0 * eo_era[n + i0] + w1 * eo_era[n + i0 + 1] + w2 * eo_era[n + i0 + 2] + w3 * eo_era[n + i0 + 3]
     j = int(math.floor(u))
@@ -374,23 +374,30 @@ def _earth_matrix(t, par, ipar, eo_q, eo_w, eo_era, m, pole):
     if j > n - 2:
         j = n - 2
     f = u - j
-    wm = np.empty(9)
-    for k in range(9):
-        wm[k] = (1.0 - f) * eo_w[j, k] + f * eo_w[j + 1, k]
+    g = 1.0 - f
+    wm0 = g * eo_w[j, 0] + f * eo_w[j + 1, 0]
+    wm1 = g * eo_w[j, 1] + f * eo_w[j + 1, 1]
+    wm2 = g * eo_w[j, 2] + f * eo_w[j + 1, 2]
+    wm3 = g * eo_w[j, 3] + f * eo_w[j + 1, 3]
+    wm4 = g * eo_w[j, 4] + f * eo_w[j + 1, 4]
+    wm5 = g * eo_w[j, 5] + f * eo_w[j + 1, 5]
+    wm6 = g * eo_w[j, 6] + f * eo_w[j + 1, 6]
+    wm7 = g * eo_w[j, 7] + f * eo_w[j + 1, 7]
+    wm8 = g * eo_w[j, 8] + f * eo_w[j + 1, 8]
     ce = math.cos(era)
     se = math.sin(era)
-    # R3(era) @ Q
-    rq = np.empty(9)
+    pole[0] = m[2, 0]
+    pole[1] = m[2, 1]
+    pole[2] = m[2, 2]
     for c in range(3):
-        rq[c] = ce * q[c] + se * q[3 + c]
-        rq[3 + c] = -se * q[c] + ce * q[3 + c]
-        rq[6 + c] = q[6 + c]
-    for a in range(3):
-        for c in range(3):
-            m[a, c] = wm[3 * a] * rq[c] + wm[3 * a + 1] * rq[3 + c] + wm[3 * a + 2] * rq[6 + c]
-    pole[0] = q[6]
-    pole[1] = q[7]
-    pole[2] = q[8]
+        q0 = m[0, c]
+        q1 = m[1, c]
+        r0 = ce * q0 + se * q1           # R3(era) @ Q, column c
+        r1 = -se * q0 + ce * q1
+        r2 = m[2, c]
+        m[0, c] = wm0 * r0 + wm1 * r1 + wm2 * r2
+        m[1, c] = wm3 * r0 + wm4 * r1 + wm5 * r2
+        m[2, c] = wm6 * r0 + wm7 * r1 + wm8 * r2
     return om
 
 
@@ -410,18 +417,38 @@ def _bodies(t, par, ipar, bg, out):
     x = u - i0
     for k in range(6):
         out[k] = 0.0
-    # w_j = Π_{k≠j}(x-k) / Π_{k≠j}(j-k): prefix/suffix products, constant denominators
-    pre = np.empty(9)
-    suf = np.empty(9)
-    pre[0] = 1.0
-    suf[8] = 1.0
+    # w_j = Π_{k≠j}(x-k) / Π_{k≠j}(j-k): prefix products p_j = Π_{k<j}, suffix s_j = Π_{k≥j} (from
+    # k = 7 down), constant denominators; scalars, no temporaries (this runs at every force call)
+    s8 = 1.0
+    s7 = s8 * (x - 7.0)
+    s6 = s7 * (x - 6.0)
+    s5 = s6 * (x - 5.0)
+    s4 = s5 * (x - 4.0)
+    s3 = s4 * (x - 3.0)
+    s2 = s3 * (x - 2.0)
+    s1 = s2 * (x - 1.0)
+    p = 1.0
     for j in range(8):
-        pre[j + 1] = pre[j] * (x - j)
-        suf[7 - j] = suf[8 - j] * (x - (7 - j))
-    for j in range(8):
-        w = pre[j] * suf[j + 1] * _LAG8_INV_DEN[j]
+        if j == 0:
+            sj = s1
+        elif j == 1:
+            sj = s2
+        elif j == 2:
+            sj = s3
+        elif j == 3:
+            sj = s4
+        elif j == 4:
+            sj = s5
+        elif j == 5:
+            sj = s6
+        elif j == 6:
+            sj = s7
+        else:
+            sj = s8
+        w = p * sj * _LAG8_INV_DEN[j]
         for k in range(6):
             out[k] += w * bg[i0 + j, k]
+        p = p * (x - j)
 
 
 @njit(cache=True)
@@ -473,8 +500,10 @@ def _itrf_hp_many(tq, r, par, ipar, eo_q, eo_w, eo_era, bg, hp_tab, r_itrf, rho_
 
 
 @njit(cache=True)
-def _accel(t, y, out, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw, qtab):
-    """Total acceleration [m/s²] GCRF at TT t for state y (6,) [m, m/s]; writes out (3,)."""
+def _accel(t, y, out, m, wk, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw, qtab):
+    """Total acceleration [m/s²] GCRF at TT t for state y (6,) [m, m/s]; writes out (3,). ``m`` (3,3)
+    and ``wk`` (≥ 18,) are scratch (the Earth matrix; the CIP, ITRF acceleration, Sun/Moon and total
+    acceleration), given by the caller so that a force call allocates nothing (:func:`_scratch`)."""
     rx, ry, rz = y[0], y[1], y[2]
     if (ipar[7] == 1 and ipar[2] == 0 and ipar[3] == 0 and ipar[4] == 0 and ipar[9] == 0 and ipar[10] == 0
             and par[18] == 0.0):
@@ -484,13 +513,12 @@ def _accel(t, y, out, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw,
         out[1] = -par[0] * ry / r3
         out[2] = -par[0] * rz / r3
         return
-    m = np.empty((3, 3))
-    pole = np.empty(3)
+    pole = wk[0:3]
     om = _earth_matrix(t, par, ipar, eo_q, eo_w, eo_era, m, pole)
     xe = m[0, 0] * rx + m[0, 1] * ry + m[0, 2] * rz
     ye = m[1, 0] * rx + m[1, 1] * ry + m[1, 2] * rz
     ze = m[2, 0] * rx + m[2, 1] * ry + m[2, 2] * rz
-    ae = np.empty(3)
+    ae = wk[3:6]
     if ipar[7] == 1:
         r2 = xe * xe + ye * ye + ze * ze
         r3 = r2 * math.sqrt(r2)
@@ -499,13 +527,13 @@ def _accel(t, y, out, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw,
         ae[2] = -par[0] * ze / r3
     else:
         gravity.accel_field_tab(xe, ye, ze, par[0], par[1], c, s, ipar[0], ipar[1], gtab, vw, ae)
-    sm = np.empty(6)
+    sm = wk[6:12]
     need_bodies = ipar[3] == 1 or ipar[4] == 1 or ipar[2] == atm.DRAG_HP or ipar[2] == atm.DRAG_MSIS
     if need_bodies or ipar[9] == 1 or ipar[10] == 1:
         _bodies(t, par, ipar, bg, sm)
     if ipar[10] == 1:
         _tides_itrf(xe, ye, ze, m, sm, par, ae)
-    a = np.empty(3)
+    a = wk[12:15]
     for k in range(3):
         a[k] = m[0, k] * ae[0] + m[1, k] * ae[1] + m[2, k] * ae[2]
     if ipar[9] == 1:
@@ -557,9 +585,15 @@ def _tides_itrf(xe, ye, ze, m, sm, par, ae):
 
 
 @njit(cache=True)
-def _deriv(t, y, f, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw, qtab):
-    a = np.empty(3)
-    _accel(t, y, a, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw, qtab)
+def _scratch():
+    """The scratch arrays of :func:`_accel`: (m (3,3), wk (18,))."""
+    return np.empty((3, 3)), np.empty(18)
+
+
+@njit(cache=True)
+def _deriv(t, y, f, m, wk, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw, qtab):
+    a = wk[15:18]
+    _accel(t, y, a, m, wk, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw, qtab)
     f[0] = y[3]
     f[1] = y[4]
     f[2] = y[5]
@@ -592,7 +626,8 @@ def _dop853(t0, y0, t_end, h_init, rtol, atol, max_step, max_steps, A, B, C, E3,
     Fs = np.empty((cap, 7, 6))
     y = y0.copy()
     f = np.empty(6)
-    _deriv(t0, y, f, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw, qtab)
+    m, wk = _scratch()                    # the force calls' scratch, once per integration
+    _deriv(t0, y, f, m, wk, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw, qtab)
     ts_[0] = t0
     ys[0] = y
     fs[0] = f
@@ -623,13 +658,13 @@ def _dop853(t0, y0, t_end, h_init, rtol, atol, max_step, max_steps, A, B, C, E3,
                 for j in range(i):
                     acc += A[i, j] * K[j, k]
                 ytmp[k] = y[k] + hs * acc
-            _deriv(t + C[i] * hs, ytmp, K[i], par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw, qtab)
+            _deriv(t + C[i] * hs, ytmp, K[i], m, wk, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw, qtab)
         for k in range(6):
             acc = 0.0
             for j in range(ns):
                 acc += B[j] * K[j, k]
             ynew[k] = y[k] + hs * acc
-        _deriv(t + hs, ynew, fnew, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw, qtab)
+        _deriv(t + hs, ynew, fnew, m, wk, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw, qtab)
         for k in range(6):
             K[ns, k] = fnew[k]
         rn = max(math.sqrt(y[0] ** 2 + y[1] ** 2 + y[2] ** 2), math.sqrt(ynew[0] ** 2 + ynew[1] ** 2 + ynew[2] ** 2))
@@ -661,7 +696,7 @@ def _dop853(t0, y0, t_end, h_init, rtol, atol, max_step, max_steps, A, B, C, E3,
                     for j in range(i):
                         acc += A[i, j] * K[j, k]
                     ytmp[k] = y[k] + hs * acc
-                _deriv(t + C[i] * hs, ytmp, K[i], par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw, qtab)
+                _deriv(t + C[i] * hs, ytmp, K[i], m, wk, par, ipar, c, s, eo_q, eo_w, eo_era, bg, hp_tab, gtab, vw, qtab)
             if n >= cap:
                 cap2 = cap * 2
                 t2 = np.empty(cap2)
@@ -1244,13 +1279,14 @@ def _integrate(ctx: _Context, t0, y0, t1, rtol, atol, max_step_s, integrator, h_
         from scipy.integrate import solve_ivp
 
         f6 = np.empty(6)
+        m3, wk = _scratch()
         msis = ctx.ipar[2] == atm.DRAG_MSIS
 
         def fun(t, y):
             if msis:
                 rho, rho_hp = _msis_rho(ctx, t, y[:3])
                 ctx.par[11] = rho / rho_hp if rho_hp > 0 else 0.0
-            _deriv(t, y, f6, *args)
+            _deriv(t, y, f6, m3, wk, *args)
             return f6.copy()
 
         sol = solve_ivp(fun, (t0, t1), y0, method="DOP853", rtol=rtol, atol=atol, dense_output=True,
@@ -1442,11 +1478,12 @@ def accelerations(t_tt_s, r_gcrf_m, v_gcrf_mps, force: ForceModel | None = None,
     ctx = _build_context(force, spacecraft, float(t.min()), float(t.max()), space_weather)
     out = np.empty((len(r), 3))
     a = np.empty(3)
+    m3, wk = _scratch()
     args = ctx.args()
     for k in range(len(r)):
         if ctx.ipar[2] == atm.DRAG_MSIS:
             rho, rho_hp = _msis_rho(ctx, t[k], r[k])
             ctx.par[11] = rho / rho_hp if rho_hp > 0 else 0.0
-        _accel(float(t[k]), np.concatenate([r[k], v[k]]), a, *args)
+        _accel(float(t[k]), np.concatenate([r[k], v[k]]), a, m3, wk, *args)
         out[k] = a
     return out
