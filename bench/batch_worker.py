@@ -95,11 +95,15 @@ def main(argv: list[str]) -> int:
         for k in range(days):
             date = (d0 + dt.timedelta(days=k)).isoformat()
             stages: dict = {}
+            mark = [time.process_time()]
 
-            def progress(o, stages=stages):
-                # the stage's own CPU seconds (its forked worker's when it ran beside another stage)
-                cpu = getattr(o, "cpu_s", None)
+            def progress(o, stages=stages, mark=mark):
+                # the stage's own CPU seconds (its forked worker's when it ran beside another stage); a
+                # runner before stage_jobs reports none: then this process's CPU since the last stage
+                now = time.process_time()
+                cpu = o.cpu_s if hasattr(o, "cpu_s") else now - mark[0]
                 stages[o.stage] = {"status": o.status, "wall_s": o.duration_s, "cpu_s": cpu or 0.0}
+                mark[0] = now
 
             prof = cProfile.Profile() if k == profile_day else None
             t, c = time.perf_counter(), _cpu_with_children()
