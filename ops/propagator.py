@@ -427,25 +427,10 @@ def _bodies(t, par, ipar, bg, out):
     s3 = s4 * (x - 3.0)
     s2 = s3 * (x - 2.0)
     s1 = s2 * (x - 1.0)
+    suf = (s1, s2, s3, s4, s5, s6, s7, s8)       # suf[j] = Π_{k>j}(x-k): a tuple, not an array
     p = 1.0
     for j in range(8):
-        if j == 0:
-            sj = s1
-        elif j == 1:
-            sj = s2
-        elif j == 2:
-            sj = s3
-        elif j == 3:
-            sj = s4
-        elif j == 4:
-            sj = s5
-        elif j == 5:
-            sj = s6
-        elif j == 6:
-            sj = s7
-        else:
-            sj = s8
-        w = p * sj * _LAG8_INV_DEN[j]
+        w = p * suf[j] * _LAG8_INV_DEN[j]
         for k in range(6):
             out[k] += w * bg[i0 + j, k]
         p = p * (x - j)
