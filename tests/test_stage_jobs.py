@@ -70,3 +70,65 @@ def test_stage_jobs_setting_is_checked(tmp_path, monkeypatch):
     assert runner.default_stage_jobs() == 1
     with pytest.raises(ValueError, match="stage_jobs 0"):
         runner.run_batch(tmp_path / "wh", ["2025-10-01"], cfgmod.load_mission(None), stage_jobs=0)
+
+
+def _processes_naming(path: str) -> list[int]:
+    """PIDs whose command line names ``path`` (a forked stage worker carries its batch's command line)."""
+    out = []
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                with open(f"/proc/{d}/cmdline", "rb") as fh:
+                    if path.encode() in fh.read():
+                        out.append(int(d))
+            except OSError:
+                pass
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.xdist_group("demo")
+def test_sigkill_of_the_batch_takes_its_worker_and_resumes_to_the_same_bytes(demo_ingested, demo_day, tmp_path):
+    """``rgtops run --stage-jobs 2`` killed (SIGKILL) while maneuver_plan runs in its worker: the worker
+    dies with it (PR_SET_PDEATHSIG — nothing keeps writing behind a dead batch), and the day run again
+    ends with the bytes of the undisturbed run (``demo_day``)."""
+    import shutil
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    from conftest import snapshot
+
+    src, cfg, dates = demo_ingested
+    victim = tmp_path / "victim"
+    shutil.copytree(src, victim)
+    cmd = [sys.executable, "-m", "pipeline.cli", "run", "--warehouse", str(victim), "--date", dates[0],
+           "--set", f"mission.days={cfg['mission']['days']}", "--quiet", "--stage-jobs", "2"]
+    proc = subprocess.Popen(cmd, cwd=Path(__file__).resolve().parents[1], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    runs_dir = victim / "runs" / f"date={dates[0]}"
+    deadline = time.time() + 180
+    workers: list[int] = []
+    while time.time() < deadline and proc.poll() is None:
+        # maneuver_plan is handed to a worker when prediction_check starts (its inputs are then final)
+        if (runs_dir / "stage-prediction.parquet").exists():
+            workers = [p for p in _processes_naming(str(victim)) if p != proc.pid]
+            if workers:
+                break
+        time.sleep(0.02)
+    assert proc.poll() is None and workers, "no stage worker was seen running before the batch ended"
+    os.kill(proc.pid, signal.SIGKILL)
+    assert proc.wait() == -signal.SIGKILL
+    left = workers
+    end = time.time() + 10
+    while left and time.time() < end:
+        time.sleep(0.05)
+        left = [p for p in _processes_naming(str(victim)) if p in workers]
+    assert left == [], f"stage worker(s) {left} still running after their batch was killed"
+    assert not (runs_dir / "stage-maneuver_plan.parquet").exists()     # killed before it was recorded
+    resumed = runner.run_batch(victim, dates[:1], cfg, stage_jobs=2)
+    assert all(o.status != "failed" for o in resumed), [(o.stage, o.message) for o in resumed]
+    a, b = snapshot(demo_day[0]), snapshot(victim)
+    assert sorted(a) == sorted(b)
+    assert [k for k in a if a[k] != b[k]] == []
