@@ -121,8 +121,13 @@ def flux_csv(first_day: str, last_day: str) -> str:
 
     from pipeline.ingest.celestrak_sw import CSV_HEADER
 
-    tab = builtin_table().to_pylist()
+    import pyarrow.compute as pc
+
     d0, d1 = np.datetime64(first_day), np.datetime64(last_day)
+    full = builtin_table()             # 25 894 rows since 1957: only the span's rows become dicts
+    day = full.column("date_utc").cast("int32").to_numpy()
+    lo, hi = (int(x.astype("datetime64[D]").astype(np.int64)) for x in (d0, d1))
+    tab = full.filter(pc.and_(pc.greater_equal(day, lo), pc.less_equal(day, hi))).to_pylist()
     code = {"observed": "OBS", "interpolated": "INT", "predicted_daily": "PRD", "predicted_monthly": "PRM"}
     best: dict = {}
     rank = {"observed": 0, "interpolated": 1, "predicted_daily": 2, "predicted_monthly": 3}
