@@ -42,7 +42,8 @@ def summary(res: dict) -> dict:
             "mib_per_day": {k_: v / 2**20 / len(days) for k_, v in res["bytes_per_folder"].items()},
             "peak_rss_mib": res["peak_rss_mib"], "statuses": _statuses(days),
             "rss_inputs_mib": res.get("rss_before_batches_mib", float("nan")),
-            "rss_after_day_max_mib": max((d.get("rss_mib", float("nan")) for d in days), default=float("nan"))}
+            "rss_after_day_max_mib": max((d.get("rss_mib", float("nan")) for d in days), default=float("nan")),
+            "rss_worker_mib": res.get("peak_rss_worker_mib", float("nan"))}
 
 
 def _statuses(days) -> dict:
@@ -63,7 +64,8 @@ def show(name: str, s: dict) -> None:
     print(f"[{name}] stored {tot:.2f} MiB/day (" + ", ".join(
         f"{k} {v:.2f}" for k, v in sorted(s["mib_per_day"].items(), key=lambda kv: -kv[1])[:8]) +
           f"); peak RSS {s['peak_rss_mib']:.0f} MiB (inputs generated and ingested: {s['rss_inputs_mib']:.0f}; "
-          f"largest resident set after a day {s['rss_after_day_max_mib']:.0f}); a year at this rate: "
+          f"largest resident set after a day {s['rss_after_day_max_mib']:.0f}; largest stage worker "
+          f"{s['rss_worker_mib']:.0f}, its pages shared with the batch process until written); a year at this rate: "
           f"{s['total_wall_s'] / s['n'] * 365 / 60:.1f} min, {tot * 365 / 1024:.2f} GiB")
 
 
