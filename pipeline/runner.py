@@ -434,6 +434,21 @@ def _die_with_parent(parent: int) -> None:
         os._exit(1)
 
 
+def fork_blocker() -> str | None:
+    """Why this process must not fork a stage worker, or None. A forked child keeps the parent's memory
+    but only the forking thread: a runtime whose own threads the child would need is left without them.
+    The known case is a JVM in the process (JPype, e.g. Orekit in the test suite): a child whose Python
+    objects are finalised calls into that JVM, which waits forever for its VM thread (seen: a worker
+    hung in ``JVM_GC``). Then the stages run one at a time, with the same results."""
+    jp = sys.modules.get("jpype")
+    try:
+        if jp is not None and jp.isJVMStarted():
+            return "a JVM runs in this process (JPype)"
+    except Exception:                   # noqa: BLE001 — a broken JPype: do not fork either
+        return "JPype is loaded and its state is unknown"
+    return None
+
+
 def _spawn(wh: Warehouse, cfg: dict, due: _Due) -> _Worker:
     """Fork a worker that runs ``due`` and sends back its result, CPU seconds and end time as JSON on a
     pipe. Forked, not spawned: the imports, the compiled propagator and the caches are already in memory."""
@@ -496,6 +511,8 @@ def _run_date(wh: Warehouse, mods: list, date: str, cfg: dict, satellite: str, r
     failed: set[str] = set()
     deferred: set[str] = set()
     names = [m.NAME for m in mods]
+    if stage_jobs > 1 and fork_blocker():
+        stage_jobs = 1                  # the same results, one stage at a time (fork_blocker)
     leaves = _leaves(mods) if stage_jobs > 1 else set()
     done: dict[str, StageOutcome] = {}
     started: set[str] = set()

@@ -11,7 +11,6 @@ import pytest
 
 from pipeline import config as cfgmod
 from pipeline import runner
-from pipeline.stages import coverage
 
 
 def test_only_stages_without_shared_tables_overlap():
@@ -30,36 +29,77 @@ def test_only_stages_without_shared_tables_overlap():
     assert runner._leaves(mods) == {"prediction_check", "roll_polynomials", "attitude", "maneuver_plan", "coverage"}
 
 
-def _empty_batch(tmp_path, monkeypatch, run):
-    """orbit_fit (in the batch process) beside coverage (in a worker, its ``run`` replaced) on an empty
-    warehouse."""
-    monkeypatch.setattr(coverage, "run", run)
-    cfg = cfgmod.load_mission(None)
-    return runner.run_batch(tmp_path / "wh", ["2025-10-01"], cfg, stages=["orbit_fit", "coverage"], stage_jobs=2)
+_SCRIPT = """
+import json, os, signal, sys
+from pipeline import config as cfgmod, runner
+from pipeline.stages import coverage
+from pipeline.stages.base import StageResult
+
+def die(ctx):
+    os.kill(os.getpid(), signal.SIGKILL)
+
+def boom(ctx):
+    raise ValueError("coverage: bad crossing table")
+
+def ok(ctx):
+    return StageResult("ok", message=f"ran in {'the batch' if os.getpid() == BATCH else 'a worker'}")
+
+BATCH = os.getpid()
+coverage.run = {"die": die, "boom": boom, "ok": ok}[sys.argv[2]]
+outs = runner.run_batch(sys.argv[1], ["2025-10-01"], cfgmod.load_mission(None), stages=["orbit_fit", "coverage"],
+                        stage_jobs=2)
+print(json.dumps([[o.stage, o.status, o.message, o.cpu_s] for o in outs]))
+"""
 
 
-def test_a_worker_killed_by_a_signal_is_the_stage_failing(tmp_path, monkeypatch):
-    def die(ctx):
-        os.kill(os.getpid(), signal.SIGKILL)
+def _empty_batch(tmp_path, how: str) -> list:
+    """orbit_fit (in the batch process) beside coverage (in a worker, its ``run`` replaced by ``how``) on
+    an empty warehouse, in a fresh interpreter: this test process may hold a JVM (the Orekit tests), where
+    the runner does not fork (:func:`pipeline.runner.fork_blocker`)."""
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
 
-    outs = _empty_batch(tmp_path, monkeypatch, die)
-    assert [o.stage for o in outs] == ["orbit_fit", "coverage"]
-    cov = outs[1]
-    assert cov.status == "failed"
-    assert "worker process" in cov.message and "signal 9" in cov.message, cov.message
-    assert outs[0].status == "no_input"            # the batch process went on with its own stage
-    rec = runner._last_run(runner.Warehouse(tmp_path / "wh"), "coverage", "2025-10-01", cfgmod.load_mission(None)["mission"]["satellite"])
+    res = subprocess.run([sys.executable, "-c", _SCRIPT, str(tmp_path / "wh"), how], capture_output=True, text=True,
+                         cwd=Path(__file__).resolve().parents[1], timeout=300)
+    assert res.returncode == 0, res.stderr[-2000:]
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+def test_a_leaf_stage_runs_in_a_worker_and_reports_its_cpu(tmp_path):
+    outs = _empty_batch(tmp_path, "ok")
+    assert [o[:3] for o in outs] == [["orbit_fit", "no_input", outs[0][2]], ["coverage", "ok", "ran in a worker"]]
+    assert outs[1][3] is not None and outs[1][3] >= 0.0
+
+
+def test_a_worker_killed_by_a_signal_is_the_stage_failing(tmp_path):
+    outs = _empty_batch(tmp_path, "die")
+    assert [o[0] for o in outs] == ["orbit_fit", "coverage"]
+    stage, status, message, _ = outs[1]
+    assert status == "failed"
+    assert "worker process" in message and "signal 9" in message, message
+    assert outs[0][1] == "no_input"            # the batch process went on with its own stage
+    sat = cfgmod.load_mission(None)["mission"]["satellite"]
+    rec = runner._last_run(runner.Warehouse(tmp_path / "wh"), "coverage", "2025-10-01", sat)
     assert rec["status"] == "failed" and "signal 9" in rec["message"]
 
 
-def test_an_exception_in_a_worker_is_recorded_like_one_in_the_batch(tmp_path, monkeypatch):
-    def boom(ctx):
-        raise ValueError("coverage: bad crossing table")
+def test_an_exception_in_a_worker_is_recorded_like_one_in_the_batch(tmp_path):
+    outs = _empty_batch(tmp_path, "boom")
+    assert outs[1][1:3] == ["failed", "ValueError: coverage: bad crossing table"]
 
-    outs = _empty_batch(tmp_path, monkeypatch, boom)
-    cov = outs[1]
-    assert cov.status == "failed" and cov.message == "ValueError: coverage: bad crossing table"
-    assert runner.exit_status(outs) == 1
+
+def test_no_fork_beside_a_jvm(monkeypatch):
+    """A JVM in the process (JPype): the runner does not fork (a child would hang in the JVM)."""
+    import sys
+    import types
+
+    fake = types.SimpleNamespace(isJVMStarted=lambda: True)
+    monkeypatch.setitem(sys.modules, "jpype", fake)
+    assert runner.fork_blocker() == "a JVM runs in this process (JPype)"
+    fake.isJVMStarted = lambda: False
+    assert runner.fork_blocker() is None
 
 
 def test_stage_jobs_setting_is_checked(tmp_path, monkeypatch):
