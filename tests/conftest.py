@@ -10,6 +10,11 @@ from pathlib import Path
 # (test_polyfit 16 s vs 7 s). Set here, before numpy is imported, in the controller the workers inherit.
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
+# Likewise one stage at a time by default (RGTOPS_STAGE_JOBS, pipeline.runner.default_stage_jobs): the two
+# workers already fill the two cores, and a forked stage worker beside them only adds its copy-on-write
+# cost. The tests of the two-process schedule ask for it (--stage-jobs 2 / stage_jobs=2) in a fresh
+# process: tests/test_stage_jobs.py, tests/test_batch.py::test_rerun_changes_no_byte.
+os.environ.setdefault("RGTOPS_STAGE_JOBS", "1")
 
 import pytest  # noqa: E402
 

@@ -108,6 +108,8 @@ def test_stage_jobs_setting_is_checked(tmp_path, monkeypatch):
         runner.default_stage_jobs()
     monkeypatch.setenv("RGTOPS_STAGE_JOBS", "1")
     assert runner.default_stage_jobs() == 1
+    monkeypatch.delenv("RGTOPS_STAGE_JOBS")          # the product's default: the machine's cores, up to 2
+    assert runner.default_stage_jobs() == (2 if (os.cpu_count() or 1) >= 2 else 1)
     with pytest.raises(ValueError, match="stage_jobs 0"):
         runner.run_batch(tmp_path / "wh", ["2025-10-01"], cfgmod.load_mission(None), stage_jobs=0)
 
