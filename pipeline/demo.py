@@ -133,7 +133,7 @@ def flux_csv(first_day: str, last_day: str) -> str:
     rank = {"observed": 0, "interpolated": 1, "predicted_daily": 2, "predicted_monthly": 3}
     for r in tab:
         d = np.datetime64(r["date_utc"])
-        if d0 <= d <= d1 and (d not in best or rank[r["status"]] < rank[best[d]["status"]]):
+        if d not in best or rank[r["status"]] < rank[best[d]["status"]]:     # the span's rows only (filtered)
             best[d] = r
     out = [CSV_HEADER]
 

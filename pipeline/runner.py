@@ -366,11 +366,17 @@ def run_stage(wh: Warehouse, stage, date: str, cfg: dict, satellite: str, run_id
     """Run (or skip, or defer) one stage for one date and record it. The one code path of CLI, tests and
     Airflow. ``deferred`` (nothing written) when an earlier day it reads is not final
     (:func:`pending_earlier_days`) or a same-day input's producer was deferred (``deferred_tables``)."""
-    due = _prepare(wh, stage, date, cfg, satellite, run_id, force, failed_tables, deferred_tables, wait_for)
+    return _run_prepared(wh, cfg, run_id,
+                         _prepare(wh, stage, date, cfg, satellite, run_id, force, failed_tables, deferred_tables,
+                                  wait_for))
+
+
+def _run_prepared(wh: Warehouse, cfg: dict, run_id: str, due) -> StageOutcome:
+    """:func:`_prepare`'s decision carried out in this process: an outcome as it is, a due stage run
+    and recorded."""
     if isinstance(due, StageOutcome):
         return due
-    result, cpu_s = _execute(wh, cfg, due)
-    return _finish(wh, run_id, due, result, cpu_s)
+    return _finish(wh, run_id, due, *_execute(wh, cfg, due))
 
 
 # --- two stages of a date at once (stage_jobs > 1) ---------------------------------------------------
@@ -568,12 +574,10 @@ def _run_date(wh: Warehouse, mods: list, date: str, cfg: dict, satellite: str, r
                     continue
                 due = _prepare(wh, mods[k], date, cfg, satellite, run_id, force, failed, deferred, wait_for)
                 started.add(mods[k].NAME)
-                if isinstance(due, StageOutcome):
-                    complete(due, mods[k])
-                elif due.blocked:
-                    complete(_finish(wh, run_id, due, *_execute(wh, cfg, due)), mods[k])
-                else:
+                if isinstance(due, _Due) and not due.blocked:
                     workers.append(_spawn(wh, cfg, due))
+                else:                   # skipped, deferred or blocked: nothing to run, no fork
+                    complete(_run_prepared(wh, cfg, run_id, due), mods[k])
             stage = mods[i]
             started.add(stage.NAME)
             complete(run_stage(wh, stage, date, cfg, satellite, run_id, force, failed, deferred, wait_for), stage)
