@@ -42,6 +42,14 @@ from ops.nodes import ground_track_error
 from ops.propagator import ForceModel, ImpulsiveBurn, Spacecraft, propagate
 
 
+# The planning propagations (the stage's horizon and the verification arcs) span weeks at 60 s output
+# and need node longitudes to a metre, not 1 Hz states: the step is left to DOP853's error control at
+# rtol 1e-11 (mean ~166 s at 590 km with the 20×20 field) under this cap, instead of the propagator's
+# 120 s default cap. On the demo's 20-day horizon (NRLMSISE-00, Sun/Moon): 28 % fewer steps, and 0.6 m
+# from the same propagation at rtol 1e-13 and 60 s steps, where the 120 s cap gives 0.07 m —
+# tests/test_propagator_orekit.py::test_msis_steps_converge_and_the_planning_cap.
+PLAN_MAX_STEP_S = 300.0
+
 def _node_lons_deg(events, kind="ascending_node"):
     hits = [e for e in events if e.kind == kind]
     if not hits:
@@ -308,7 +316,7 @@ class PlanVerification:
 def verify_plan(t0_tt_s: float, r0_m, v0_mps, plan: PredictionPlan, span_s: float, force: ForceModel,
                 spacecraft: Spacecraft, lon_ref_deg: float, dlong_deg: float, rev0: int, band_m: float,
                 ecc_tol: float = 2e-6, step_s: float = 60.0, space_weather=None,
-                reference=None) -> PlanVerification:
+                reference=None, max_step_s: float = PLAN_MAX_STEP_S) -> PlanVerification:
     """Propagate from (t0, r0, v0) GCRF over ``span_s`` with the plan's burns at their events and check:
     every ascending-node offset inside ±band_m, and the orbit-averaged e-vector change across the burns
     within ``ecc_tol`` of eqs. 26-27.
@@ -342,7 +350,7 @@ def verify_plan(t0_tt_s: float, r0_m, v0_mps, plan: PredictionPlan, span_s: floa
         burns.append(ImpulsiveBurn.at_event(pb.event, n, (pb.burn.dv_r_mps, pb.burn.dv_t_mps, pb.burn.dv_n_mps)))
     t_out = t_start + np.arange(0.0, t_end - t_start + step_s / 2, step_s)
     tr = propagate(t_start, r_s, v_s, t_out, force=force, spacecraft=spacecraft, burns=burns,
-                   space_weather=space_weather,
+                   space_weather=space_weather, max_step_s=max_step_s,
                    events=("ascending_node", "descending_node") + tuple(
                        pb.event for pb in plan.burns if isinstance(pb.event, tuple)))
     tn, rev, d = node_offsets_m(pre_events + list(tr.events), lon_ref_deg, dlong_deg, rev0)
@@ -379,7 +387,7 @@ def verify_plan(t0_tt_s: float, r0_m, v0_mps, plan: PredictionPlan, span_s: floa
             rr, rv = reference.interpolate(tr.t_tt_s[:n_ref])
         else:
             ref = propagate(t_start, r_s, v_s, tr.t_tt_s[:n_ref], force=force, spacecraft=spacecraft,
-                            space_weather=space_weather)
+                            space_weather=space_weather, max_step_s=max_step_s)
             rr, rv = ref.r_m, ref.v_mps
         tt = tr.t_tt_s[:n_ref]
         bref, aref = before[:n_ref], after[:n_ref]

@@ -40,13 +40,15 @@ drops by the rocket equation m1 = m0 exp(-|Δv|/(Isp g0)).
 NRLMSISE-00: pymsis cannot be called inside compiled code, so the numba path writes the density as
 ρ(t, x) = q(t) · ρ_HP(x) — the Harris-Priester shape carries the fast spatial variation and
 q = ρ_MSIS/ρ_HP is tabulated every 60 s along a first pass (itself run with q fixed at its initial
-value), with one vectorized pymsis call, and interpolated linearly in the second, final pass. The
+value), with one vectorized pymsis call, and interpolated by a cubic (Catmull-Rom, C1: ``_qval``) in the
+second, final pass — a linear interpolant's slope jumps at every sample, and the 120 s step cap puts a
+jump in the middle of every step, in phase: 6.6 m over 20 days against 0.07 m now. The
 first pass only places the table's samples, so it runs at a loose tolerance (rtol ≥ 1e-9, steps up to
 600 s: ``_MSIS_PASS1_RTOL``, ``_MSIS_PASS1_MAX_STEP_S``): on the demo's 20-day planning horizon that
 moves the result by 0.003 mm after 1 day, 0.05 mm after 2 and 0.4 m after 20, 2-3 % of what one more
 pass of the scheme itself would change (0.15 mm, 1.8 mm, 31 m) — tests/test_propagator.py. The
 scipy path calls MSIS at every stage (exact); tests/test_propagator_orekit.py measures the difference
-(0.03 % of the drag displacement over 3 h; 0.13 m of 685 m in a day at 590 km, F10.7 150, Ap 15).
+(0.002 % of the drag displacement over 3 h; 0.005 m of 685 m in a day at 590 km, F10.7 150, Ap 15).
 MSIS geomagnetic mode: constant space weather (one daily Ap) runs the daily-Ap mode (switch 9 = 1, like
 Orekit's NRLMSISE00), a series with 3-hour ap the 3-hour mode (switch 9 = −1) — :func:`_msis_daily_ap`.
 """
@@ -452,8 +454,12 @@ def _tb(rx, ry, rz, sx, sy, sz, gm, a):
 
 @njit(cache=True)
 def _qval(t, par, qtab):
-    """ρ_MSIS/ρ_HP: the constant par[11], or linear interpolation in the table qtab (t0 par[14],
-    signed step par[15])."""
+    """ρ_MSIS/ρ_HP: the constant par[11], or the table qtab (t0 par[14], signed step par[15]) by the
+    cubic Catmull-Rom interpolant (uniform grid; the tangent at a sample is the centred difference of its
+    neighbours, and beyond either end of the table the samples continue linearly). It is C1 in t: the
+    drag term carries no kinks in its slope at the samples. A linear interpolant's slope jumps at every
+    sample, and with 120 s steps on the 60 s grid every step straddles one, in phase, all the way: 6.6 m
+    over the demo's 20-day horizon, against 0.5 m on steps that do not fall in phase (module doc)."""
     n = len(qtab)
     if n < 2:
         return par[11]
@@ -464,7 +470,12 @@ def _qval(t, par, qtab):
     if i > n - 2:
         i = n - 2
     f = u - i
-    return (1.0 - f) * qtab[i] + f * qtab[i + 1]
+    p1 = qtab[i]
+    p2 = qtab[i + 1]
+    p0 = qtab[i - 1] if i > 0 else 2.0 * p1 - p2
+    p3 = qtab[i + 2] if i + 2 < n else 2.0 * p2 - p1
+    return p1 + 0.5 * f * ((p2 - p0) + f * ((2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3)
+                                            + f * (3.0 * (p1 - p2) + p3 - p0)))
 
 
 @njit(cache=True)
@@ -1282,7 +1293,7 @@ def _integrate(ctx: _Context, t0, y0, t1, rtol, atol, max_step_s, integrator, h_
         return _Segment(sol.t, sol.y.T.copy(), fs, None, sol.sol), h_init
     if integrator == "numba_msis":
         # pass 1: H-P shape scaled by the MSIS ratio at the start; pass 2: the ratio tabulated every
-        # 60 s along pass 1 (one vectorized pymsis call), linearly interpolated (module docstring)
+        # 60 s along pass 1 (one vectorized pymsis call), cubic interpolation (module docstring)
         rho0, hp0 = _msis_rho(ctx, float(t0), np.asarray(y0, float)[:3])
         ctx.par[11] = rho0 / hp0 if hp0 > 0 else 0.0
         ctx.qtab = np.ones(1)

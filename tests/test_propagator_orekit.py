@@ -242,7 +242,8 @@ def test_msis_per_step_approximation():
     d = np.linalg.norm(a.r_m[-1] - b.r_m[-1])
     eff = np.linalg.norm(b.r_m[-1] - nodrag.r_m[-1])
     print(f"3 h NRLMSISE-00: per-step vs per-stage density {d*1e3:.2f} mm (drag effect itself {eff:.2f} m)")
-    assert d < 2e-3 * eff + 1e-3     # measured 3.4 mm of 12.9 m (0.03 %); limit 0.2 % of the drag displacement
+    # measured 0.24 mm of 12.9 m (0.002 %; 3.4 mm with the table interpolated linearly); limit 0.5 mm
+    assert d < 5e-4
 
 
 def test_msis_first_pass_tolerance_is_far_below_the_schemes_own_error(monkeypatch):
@@ -283,6 +284,36 @@ def test_msis_first_pass_tolerance_is_far_below_the_schemes_own_error(monkeypatc
     assert d_tol < 0.02 * d_scheme
 
 
+
+def test_msis_steps_converge_and_the_planning_cap():
+    """The step's truncation error on the demo's 20-day planning horizon (590 km frozen, 20×20 field,
+    NRLMSISE-00 fast path with F10.7 = F10.7a = 150, Ap = 15, Sun/Moon), against the same propagation at
+    rtol 1e-13 with 60 s steps (which agrees with 45 s steps to 2 mm):
+
+    - the propagator's default 120 s cap: 0.07 m. With the ratio table interpolated linearly it was
+      6.6 m: the interpolant's slope jumps at every 60 s sample, and 120 s steps straddle one in phase,
+      step after step (the two references then differed by 0.34 m). The table's cubic interpolant
+      (``propagator._qval``, C1) removed that; limit 0.15 m;
+    - the planning cap ``plan_verify.PLAN_MAX_STEP_S`` (the step left to the error control, 28 % fewer
+      steps): 0.6 m, against a band of hundreds of metres and a 20-day drag forecast worth kilometres;
+      limit 1.25 m."""
+    from ops.plan_verify import PLAN_MAX_STEP_S
+
+    r0, v0 = _state()
+    sw = {"f107_sfu": 150.0, "f107a_sfu": 150.0, "ap": 15.0}
+    fm = P.ForceModel(gravity_model="field", degree=20, order=20, drag_model="nrlmsise00", space_weather=sw,
+                      third_body=("sun", "moon"))
+    tq = T0 + np.arange(0.0, 20 * DAY + 1, 3600.0)
+    ref = P.propagate(T0, r0, v0, tq, fm, SC, rtol=1e-13, max_step_s=60.0)
+    default = P.propagate(T0, r0, v0, tq, fm, SC)
+    plan = P.propagate(T0, r0, v0, tq, fm, SC, max_step_s=PLAN_MAX_STEP_S)
+    d_def = np.linalg.norm(default.r_m - ref.r_m, axis=1).max()
+    d_plan = np.linalg.norm(plan.r_m - ref.r_m, axis=1).max()
+    print(f"\n20 days: 120 s cap {d_def:.3f} m ({default.n_steps} steps), planning cap {d_plan:.3f} m "
+          f"({plan.n_steps} steps), reference {ref.n_steps} steps")
+    assert d_def < 0.15
+    assert d_plan < 1.25
+
 @pytest.mark.oracle
 @pytest.mark.slow
 @pytest.mark.xdist_group("orekit")
@@ -320,8 +351,9 @@ def test_one_day_msis_fast_path_vs_exact_and_orekit():
     eff = np.linalg.norm(exact.r_m - nodrag.r_m, axis=1)
     print(f"\n1 day NRLMSISE-00 (EIGEN-6S 8x8, Sun/Moon): fast path vs MSIS at every stage {d_exact[-1]:.3f} m; "
           f"vs Orekit {d_ok[-1]:.2f} m (exact path {d_exact_ok[-1]:.2f} m) at 24 h; drag displacement {eff[-1]:.1f} m")
-    # issue acceptance < 1 m; measured 0.13 m (60 s linear table of q along a first pass at fixed q)
-    assert d_exact.max() < 0.3
+    # issue acceptance < 1 m; measured 0.005 m (the 60 s table of q along a first pass at fixed q,
+    # interpolated by a cubic; 0.13 m when it was interpolated linearly); limit 0.01 m
+    assert d_exact.max() < 0.01
     # issue acceptance < 5 m; measured 4.72 m (the apparent/mean local solar time, docstring); before this
     # issue the constant Ap ran MSIS's 3-hour ap mode (+4 % density against the daily mode): 19.3 m
     assert d_ok.max() < 5.0 and d_exact_ok.max() < 5.0

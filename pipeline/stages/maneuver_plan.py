@@ -182,7 +182,8 @@ def build_plan(t_tt_s, r_gcrf_m, v_gcrf_mps, cfg: dict, date: str, satellite: st
 
         sc0 = Spacecraft(p.mass_kg, p.area_m2, p.cd, drag_scale=drag_scale)
         ext = propagate(t[0], r[0], v[0], t[0] + np.arange(0.0, horizon_s + 30.0, 60.0), force=force,
-                        spacecraft=sc0, events=("ascending_node", "descending_node"), space_weather=space_weather)
+                        spacecraft=sc0, events=("ascending_node", "descending_node"), space_weather=space_weather,
+                        max_step_s=pv.PLAN_MAX_STEP_S)
         tp, rp_, vp = ext.t_tt_s, ext.r_m, ext.v_mps
         reference = ext
         nodes = pv.nodes_from_events(ext.events)
