@@ -13,7 +13,10 @@ Angles in radians, epochs TT s since J2000.0, positions m and velocities m/s in 
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 
 from ops import frames as _frames
 from ops import geodesy as _geo
@@ -141,14 +144,74 @@ def quat_slerp(a, b, f) -> np.ndarray:
     return quat_normalize(wa * a + wb * b)
 
 
+def lagrange_quaternions(t_rec_s, q_rec, t_s, degree: int) -> np.ndarray:
+    """(M,4) unit quaternions at ``t_s`` (s, the records' time axis) by component-wise Lagrange
+    interpolation of degree ``min(degree, N - 1)`` over the nearest records (centred stencil, signs
+    aligned with the stencil's first record), normalised: CCSDS AEM ``INTERPOLATION_METHOD = LAGRANGE``
+    (products.ccsds.aem). Degree 1 is linear between neighbours. The stencil is chosen here, the sums
+    run compiled one query at a time (:func:`_lagrange_quat_kernel`); the same arithmetic vectorised
+    in numpy is the reference in tests/test_aem.py."""
+    t_rec = np.ascontiguousarray(t_rec_s, dtype=float)
+    q_rec = np.ascontiguousarray(q_rec, dtype=float)
+    t = np.ascontiguousarray(t_s, dtype=float)
+    n = t_rec.size
+    if n == 1:
+        return np.repeat(q_rec[:1], t.size, axis=0)
+    m = int(min(max(int(degree), 1), n - 1)) + 1
+    if m == 2:
+        start = np.clip(np.searchsorted(t_rec, t, side="right") - 1, 0, n - 2)
+    else:
+        start = np.clip(np.searchsorted(t_rec, t) - m // 2, 0, n - m)
+    out = np.empty((t.size, 4))
+    _lagrange_quat_kernel(t_rec, q_rec, t, np.ascontiguousarray(start, dtype=np.int64), m, out)
+    return out
+
+
+@njit(cache=True)
+def _lagrange_quat_kernel(t_rec, q_rec, t, start, m, out):
+    """Lagrange weights w_j = Π_{i≠j} (t − x_i)/(x_j − x_i) over the m records from ``start[k]``, a
+    record's sign flipped where its dot product with the stencil's first record is negative, the
+    weighted sum normalised into ``out[k]``."""
+    for k in range(t.size):
+        s0 = start[k]
+        tk = t[k]
+        a0 = 0.0
+        a1 = 0.0
+        a2 = 0.0
+        a3 = 0.0
+        for j in range(m):
+            xj = t_rec[s0 + j]
+            w = 1.0
+            for i in range(m):
+                if i != j:
+                    xi = t_rec[s0 + i]
+                    w *= (tk - xi) / (xj - xi)
+            dot = (q_rec[s0 + j, 0] * q_rec[s0, 0] + q_rec[s0 + j, 1] * q_rec[s0, 1]
+                   + q_rec[s0 + j, 2] * q_rec[s0, 2] + q_rec[s0 + j, 3] * q_rec[s0, 3])
+            if dot < 0.0:
+                w = -w
+            a0 += w * q_rec[s0 + j, 0]
+            a1 += w * q_rec[s0 + j, 1]
+            a2 += w * q_rec[s0 + j, 2]
+            a3 += w * q_rec[s0 + j, 3]
+        nrm = math.sqrt(a0 * a0 + a1 * a1 + a2 * a2 + a3 * a3)
+        out[k, 0] = a0 / nrm
+        out[k, 1] = a1 / nrm
+        out[k, 2] = a2 / nrm
+        out[k, 3] = a3 / nrm
+
+
 # ----------------------------------------------------------------------------------------- frames
 def gcrf_to_itrf_matrices(t_tt_s) -> np.ndarray:
     """(N,3,3) ``M_ITRF_GCRF`` (``r_ITRF = M @ r_GCRF``), IAU 2006/2000A with IERS EOP (ops.frames).
 
     For many epochs the slowly varying parts (Q = ``rc2i`` and W = ``rpom``) are evaluated exactly on
     a 60 s grid and interpolated linearly, and the Earth rotation angle linearly in time between the
-    grid points (it is linear in UT1); the error is below 1e-7 arcsec (Q and W move < 1e-4 arcsec
-    per minute, their curvature over 60 s is ~1e-10 of that)."""
+    grid points (it is linear in UT1, up to the sub-daily tidal UT1 terms). Against the exact matrices
+    of every epoch over a day at 1 s: 1.4e-5 arcsec about the pole, 8e-9 about the other axes
+    (tests/test_frames_orekit.py::test_day_of_matrices_on_the_grid_equals_the_exact_ones) — the exact
+    path's own jitter: it takes the UT1 epoch from the MJD in float days (0.6 µs resolution); with a
+    two-part epoch the two agree to 2.5e-7 arcsec (measured, not adopted: 0.5 mm at the orbit)."""
     t = np.atleast_1d(np.asarray(t_tt_s, dtype=float))
     if t.size <= _EOP_DIRECT_MAX:
         return _frames.gcrf_to_itrf_matrix(t)

@@ -359,3 +359,51 @@ def test_sparse_load_fails_tolerance():
                                     spacecraft="S", load_id="L", creation_utc=EP0)
     ok, msg, figs = QL.verify_quaternion_load(text, t, q, tolerance_arcsec=5.0)
     assert not ok and figs["max_boresight_error_arcsec"] > 5.0
+
+
+def _lagrange_quaternions_numpy(t_rec, q_rec, t, degree):
+    """The vectorised numpy form of the AEM LAGRANGE interpolation (the project's implementation before
+    the compiled kernel), kept as the reference of the kernel."""
+    n = t_rec.size
+    m = int(min(max(int(degree), 1), n - 1)) + 1
+    if m == 2:
+        start = np.clip(np.searchsorted(t_rec, t, side="right") - 1, 0, n - 2)
+    else:
+        start = np.clip(np.searchsorted(t_rec, t) - m // 2, 0, n - m)
+    idx = start[:, None] + np.arange(m)
+    x, qs = t_rec[idx], q_rec[idx]
+    sign = np.where(np.einsum("nmk,nk->nm", qs, qs[:, 0]) < 0.0, -1.0, 1.0)
+    w = np.ones_like(x)
+    for j in range(m):
+        for i in range(m):
+            if i != j:
+                w[:, j] *= (t - x[:, i]) / (x[:, j] - x[:, i])
+    out = np.einsum("nm,nmk->nk", w * sign, qs)
+    return out / np.linalg.norm(out, axis=1)[:, None]
+
+
+@pytest.mark.parametrize("degree", [1, 3, 7, 40])
+def test_compiled_lagrange_quaternions_equal_the_numpy_form(degree):
+    """ops.pointing.lagrange_quaternions (compiled) against the numpy form on a tumbling attitude whose
+    records change sign at random (q and −q are one attitude), unevenly spaced, queried at every second
+    including both ends: the same arithmetic summed in another order, so equal to round-off (limit
+    1e-12 rad = 2e-7 arcsec); degree 40 > records − 1 takes every record."""
+    from ops.pointing import lagrange_quaternions, quat_angle_rad
+
+    rng = np.random.default_rng(7)
+    n = 30 if degree == 40 else 400
+    t_rec = np.cumsum(rng.uniform(40.0, 80.0, n))
+    ang = 1e-3 * t_rec
+    axis = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
+    q = np.column_stack([axis[0] * np.sin(ang / 2), axis[1] * np.sin(ang / 2), axis[2] * np.sin(ang / 2),
+                         np.cos(ang / 2)])
+    q *= rng.choice([-1.0, 1.0], n)[:, None]
+    t = np.arange(t_rec[0], t_rec[-1], 1.0)
+    t[-1] = t_rec[-1]
+    got = lagrange_quaternions(t_rec, q, t, degree)
+    ref = _lagrange_quaternions_numpy(t_rec, q, t, degree)
+    assert np.max(quat_angle_rad(got, ref)) < 1e-12
+    assert np.max(np.abs(np.abs(np.einsum("ij,ij->i", got, ref)) - 1.0)) < 1e-14
+    # and it is an interpolation: the records come back (to round-off) where queried
+    back = lagrange_quaternions(t_rec, q, t_rec, degree)
+    assert np.max(quat_angle_rad(back, q)) < 1e-12

@@ -22,6 +22,7 @@ import numpy as np
 import pytest
 
 from ops import eop, frames
+from ops import timescales as ts
 
 ASSETS = "assets/org/orekit/IERS-conventions/2010/"
 
@@ -152,3 +153,24 @@ def test_itrf_gcrf_vs_orekit_on_sentinel3a_epochs(ok, data_dir, monkeypatch):
     assert dv.max() < 4e-6
     assert dr_nl.max() < 1.6e-3
     assert tide.max() > 0.02          # the terms are there to be checked: 3.5 cm on this file
+
+
+
+def test_day_of_matrices_on_the_grid_equals_the_exact_ones():
+    """``ops.pointing.gcrf_to_itrf_matrices`` (the attitude stage's day of 1 Hz matrices: Q, W and the ERA
+    on a 60 s grid) against ``ops.frames.gcrf_to_itrf_matrix`` at every epoch of a day: measured
+    1.4e-5 arcsec about the pole — the exact path's jitter (its UT1 epoch from the MJD in float days,
+    0.6 µs: the ERA's second difference at 1 s is 1.4e-5 arcsec) — and 8e-9 arcsec about the equatorial
+    axes. Limits 3e-5 and 1e-7 arcsec (3e-5 arcsec is 1 mm at the orbit)."""
+    from ops import pointing
+
+    t0 = float(ts.utc_to_tt_s(np.datetime64("2025-10-03T00:00:00"))[0])
+    t = t0 + np.arange(0.0, 86400.0, 1.0)
+    a = frames.gcrf_to_itrf_matrix(t)
+    b = pointing.gcrf_to_itrf_matrices(t)
+    d = np.einsum("nij,nkj->nik", a, b)
+    w = np.stack([d[:, 2, 1] - d[:, 1, 2], d[:, 0, 2] - d[:, 2, 0], d[:, 1, 0] - d[:, 0, 1]], axis=1) / 2.0
+    worst = np.abs(w).max(axis=0) * 206264.806
+    print(f"\ngrid vs exact matrices, worst rotation about x, y, z: {worst} arcsec")
+    assert worst[2] < 3e-5
+    assert worst[:2].max() < 1e-7

@@ -56,6 +56,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ops.pointing import lagrange_quaternions  # noqa: F401  (AEM LAGRANGE; re-exported)
+
 VERSIONS = ("1.0", "2.0")
 HEADER_KEYS = ("CCSDS_AEM_VERS", "CREATION_DATE", "ORIGINATOR", "MESSAGE_ID")
 META_KEYS = ("OBJECT_NAME", "OBJECT_ID", "CENTER_NAME", "REF_FRAME_A", "REF_FRAME_B", "ATTITUDE_DIR",
@@ -117,35 +119,6 @@ class AemFile:
     header: dict
     segments: list
     comments: list = field(default_factory=list)
-
-
-def lagrange_quaternions(t_rec_s, q_rec, t_s, degree: int) -> np.ndarray:
-    """(M,4) unit quaternions at ``t_s`` (s, the records' time axis) by component-wise Lagrange
-    interpolation of degree ``min(degree, N - 1)`` over the nearest records (centred stencil, signs
-    aligned with the stencil's first record), normalised. Degree 1 is linear between neighbours."""
-    t_rec = np.asarray(t_rec_s, float)
-    q_rec = np.asarray(q_rec, float)
-    t = np.asarray(t_s, float)
-    n = t_rec.size
-    if n == 1:
-        return np.repeat(q_rec[:1], t.size, axis=0)
-    m = int(min(max(int(degree), 1), n - 1)) + 1
-    if m == 2:
-        k = np.clip(np.searchsorted(t_rec, t, side="right") - 1, 0, n - 2)
-        start = k
-    else:
-        start = np.clip(np.searchsorted(t_rec, t) - m // 2, 0, n - m)
-    idx = start[:, None] + np.arange(m)
-    x = t_rec[idx]
-    qs = q_rec[idx]
-    sign = np.where(np.einsum("nmk,nk->nm", qs, qs[:, 0]) < 0.0, -1.0, 1.0)
-    w = np.ones_like(x)
-    for j in range(m):
-        for i in range(m):
-            if i != j:
-                w[:, j] *= (t - x[:, i]) / (x[:, j] - x[:, i])
-    out = np.einsum("nm,nmk->nk", w * sign, qs)
-    return out / np.linalg.norm(out, axis=1)[:, None]
 
 
 @dataclass
