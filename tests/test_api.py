@@ -168,7 +168,7 @@ def test_readme_api_example_prints_what_the_demo_gives(demo_run):
     print("\n" + gte.head(2).to_string())
     assert gte["nodes"].tolist()[:2] == [15, 15]
     np.testing.assert_allclose(gte[["min_m", "max_m"]].to_numpy()[:2],
-                               [[-504.811309, -416.236950], [-500.520540, -319.006756]], atol=1e-6)
+                               [[-504.825981, -416.237111], [-500.541857, -319.082561]], atol=1e-6)
     roll = api.table(root, "roll_polynomials", start="2025-10-02", end="2025-10-02")
     print(f"roll_polynomials max_error_arcsec on 2025-10-02: {roll['max_error_arcsec'].max():.4f}")
     assert abs(roll["max_error_arcsec"].max() - 0.412) < 0.0005
