@@ -161,6 +161,25 @@ def _walk(base: Path, keep) -> list[Path]:
     return out
 
 
+def _walk_relative(base: Path, keep) -> list[str]:
+    """The files of :func:`_walk` as paths relative to ``base`` (str), in the order of the sorted
+    ``Path`` objects (component by component). Strings throughout: building and sorting ~9000 Path
+    objects was most of a catalog rebuild on a year's warehouse (0.5 s a batch)."""
+    root = str(base)
+    cut = len(root.rstrip(os.sep)) + 1
+    out = []
+    for d, _dirs, names in os.walk(root):
+        rel = d[cut:]
+        pre = rel + os.sep if rel else ""
+        out += [pre + n for n in names if keep(n)]
+    out.sort(key=lambda r: r.split(os.sep))
+    return out
+
+
+def _is_partition_file(name: str) -> bool:
+    return name.endswith(".parquet") and not name.startswith(".")
+
+
 class Warehouse:
     """``auto_refresh``: rebuild the catalog after every write (the default, for ingest and tools); the
     batch runner turns it off and rebuilds once per date, since a rebuild costs ~0.2 s."""
@@ -226,22 +245,22 @@ class Warehouse:
             new[rel] = value
         _write_record(file, new, cache)
 
-    def _schema_ids(self, table: str, files: list[Path]) -> list[str]:
-        """The schema id of each file: from ``_schemas.json`` while its sha256 there is the recorded one;
-        otherwise (written before the cache existed, or the cache is stale) its footer is read and the
-        cache updated (the caller holds the lock)."""
+    def _schema_ids(self, table: str, rels: list[str]) -> list[str]:
+        """The schema id of each file (``rels``: paths relative to the table folder): from
+        ``_schemas.json`` while its sha256 there is the recorded one; otherwise (written before the cache
+        existed, or the cache is stale) its footer is read and the cache updated (the caller holds the
+        lock)."""
         ids = self._recorded_schemas(table)
         sums = self._recorded(table)
         base = self.table_dir(table)
-        rels = _relative(files, base)
         out, new = [], None
-        for r, f in zip(rels, files):
+        for r in rels:
             e = ids.get(r)
             if isinstance(e, list) and len(e) == 2 and e[0] is not None and e[0] == sums.get(r):
                 out.append(e[1])
                 continue
             new = dict(ids) if new is None else new
-            sid = schema_id(pq.read_schema(f))
+            sid = schema_id(pq.read_schema(base / r))
             new[r] = [sums.get(r), sid]
             out.append(sid)
         if new is not None:
@@ -353,7 +372,7 @@ class Warehouse:
                     if sub.is_dir():
                         found += [p for p in sub.glob("*.parquet") if not p.name.startswith(".")]
             return sorted(found)
-        found = sorted(_walk(base, lambda n: n.endswith(".parquet") and not n.startswith(".")))
+        found = [base / r for r in _walk_relative(base, _is_partition_file)]
         if dates is not None:
             wanted = {f"date={d}" for d in dates}
             found = [p for p in found if p.parent.name in wanted]
@@ -441,13 +460,14 @@ class Warehouse:
                 con = duckdb.connect(tmp)
                 con.execute(f"SET file_search_path={_sql_str(str(self.root))}")   # views bind relative paths
                 for name, spec in schemas.all_tables().items():
-                    files = self.files(name)
-                    if files:
-                        lst = ", ".join(_sql_str(r) for r in _relative(files, self.root))
+                    base = self.table_dir(name)
+                    rels = _walk_relative(base, _is_partition_file) if base.exists() else []   # = files(name)
+                    if rels:
+                        lst = ", ".join(_sql_str(name + os.sep + r) for r in rels)
                         hive = "true" if spec.partition == "date" else "false"
                         # union_by_name reads every file's footer (1.4 s for a year of `runs`): only
                         # needed when the partitions were not all written with one schema
-                        ids = self._schema_ids(name, files)
+                        ids = self._schema_ids(name, rels)
                         one = len(set(ids)) == 1
                         con.execute(f'CREATE VIEW "{name}" AS SELECT * FROM read_parquet([{lst}], '
                                     f"hive_partitioning={hive}, union_by_name={'false' if one else 'true'})")
