@@ -50,6 +50,7 @@ from ops.propagator import ForceModel, ImpulsiveBurn, Spacecraft, propagate
 # tests/test_propagator_orekit.py::test_msis_steps_converge_and_the_planning_cap.
 PLAN_MAX_STEP_S = 300.0
 
+
 def _node_lons_deg(events, kind="ascending_node"):
     hits = [e for e in events if e.kind == kind]
     if not hits:

@@ -46,7 +46,7 @@ jump in the middle of every step, in phase: 6.6 m over 20 days against 0.07 m no
 first pass only places the table's samples, so it runs at a loose tolerance (rtol ≥ 1e-9, steps up to
 600 s: ``_MSIS_PASS1_RTOL``, ``_MSIS_PASS1_MAX_STEP_S``): on the demo's 20-day planning horizon that
 moves the result by 0.003 mm after 1 day, 0.05 mm after 2 and 0.4 m after 20, 2-3 % of what one more
-pass of the scheme itself would change (0.15 mm, 1.8 mm, 31 m) — tests/test_propagator.py. The
+pass of the scheme itself would change (0.15 mm, 1.8 mm, 31 m) — tests/test_propagator_orekit.py. The
 scipy path calls MSIS at every stage (exact); tests/test_propagator_orekit.py measures the difference
 (0.002 % of the drag displacement over 3 h; 0.005 m of 685 m in a day at 590 km, F10.7 150, Ap 15).
 MSIS geomagnetic mode: constant space weather (one daily Ap) runs the daily-Ap mode (switch 9 = 1, like
