@@ -30,6 +30,15 @@ def _runs_rows(root: Path, date: str) -> dict:
     return {r["stage"]: r for r in t.to_pylist()}
 
 
+_FORCED_TWO_PROCESSES = """
+import json, sys
+from pipeline import config as cfgmod, runner
+cfg = cfgmod.load_mission(None, [f"mission.days={sys.argv[3]}"])
+outs = runner.run_batch(sys.argv[1], [sys.argv[2]], cfg, force=True, stage_jobs=2)
+print(json.dumps([[o.stage, o.status, o.message, o.cpu_s] for o in outs]))
+"""
+
+
 def test_rerun_changes_no_byte(demo_ingested, tmp_path):
     """Same inputs, same bytes — and one stage at a time (stage_jobs=1) or two at once (stage_jobs=2,
     maneuver_plan in a forked worker beside the pointing chain) make the same tables and products."""
@@ -41,12 +50,17 @@ def test_rerun_changes_no_byte(demo_ingested, tmp_path):
     before = snapshot(root)
     again = runner.run_batch(root, dates[:1], cfg)
     assert {o.status for o in again} == {"skipped"}, [(o.stage, o.status, o.reason) for o in again]
-    # the forced re-run in a fresh process (``rgtops run``): an xdist worker may hold a JVM (the Orekit
-    # tests), where the runner does not fork (runner.fork_blocker)
-    cmd = [sys.executable, "-m", "pipeline.cli", "run", "--warehouse", str(root), "--date", dates[0], "--force",
-           "--stage-jobs", "2", "--quiet", "--set", f"mission.days={cfg['mission']['days']}"]
-    res = subprocess.run(cmd, cwd=Path(__file__).resolve().parents[1], capture_output=True, text=True)
-    assert res.returncode in (0, 3), res.stderr[-2000:]
+    # the forced re-run with two processes, in a fresh interpreter: an xdist worker may hold a JVM (the
+    # Orekit tests), where the runner does not fork (runner.fork_blocker)
+    res = subprocess.run([sys.executable, "-c", _FORCED_TWO_PROCESSES, str(root), dates[0], str(cfg["mission"]["days"])],
+                         cwd=Path(__file__).resolve().parents[1], capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr[-2000:]
+    forced = json.loads(res.stdout.strip().splitlines()[-1])
+    assert all(o[1] != "failed" for o in forced), forced
+    assert [o[0] for o in forced] == [o.stage for o in first] == runner.STAGES   # stage order kept
+    assert [(o[1], o[2]) for o in forced] == [(o.status, o.message) for o in first]
+    mp = next(o for o in forced if o[0] == "maneuver_plan")
+    assert mp[3] is not None and mp[3] > 0.1, mp           # its CPU seconds came back from its worker
     par = _runs_rows(root, dates[0])
     assert sorted(par) == sorted(runner.STAGES)
     assert [(par[o.stage]["status"], par[o.stage]["message"]) for o in first] == \
