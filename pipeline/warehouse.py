@@ -140,17 +140,6 @@ def _write_record(file: Path, record: dict, cache: bool = False) -> None:
     atomic_write_bytes(file, data, durable=not cache)
 
 
-def _relative(files: list[Path], base: Path) -> list[str]:
-    """``str(f.relative_to(base))`` for files listed under ``base`` (string slicing: pathlib's
-    relative_to parsed every path again, ~18 000 a batch on a year's warehouse)."""
-    prefix = str(base).rstrip(os.sep) + os.sep
-    out = []
-    for f in files:
-        s = str(f)
-        out.append(s[len(prefix):] if s.startswith(prefix) else str(f.relative_to(base)))
-    return out
-
-
 def _walk(base: Path, keep) -> list[Path]:
     """Every file under ``base`` whose name passes ``keep(name)`` (os.walk, symlinks not followed):
     the same files ``Path.rglob`` finds in a warehouse, at a tenth of its cost (a year's warehouse has
@@ -372,11 +361,16 @@ class Warehouse:
                     if sub.is_dir():
                         found += [p for p in sub.glob("*.parquet") if not p.name.startswith(".")]
             return sorted(found)
-        found = [base / r for r in _walk_relative(base, _is_partition_file)]
+        found = [base / r for r in self._partition_names(table)]
         if dates is not None:
             wanted = {f"date={d}" for d in dates}
             found = [p for p in found if p.parent.name in wanted]
         return found
+
+    def _partition_names(self, table: str) -> list[str]:
+        """Every partition file of ``table`` as a path relative to its folder, in :meth:`files`' order."""
+        base = self.table_dir(table)
+        return _walk_relative(base, _is_partition_file) if base.exists() else []
 
     def verify_file(self, table: str, path: Path) -> None:
         """Raise :class:`CorruptPartitionError` unless the file's sha256 is the one recorded at write time.
@@ -460,8 +454,7 @@ class Warehouse:
                 con = duckdb.connect(tmp)
                 con.execute(f"SET file_search_path={_sql_str(str(self.root))}")   # views bind relative paths
                 for name, spec in schemas.all_tables().items():
-                    base = self.table_dir(name)
-                    rels = _walk_relative(base, _is_partition_file) if base.exists() else []   # = files(name)
+                    rels = self._partition_names(name)
                     if rels:
                         lst = ", ".join(_sql_str(name + os.sep + r) for r in rels)
                         hive = "true" if spec.partition == "date" else "false"

@@ -56,7 +56,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ops.pointing import lagrange_quaternions  # noqa: F401  (AEM LAGRANGE; re-exported)
+from ops.pointing import lagrange_quaternions   # the LAGRANGE interpolation of the segments
 
 VERSIONS = ("1.0", "2.0")
 HEADER_KEYS = ("CCSDS_AEM_VERS", "CREATION_DATE", "ORIGINATOR", "MESSAGE_ID")
