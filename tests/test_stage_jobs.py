@@ -48,14 +48,15 @@ BATCH = os.getpid()
 coverage.run = {"die": die, "boom": boom, "ok": ok}[sys.argv[2]]
 outs = runner.run_batch(sys.argv[1], ["2025-10-01"], cfgmod.load_mission(None), stages=["orbit_fit", "coverage"],
                         stage_jobs=2)
-print(json.dumps([[o.stage, o.status, o.message, o.cpu_s] for o in outs]))
+print(json.dumps([[o.stage, o.status, o.message, o.cpu_s] for o in outs] + [runner.exit_status(outs)]))
 """
 
 
-def _empty_batch(tmp_path, how: str) -> list:
+def _empty_batch(tmp_path, how: str) -> tuple[list, int]:
     """orbit_fit (in the batch process) beside coverage (in a worker, its ``run`` replaced by ``how``) on
     an empty warehouse, in a fresh interpreter: this test process may hold a JVM (the Orekit tests), where
-    the runner does not fork (:func:`pipeline.runner.fork_blocker`)."""
+    the runner does not fork (:func:`pipeline.runner.fork_blocker`). Returns ([stage, status, message,
+    cpu_s] per outcome, the batch's exit status)."""
     import json
     import subprocess
     import sys
@@ -64,17 +65,18 @@ def _empty_batch(tmp_path, how: str) -> list:
     res = subprocess.run([sys.executable, "-c", _SCRIPT, str(tmp_path / "wh"), how], capture_output=True, text=True,
                          cwd=Path(__file__).resolve().parents[1], timeout=300)
     assert res.returncode == 0, res.stderr[-2000:]
-    return json.loads(res.stdout.strip().splitlines()[-1])
+    *outs, code = json.loads(res.stdout.strip().splitlines()[-1])
+    return outs, code
 
 
 def test_a_leaf_stage_runs_in_a_worker_and_reports_its_cpu(tmp_path):
-    outs = _empty_batch(tmp_path, "ok")
+    outs, _ = _empty_batch(tmp_path, "ok")
     assert [o[:3] for o in outs] == [["orbit_fit", "no_input", outs[0][2]], ["coverage", "ok", "ran in a worker"]]
     assert outs[1][3] is not None and outs[1][3] >= 0.0
 
 
 def test_a_worker_killed_by_a_signal_is_the_stage_failing(tmp_path):
-    outs = _empty_batch(tmp_path, "die")
+    outs, _ = _empty_batch(tmp_path, "die")
     assert [o[0] for o in outs] == ["orbit_fit", "coverage"]
     stage, status, message, _ = outs[1]
     assert status == "failed"
@@ -86,8 +88,9 @@ def test_a_worker_killed_by_a_signal_is_the_stage_failing(tmp_path):
 
 
 def test_an_exception_in_a_worker_is_recorded_like_one_in_the_batch(tmp_path):
-    outs = _empty_batch(tmp_path, "boom")
+    outs, code = _empty_batch(tmp_path, "boom")
     assert outs[1][1:3] == ["failed", "ValueError: coverage: bad crossing table"]
+    assert code == 1                           # a failed stage: the batch's exit status says so
 
 
 def test_no_fork_beside_a_jvm(monkeypatch):
