@@ -37,6 +37,7 @@ _VERIFIED: set = set()   # (path, size, mtime_ns, inode, recorded sha256) verifi
 _READ_CACHE: dict = {}   # (table, path, size, mtime_ns, inode, recorded sha256) -> partition (read(cache=True))
 _SUMS_CACHE: dict = {}   # _checksums.json / _schemas.json path -> ((path, size, mtime_ns, inode), parsed record)
 CATALOG = "catalog.duckdb"
+CATALOG_RECIPE = ".catalog.recipe"   # the digest of the views catalog.duckdb holds (refresh_catalog)
 _PART_RE = re.compile(r"^[A-Za-z0-9_.=-]+$")
 _DATE_RE = re.compile(r"^\d{4}-\d{2}-\d{2}$")
 
@@ -72,6 +73,17 @@ def _parsed_json(p: Path) -> dict:
         hit = (key, json.loads(p.read_bytes()))
         _SUMS_CACHE[str(p)] = hit
     return hit[1]
+
+
+def _remember_json(p: Path, obj: dict) -> None:
+    """Enter ``obj`` — just written to ``p`` by this process, under the warehouse lock — as ``p``'s
+    parsed content for :func:`_parsed_json`, keyed on the new file's (size, mtime_ns, inode) as a parse
+    would be: the next read of a record this process wrote does not parse it again (a year's ``runs``
+    records, ~1 MB of JSON, are rewritten at every stage's run record)."""
+    with contextlib.suppress(OSError):
+        st = p.stat()
+        # in key order, as json.loads gives the file written with sort_keys
+        _SUMS_CACHE[str(p)] = ((str(p), st.st_size, st.st_mtime_ns, st.st_ino), {k: obj[k] for k in sorted(obj)})
 
 
 def schema_id(schema: pa.Schema) -> str:
@@ -140,12 +152,66 @@ def _write_record(file: Path, record: dict, cache: bool = False) -> None:
     atomic_write_bytes(file, data, durable=not cache)
 
 
+_LISTINGS: dict = {}     # folder -> (mtime_ns, inode, sub-folders to walk, other names): _listing
+LISTING_SETTLED_S = 2.0  # a folder's listing is kept only once its mtime is this old (_listing)
+
+
+def _listing(folder: str) -> tuple[list[str], list[str]]:
+    """(sub-folders to descend into, every other name) of ``folder``, classified as :func:`os.walk`
+    does (a symlink to a folder is listed with the folders but not descended into: it is left out of
+    the first list and not put in the second, as os.walk yields it in ``dirs`` and never walks it).
+    Kept in this process while the folder's (mtime_ns, inode) are unchanged: creating, removing or
+    renaming an entry changes its folder's mtime, so a year's warehouse (~6000 folders) is listed again
+    by one ``stat`` per folder, and only the folders written since are read. A listing is kept only
+    when the folder's mtime is at least :data:`LISTING_SETTLED_S` old when it is read — file-system
+    timestamps are coarse (a clock tick), and a change within the tick of the listing would otherwise
+    leave the mtime, and a stale listing, in place."""
+    import time as _time
+
+    st = os.stat(folder)
+    hit = _LISTINGS.get(folder)
+    if hit is not None and hit[0] == st.st_mtime_ns and hit[1] == st.st_ino:
+        return hit[2], hit[3]
+    now = _time.time()
+    walk, other = [], []
+    with os.scandir(folder) as it:
+        for e in it:
+            try:
+                is_dir = e.is_dir()
+            except OSError:
+                is_dir = False
+            if not is_dir:
+                other.append(e.name)
+            elif not e.is_symlink():
+                walk.append(e.name)
+    if now - st.st_mtime_ns / 1e9 >= LISTING_SETTLED_S:
+        if len(_LISTINGS) > 200_000:
+            _LISTINGS.clear()
+        _LISTINGS[folder] = (st.st_mtime_ns, st.st_ino, walk, other)
+    return walk, other
+
+
+def _walk_tree(top: str):
+    """(folder, its file names) for ``top`` and every folder below it, top-down — the files of
+    ``os.walk(top)`` (symlinks not followed), by :func:`_listing`. A folder removed during the walk
+    is skipped, as os.walk does."""
+    stack = [top]
+    while stack:
+        d = stack.pop()
+        try:
+            sub, names = _listing(d)
+        except OSError:
+            continue
+        yield d, names
+        pre = d if d.endswith(os.sep) else d + os.sep
+        stack += [pre + s for s in reversed(sub)]
+
+
 def _walk(base: Path, keep) -> list[Path]:
-    """Every file under ``base`` whose name passes ``keep(name)`` (os.walk, symlinks not followed):
-    the same files ``Path.rglob`` finds in a warehouse, at a tenth of its cost (a year's warehouse has
-    ~9000 files and the runner lists them several times a run)."""
+    """Every file under ``base`` whose name passes ``keep(name)`` (symlinks not followed): the same
+    files ``Path.rglob`` finds in a warehouse, at a fraction of its cost (:func:`_walk_tree`)."""
     out = []
-    for d, _dirs, names in os.walk(base):
+    for d, names in _walk_tree(str(base)):
         out += [Path(d, n) for n in names if keep(n)]
     return out
 
@@ -157,7 +223,7 @@ def _walk_relative(base: Path, keep) -> list[str]:
     root = str(base)
     cut = len(root.rstrip(os.sep)) + 1
     out = []
-    for d, _dirs, names in os.walk(root):
+    for d, names in _walk_tree(root):
         rel = d[cut:]
         pre = rel + os.sep if rel else ""
         out += [pre + n for n in names if keep(n)]
@@ -233,6 +299,7 @@ class Warehouse:
         else:
             new[rel] = value
         _write_record(file, new, cache)
+        _remember_json(file, new)
 
     def _schema_ids(self, table: str, rels: list[str]) -> list[str]:
         """The schema id of each file (``rels``: paths relative to the table folder): from
@@ -255,6 +322,7 @@ class Warehouse:
         if new is not None:
             with contextlib.suppress(OSError):      # a read-only warehouse: use them unrecorded
                 _write_record(self._schema_file(table), new, cache=True)
+                _remember_json(self._schema_file(table), new)
         return out
 
     def _record_checksum(self, table: str, path: Path, digest: str | None) -> None:
@@ -379,7 +447,9 @@ class Warehouse:
         sums = self._recorded(table)
         rel = str(path.relative_to(self.table_dir(table)))
         st = path.stat()
-        key = (str(path.resolve()), st.st_size, st.st_mtime_ns, st.st_ino, sums.get(rel))
+        # the path as given: it lies under the resolved root (relative_to above), and the inode,
+        # size and mtime identify the file (realpath's lstat per component cost more than the read)
+        key = (os.path.abspath(path), st.st_size, st.st_mtime_ns, st.st_ino, sums.get(rel))
         if key in _VERIFIED:
             return
         digest = hashlib.sha256(path.read_bytes()).hexdigest()
@@ -406,7 +476,7 @@ class Warehouse:
             if sums is not None:      # keyed on the recorded digest too: a changed record is read again
                 st = p.stat()
                 rel = str(p.relative_to(self.table_dir(table)))
-                key = (table, str(p.resolve()), st.st_size, st.st_mtime_ns, st.st_ino, sums.get(rel))
+                key = (table, os.path.abspath(p), st.st_size, st.st_mtime_ns, st.st_ino, sums.get(rel))
                 if key in _READ_CACHE:
                     parts.append(_READ_CACHE[key])
                     continue
@@ -439,34 +509,40 @@ class Warehouse:
         return sorted(p.name[5:] for p in base.iterdir() if p.is_dir() and p.name.startswith("date="))
 
     # ---- catalog -----------------------------------------------------------------------------
-    def refresh_catalog(self) -> Path:
-        """Rebuild ``catalog.duckdb`` (one view per table) in a temp file and rename it into place. A
-        table whose partitions all have one schema (``_schemas.json``, recorded at write; a partition
-        from before the record is read once here and recorded) is read as such; a table holding
-        partitions of an older schema is read by column name (``union_by_name``)."""
+    def refresh_catalog(self, force: bool = False) -> Path:
+        """Rebuild ``catalog.duckdb`` (one view per table) in a temp file and rename it into place —
+        unless the views it would hold are the ones it holds (:meth:`_catalog_recipe`, its digest kept in
+        ``.catalog.recipe`` beside it), which is the case on most days: a view names its table's
+        partitions by a glob (``<table>/date=*/[!.]*.parquet``: the files the listing finds), not by a
+        list that grows every day, so a new day's partitions are in the views as soon as they are
+        written. The views change only when a table gets its first partition or loses its last, when
+        a table's partitions stop sharing one schema (or share one again), or when the code's tables
+        change. A table whose partitions all have one schema (``_schemas.json``, recorded at write; a
+        partition from before the record is read once here and recorded) is read as such; a table
+        holding partitions of an older schema is read by column name (``union_by_name``). ``force``:
+        rebuild whatever the digest says (a catalog found stale by :meth:`connect_readonly`)."""
         self.root.mkdir(parents=True, exist_ok=True)
         target = self.root / CATALOG
+        stamp = self.root / CATALOG_RECIPE
         with self.lock():
+            recipe = self._catalog_recipe()
+            # the DuckDB version too: a catalog file is DuckDB's storage format
+            digest = hashlib.sha256(json.dumps([duckdb.__version__, recipe]).encode()).hexdigest()
+            with contextlib.suppress(OSError):
+                if not force and target.is_file() and stamp.read_text().strip() == digest:
+                    return target
             fd, tmp = tempfile.mkstemp(prefix=".tmp-catalog-", suffix=".duckdb", dir=self.root)
             os.close(fd)
             os.unlink(tmp)
             try:
                 con = duckdb.connect(tmp)
                 con.execute(f"SET file_search_path={_sql_str(str(self.root))}")   # views bind relative paths
-                for name, spec in schemas.all_tables().items():
-                    rels = self._partition_names(name)
-                    if rels:
-                        lst = ", ".join(_sql_str(name + os.sep + r) for r in rels)
-                        hive = "true" if spec.partition == "date" else "false"
-                        # union_by_name reads every file's footer (1.4 s for a year of `runs`): only
-                        # needed when the partitions were not all written with one schema
-                        ids = self._schema_ids(name, rels)
-                        one = len(set(ids)) == 1
-                        con.execute(f'CREATE VIEW "{name}" AS SELECT * FROM read_parquet([{lst}], '
-                                    f"hive_partitioning={hive}, union_by_name={'false' if one else 'true'})")
-                    else:
-                        empty = spec.empty()  # noqa: F841  (referenced by name in the SQL)
+                for name, sql, _sid in recipe:
+                    if sql is None:
+                        empty = schemas.get(name).empty()  # noqa: F841  (referenced by name in the SQL)
                         con.execute(f'CREATE TABLE "{name}" AS SELECT * FROM empty')
+                    else:
+                        con.execute(sql)
                 con.close()
                 os.replace(tmp, target)
                 wal = Path(tmp + ".wal")
@@ -476,7 +552,36 @@ class Warehouse:
                 with contextlib.suppress(FileNotFoundError):
                     os.unlink(tmp)
                 raise
+            # the digest after the catalog: a crash between the two leaves an old digest, so the next
+            # refresh rebuilds; a cache (rebuilt when lost), not fsynced
+            atomic_write_bytes(stamp, (digest + "\n").encode(), durable=False)
         return target
+
+    def _catalog_recipe(self) -> list[tuple[str, str | None, str | None]]:
+        """[(table, the SQL of its view or None, None or the schema id of an empty table)] in table
+        order (an empty table is a ``CREATE TABLE`` of its schema: the id makes a changed schema a
+        changed recipe). A view reads its
+        table's partitions by a glob matching exactly the files :meth:`_partition_names` lists (names
+        not starting with a dot, ``date=*`` folders for a date-partitioned table); a table holding a
+        file the glob would not match (none is written so) is viewed by the explicit list instead."""
+        out: list = []
+        for name, spec in schemas.all_tables().items():
+            rels = self._partition_names(name)
+            if not rels:
+                out.append((name, None, schema_id(spec.schema)))
+                continue
+            hive = spec.partition == "date"
+            pattern = f"{name}/date=*/[!.]*.parquet" if hive else f"{name}/[!.]*.parquet"
+            glob_ok = all(r.count(os.sep) == (1 if hive else 0) and (not hive or r.startswith("date="))
+                          for r in rels)
+            src = _sql_str(pattern) if glob_ok else "[" + ", ".join(_sql_str(name + os.sep + r) for r in rels) + "]"
+            # union_by_name reads every file's footer (1.4 s for a year of `runs`): only needed when the
+            # partitions were not all written with one schema
+            one = len(set(self._schema_ids(name, rels))) == 1
+            out.append((name, f'CREATE VIEW "{name}" AS SELECT * FROM read_parquet({src}, '
+                              f"hive_partitioning={'true' if hive else 'false'}, "
+                              f"union_by_name={'false' if one else 'true'})", None))
+        return out
 
     def connect_readonly(self) -> duckdb.DuckDBPyConnection:
         """The catalog opened read-only where it lies. Its views name the partition files by paths
@@ -494,7 +599,7 @@ class Warehouse:
         if stale:
             con.close()
             with contextlib.suppress(OSError):  # read-only copy: keep the old views (queries then fail clearly)
-                self.refresh_catalog()
+                self.refresh_catalog(force=True)
             con = duckdb.connect(str(cat), read_only=True)
         con.execute(f"SET file_search_path={_sql_str(str(self.root))}")
         return con

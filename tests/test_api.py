@@ -83,7 +83,7 @@ def test_catalog_with_absolute_paths_is_rebuilt(tmp_path):
     con = duckdb.connect(str(wh.root / "catalog.duckdb"), read_only=True)
     sql = con.execute("SELECT sql FROM duckdb_views() WHERE view_name = 'runs'").fetchall()[0][0]
     con.close()
-    assert str(wh.root) not in sql and "runs/date=2025-01-01/stage-nodes.parquet" in sql
+    assert str(wh.root) not in sql and "'runs/date=*/[!.]*.parquet'" in sql      # relative (Warehouse.refresh_catalog)
 
 
 def test_connect_is_read_only(tmp_path):

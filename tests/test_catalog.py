@@ -111,3 +111,102 @@ def test_a_checksum_record_that_cannot_be_written_leaves_the_previous_partition(
     wh.verify_file(TABLE, path)
     assert not wh.partition_path(TABLE, "2025-10-02", "data").exists()
     assert list(tmp_path.rglob(".tmp-*")) == []
+
+
+def _catalog_stat(root: Path) -> tuple:
+    st = (root / "catalog.duckdb").stat()
+    return st.st_ino, st.st_mtime_ns, st.st_size
+
+
+def test_a_day_of_new_partitions_keeps_the_catalog_and_is_in_its_views(tmp_path):
+    """The views name each table's partitions by a glob, so a refresh after a day's writes (new
+    partitions, one schema) has nothing to rebuild: the catalog file is the same file (inode, mtime),
+    and its view already reads the new partition — the rows pyarrow reads from the files. A file the
+    warehouse's listing does not take (a name starting with a dot) is not read by the view either."""
+    wh = Warehouse(tmp_path, auto_refresh=False)
+    wh.write(TABLE, _rows(2, "2025-10-01"), date="2025-10-01")
+    wh.refresh_catalog()
+    before = _catalog_stat(tmp_path)
+    wh.write(TABLE, _rows(3, "2025-10-02"), date="2025-10-02")
+    stray = wh.partition_path(TABLE, "2025-10-02", "data").with_name(".stray.parquet")
+    stray.write_bytes(parquet_bytes(_rows(5, "2025-10-02")))
+    wh.refresh_catalog()
+    assert _catalog_stat(tmp_path) == before
+    con = wh.connect_readonly()
+    got = con.execute(f'SELECT n_crossings FROM "{TABLE}" ORDER BY date, n_crossings').fetchall()
+    con.close()
+    want = pa.concat_tables([pq.read_table(p) for p in wh.files(TABLE)]).column("n_crossings").to_pylist()
+    assert [r[0] for r in got] == want == [0, 1, 0, 1, 2]
+    assert _catalog_stat(tmp_path) == before          # reading changed nothing either
+
+
+def test_the_catalog_is_rebuilt_when_its_views_change(tmp_path):
+    """What does change the views rebuilds the catalog: a table's first partition (an empty table
+    becomes a view), a partition of another schema (the view then reads by column name), a catalog
+    file that is gone. Each refresh after one of these is a new file with the new view."""
+    wh = Warehouse(tmp_path, auto_refresh=False)
+    wh.refresh_catalog()
+    con = duckdb.connect(str(tmp_path / "catalog.duckdb"), read_only=True)
+    kind = con.execute("SELECT count(*) FROM duckdb_tables() WHERE table_name = ?", [TABLE]).fetchone()[0]
+    con.close()
+    assert kind == 1                                  # no partition yet: an empty table of the schema
+    s0 = _catalog_stat(tmp_path)
+    wh.write(TABLE, _rows(2, "2025-10-02"), date="2025-10-02")
+    wh.refresh_catalog()
+    s1 = _catalog_stat(tmp_path)
+    assert s1 != s0 and "(union_by_name = false)" in _view_sql(tmp_path)
+    old = _rows(1, "2025-10-01").drop_columns(["gap_max_km"])
+    path = wh.partition_path(TABLE, "2025-10-01", "data")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    blob = parquet_bytes(old)
+    path.write_bytes(blob)
+    import hashlib
+    wh._record_checksum(TABLE, path, hashlib.sha256(blob).hexdigest())
+    wh.refresh_catalog()
+    s2 = _catalog_stat(tmp_path)
+    assert s2 != s1 and "(union_by_name = true)" in _view_sql(tmp_path)
+    (tmp_path / "catalog.duckdb").unlink()
+    wh.refresh_catalog()
+    assert "(union_by_name = true)" in _view_sql(tmp_path)
+
+
+def _os_walk_files(root: Path) -> list[str]:
+    import os
+
+    return sorted(str(Path(d, n)) for d, _dirs, names in os.walk(root) for n in names)
+
+
+def test_listings_kept_per_folder_see_every_change(tmp_path):
+    """The warehouse's listings (``files``, the catalog, the temp-file sweep) keep each folder's listing
+    while its mtime is unchanged (``warehouse._listing``). Every change a writer makes — a new partition
+    in an existing date folder, a new date folder, a removed partition, a temp file — changes some
+    folder's mtime, so each listing after it equals ``os.walk``'s, also when every folder was
+    listed (and kept) before; a folder changed within ``LISTING_SETTLED_S`` is not kept at all (its
+    mtime could still be the one of a later change in the same clock tick)."""
+    import os
+
+    import pipeline.warehouse as W
+
+    wh = Warehouse(tmp_path, auto_refresh=False)
+    for d in ("2025-10-01", "2025-10-02"):
+        wh.write(TABLE, _rows(1, d), date=d)
+    old = 1_700_000_000_000_000_000                    # every folder settled (2023)
+    for d, dirs, _ in os.walk(tmp_path):
+        os.utime(d, ns=(old, old))
+    first = wh.files(TABLE)
+    assert W._walk(tmp_path, lambda n: True) and str(wh.table_dir(TABLE)) in W._LISTINGS   # listed, kept
+
+    wh.write(TABLE, _rows(2, "2025-10-02"), date="2025-10-02", part="extra")    # same date folder
+    wh.write(TABLE, _rows(1, "2025-10-03"), date="2025-10-03")                  # a new one
+    (wh.partition_path(TABLE, "2025-10-01", "data")).unlink()
+    tmp = wh.table_dir(TABLE) / "date=2025-10-02" / ".tmp-left"
+    tmp.write_bytes(b"x")
+    names = [p.relative_to(wh.table_dir(TABLE)).as_posix() for p in wh.files(TABLE)]
+    assert names == ["date=2025-10-02/data.parquet", "date=2025-10-02/extra.parquet", "date=2025-10-03/data.parquet"]
+    assert names != [p.relative_to(wh.table_dir(TABLE)).as_posix() for p in first]
+    assert sorted(str(p) for p in W._walk(tmp_path, lambda n: True)) == _os_walk_files(tmp_path)
+    fresh = str(wh.table_dir(TABLE) / "date=2025-10-03")
+    assert fresh not in W._LISTINGS                    # changed just now: listed, not kept
+    os.utime(tmp, ns=(old, old))                       # the sweep removes it (old enough)
+    assert wh.sweep_temp_files() == [tmp] and not tmp.exists()
+    assert sorted(str(p) for p in W._walk(tmp_path, lambda n: True)) == _os_walk_files(tmp_path)

@@ -602,7 +602,8 @@ def test_bad_input_is_one_line_and_changes_nothing(env, leaf, what, argv, needle
     _check_refused(env, res, needles, allow)
     if leaf == "ingest" and res.changed:
         tables = {Path(k).parts[1] for k in res.changed if len(Path(k).parts) > 1}
-        assert tables <= {"ingest_log", "quarantine", "catalog.duckdb", ".write.lock"}, res.changed
+        # the catalog and its recipe digest (Warehouse.refresh_catalog) beside the records of the file
+        assert tables <= {"ingest_log", "quarantine", "catalog.duckdb", ".catalog.recipe", ".write.lock"}, res.changed
 
 
 @pytest.mark.parametrize("argv", WAREHOUSE_READERS, ids=[" ".join(a[:2]) for a in WAREHOUSE_READERS])

@@ -212,3 +212,141 @@ def test_index_page_names_the_missing_stage(tmp_path):
     n = len(runner.STAGES)
     assert f">{n - 1}/{n}<" in html and "coverage did not run" in html
     assert "campaigns" not in html
+
+
+def _drawn_points(plot: str) -> list[tuple[float, float]]:
+    """The (x, y) pixel points of a plot's marker paths (``M x y h0``) and polylines."""
+    import re
+
+    pts = [(float(a), float(b)) for a, b in re.findall(r"M(-?[\d.]+) (-?[\d.]+)h0", plot)]
+    for line in re.findall(r'points="([^"]*)"', plot):
+        pts += [tuple(map(float, p.split(","))) for p in line.split()]
+    return pts
+
+
+@pytest.mark.parametrize("markers", [True, False])
+def test_a_long_series_keeps_its_extremes_on_the_page(markers):
+    """A year of node errors (5496 points, a page draws at most ``svg.MAX_POINTS`` per series): the
+    one node beyond the band (an excursion of 1 in 5496) and the lowest one are still drawn — the
+    highest and the lowest pixel of the plot are theirs — and the rest is thinned to ≤ 2000 points.
+    Markers are one path per series (a dot per point), not one element per point. Evenly spaced
+    picks, the former thinning, drew index 0, 2.75, 5.5 … and lost the excursion at 4001."""
+    import numpy as np
+
+    x = np.arange(5496) / 15.0
+    y = 400.0 * np.sin(x / 9.0)
+    y[4001], y[1234] = 1180.0, -990.0          # beyond the ±1000 m band; the lowest
+    plot = svg.line_plot([{"x": x, "y": y, "label": "node error", "markers": markers}], title="t",
+                         xlabel="days", ylabel="m", hbands=[(-1000.0, 1000.0)])
+    pts = _drawn_points(plot)
+    assert 1000 < len(pts) <= svg.MAX_POINTS
+    top = min(pts, key=lambda p: p[1])          # pixel y grows downward
+    low = max(pts, key=lambda p: p[1])
+    assert top == _drawn_points(svg.line_plot([{"x": x[[0, 4001, -1]], "y": y[[0, 4001, -1]], "markers": markers}],
+                                              title="t", xlabel="d", ylabel="m", hbands=[(-1000.0, 1000.0)]))[1]
+    assert low[1] > top[1] and abs(low[0] - (64 + (x[1234] - x[0]) / (x[-1] - x[0]) * 640)) < 0.06
+    assert plot.count("<circle") == 0 and plot.count("<path") == (1 if markers else 0)
+    assert render.check_html("<!DOCTYPE html>" + plot) == []
+
+
+def test_mission_page_keeps_the_burns_of_a_pending_day(tmp_path):
+    """The mission page lists each burn as last planned before its ignition: a day's plan supersedes
+    the earlier-planned burns not yet ignited — but a day that made no plan does not. The demo's burn
+    days are such days (a commanded maneuver pending, ``maneuver_plan.is_pending``): on the design
+    before ``plan_made`` the burn day dropped its own burns, and the year's overview listed 8 of the
+    batch's 69 planned burns. Here (day digests as the report writes them): planned on 1 October,
+    re-planned on the 2nd, flown on the 3rd while pending → listed once, as planned on the 2nd; a burn
+    planned on the 5th for the 9th and dropped by the 6th's plan (no burn in the horizon) → not listed."""
+    import json
+
+    from pipeline import config as cfgmod
+    from pipeline.stages import report
+    from pipeline.stages.base import StageContext
+    from pipeline.warehouse import Warehouse
+
+    wh = Warehouse(tmp_path / "wh")
+
+    def digest(d, burns, plan_made=True):
+        f = wh.root / "reports" / d / report.DIGEST
+        f.parent.mkdir(parents=True, exist_ok=True)
+        f.write_text(json.dumps({"date": d, "plan_made": plan_made, "burns": [
+            {"maneuver_id": f"M{d}", "burn_index": 1, "ignition_utc": ign, "dv_mps": dv, "fuel_kg": 0.04,
+             "mass_after_kg": 499.9, "verified": True} for ign, dv in burns]}))
+
+    digest("2025-10-01", [("2025-10-03T00:30:00Z", 0.081)])
+    digest("2025-10-02", [("2025-10-03T00:30:00Z", 0.079)])
+    digest("2025-10-03", [], plan_made=False)
+    digest("2025-10-04", [])
+    digest("2025-10-05", [("2025-10-09T12:00:00Z", 0.05)])
+    digest("2025-10-06", [])
+    ctx = StageContext("2025-10-06", cfgmod.load_mission(), wh, "L99")
+    sec = next(s for s in report.mission_context(ctx)["sections"] if s["title"].startswith("Maneuvers"))
+    assert [(r["ignition_utc"], r["planned_on"], r["dv_mps"]) for r in sec["rows"]] == \
+        [("2025-10-03T00:30:00Z", "2025-10-02", "0.079")]
+    # the digest's flag from the day's maneuver_plan rows: the pending row (its message as the stage
+    # writes it), a plan with no burn in the horizon, no rows at all (the stage failed)
+    from pipeline.stages import maneuver_plan as mp
+
+    pending = mp.pending_table("2025-10-03", "L99", 1000.0,
+                               f"commanded maneuver M pending: {mp.PENDING_NOTE}").to_pylist()
+    none = [{**pending[0], "message": "no maneuver needed in the 20-day horizon"}]
+    flags = [report.day_digest("2025-10-03", None, [], man, [], {})["plan_made"] for man in (pending, none, [])]
+    assert flags == [False, True, False]
+
+
+def _filled(table: str, n: int, date: str, **values):
+    """``n`` rows of ``table`` for ``date``, every column filled by type, some columns given."""
+    import numpy as np
+    import pyarrow as pa
+
+    from schemas import base as schemas
+
+    spec = schemas.get(table)
+    cols = {}
+    for f in spec.schema:
+        t = f.type
+        if f.name in values:
+            cols[f.name] = pa.array(values[f.name]).cast(t)
+        elif pa.types.is_timestamp(t):
+            cols[f.name] = pa.array(np.full(n, np.datetime64(f"{date}T06:00:00", "ns")), pa.timestamp("ns")).cast(t)
+        elif pa.types.is_floating(t):
+            cols[f.name] = pa.array(np.arange(n) + 0.5, t)
+        elif pa.types.is_integer(t):
+            cols[f.name] = pa.array(np.arange(n), t)
+        elif pa.types.is_boolean(t):
+            cols[f.name] = pa.array([True] * n, t)
+        elif pa.types.is_date(t):
+            cols[f.name] = pa.array([np.datetime64(date, "D")] * n).cast(t)
+        elif pa.types.is_list(t):
+            cols[f.name] = pa.array([[1, 2]] * n, t)
+        else:
+            cols[f.name] = pa.array([date if f.name == "date" else "L99"] * n, t)
+    return spec.conform(pa.table(cols))
+
+
+def test_mission_history_memos_follow_the_partitions(tmp_path):
+    """The mission page's rows of ``ground_track_error`` and ``products`` come from one memo per day
+    (``reports/.mission/<day>.json``) while that day's partitions are unchanged (the digest of their
+    recorded sha256), and from the partitions once they change: a memo whose rows were altered is
+    what is read (it is used) until its day is re-written, then the partition's rows again."""
+    import json
+
+    from pipeline.stages import report
+    from pipeline.warehouse import Warehouse
+
+    wh = Warehouse(tmp_path / "wh", auto_refresh=False)
+    for d, e in (("2025-10-01", [-120.5, 80.25]), ("2025-10-02", [300.0])):
+        wh.write("ground_track_error", _filled("ground_track_error", len(e), d, error_m=e), date=d)
+    wh.write("products", _filled("products", 1, "2025-10-02", kind=["roll_load"]), date="2025-10-02")
+    h = report.mission_history(wh)
+    assert sorted(h) == ["2025-10-01", "2025-10-02"]
+    assert h["2025-10-01"]["gte"]["error_m"] == [-120.5, 80.25] and h["2025-10-01"]["products"] == []
+    assert [p["kind"] for p in h["2025-10-02"]["products"]] == ["roll_load"]
+    memo = wh.root / "reports" / report.MISSION_MEMO / "2025-10-01.json"
+    m = json.loads(memo.read_text())
+    m["rows"]["gte"]["error_m"] = [1.0, 2.0]
+    memo.write_text(json.dumps(m))
+    assert report.mission_history(wh)["2025-10-01"]["gte"]["error_m"] == [1.0, 2.0]     # the memo, unchanged key
+    wh.write("ground_track_error", _filled("ground_track_error", 1, "2025-10-01", error_m=[-7.0]), date="2025-10-01")
+    h = report.mission_history(wh)
+    assert h["2025-10-01"]["gte"]["error_m"] == [-7.0] and h["2025-10-02"]["gte"]["error_m"] == [300.0]

@@ -69,6 +69,11 @@ def test_every_ephemeris_file_has_a_stated_outcome(data_dir, warehouse):
     acc = [json.loads(w) for w, s in zip(log.column("warnings").to_pylist(), log.column("status").to_pylist())
            if s == "accepted"]
     assert any(any("m/s, not dm/s" in x for x in w) for w in acc)  # Jason-2's decision is recorded
+    # the daily page's "last 20" read from the end of the log: the same rows as the whole log's tail
+    from pipeline.ingest.service import ingest_log_tail
+
+    for n in (1, 3, 20, log.num_rows, log.num_rows + 4):
+        assert ingest_log_tail(warehouse, n).equals(log.slice(max(0, log.num_rows - n))), n
 
 
 def test_reingest_is_noop_and_sql_answers(data_dir, warehouse):

@@ -70,6 +70,23 @@ def ingest_log_table(warehouse) -> pa.Table:
     return warehouse.read("ingest_log", cache=True)
 
 
+def ingest_log_tail(warehouse, n: int) -> pa.Table:
+    """The last ``n`` rows of :func:`ingest_log_table` (the log's part files in listing order, their
+    rows in file order), reading part files from the last one back until ``n`` rows are in hand: the
+    daily page shows the last 20 entries of a log that holds a row for every file ever ingested."""
+    parts, rows = [], 0
+    for p in reversed(warehouse.files("ingest_log")):
+        if rows >= n:
+            break
+        t = warehouse.read_file("ingest_log", p)
+        parts.append(t)
+        rows += t.num_rows
+    if not parts:
+        return schemas.get("ingest_log").empty()
+    t = pa.concat_tables(parts[::-1])
+    return t.slice(max(0, t.num_rows - n))
+
+
 def selection_key(options: IngestOptions | None) -> str:
     """What an ingest takes from a file besides its bytes: ``satellite=ID;profile=NAME`` (the parts
     given, in that order; ``""`` when neither). Part of the dedupe key and of the part-file name."""

@@ -284,6 +284,15 @@ def _read_prediction(ctx: StageContext):
     return (p.t_tt_s, p.r_gcrf_m, p.v_gcrf_mps), meta
 
 
+PENDING_NOTE = "no new plan until it has been flown"    # in the message of a pending day's row
+
+
+def is_pending(row: dict) -> bool:
+    """Whether a ``maneuver_plan`` row is the one of a day that made no plan because a commanded
+    maneuver was pending (:func:`pending_table`): the burns planned before stand."""
+    return row.get("kind") == "none" and PENDING_NOTE in (row.get("message") or "")
+
+
 def pending_table(date: str, satellite: str, band_m: float, message: str) -> pa.Table:
     """The one ``kind = none`` row of a day whose plan waits for a commanded maneuver."""
     sch = schemas.get("maneuver_plan")
@@ -325,8 +334,8 @@ def run(ctx: StageContext) -> StageResult:
     if pending:
         first = ts.format_iso_utc(ts.tt_s_to_utc(np.array([pending[0].t_tt_s])), 0)[0]
         msg = (f"commanded maneuver {', '.join(sorted({c.maneuver_id for c in pending}))} pending ({len(pending)} burns, "
-               f"first at {first}, ΔV_t {sum(c.dv_rtn_mps[1] for c in pending):+.4f} m/s): no new plan until it "
-               f"has been flown (the prediction includes it)")
+               f"first at {first}, ΔV_t {sum(c.dv_rtn_mps[1] for c in pending):+.4f} m/s): {PENDING_NOTE} "
+               f"(the prediction includes it)")
         table = pending_table(ctx.date, ctx.satellite, plan_inputs(cfg).band_m, msg)
         outs = [str(wh.write("maneuver_plan", table, date=ctx.date))] + write_products(ctx, None, None)
         return StageResult("ok", rows=1, message=msg, outputs=outs)

@@ -9,12 +9,14 @@ day's predicted sub-satellite track and the reference track the laser points at,
 ``reports/index.html`` lists every day with every stage of the graph that is not ok (failed, partial,
 no input, or with no run record: "did not run"). ``reports/mission.html`` is the overview over all days
 (:func:`mission_context`): it reads the small history tables (``ground_track_error``, ``products``,
-cached per partition) and the per-day digests ``reports/<date>/day.json`` that each day's report writes
+through per-day memos ``reports/.mission/<date>.json`` keyed on the partitions' recorded sha256) and the
+per-day digests ``reports/<date>/day.json`` that each day's report writes
 from the rows its page already read (β′ range and yaw regimes, worst roll-fit error, planned burns), so
 its cost per day stays O(days) small files, never the 1 Hz tables of other days.
 """
 from __future__ import annotations
 
+import contextlib
 import datetime as dt
 import json
 import re
@@ -191,10 +193,9 @@ def build_context(ctx: StageContext) -> dict:
 
     # inputs received and gaps
     try:
-        from pipeline.ingest.service import ingest_log_table
+        from pipeline.ingest.service import ingest_log_tail
 
-        lt = ingest_log_table(wh)
-        logs = lt.slice(max(0, lt.num_rows - 20)).to_pylist()      # the page shows the last 20
+        logs = ingest_log_tail(wh, 20).to_pylist()      # the page shows the last 20
     except Exception:  # unreadable: shown as empty, with the stage status
         logs = []
     try:
@@ -380,6 +381,75 @@ def _index(ctx: StageContext) -> str:
     return render.render_index({"mission": ctx.config["mission"]["name"], "satellite": ctx.satellite, "days": days})
 
 
+MISSION_MEMO = ".mission"   # reports/.mission/<date>.json: a day's history rows for mission.html
+MISSION_TABLES = ("ground_track_error", "products")
+_MEMO_VERSION = 1
+_GTE_COLUMNS = ("object_id", "source", "epoch_utc", "error_m")
+_PRODUCT_COLUMNS = ("satellite", "date", "kind", "released", "verified")
+
+
+def _day_history(wh, d: str) -> dict:
+    """Day ``d``'s rows of the history tables the mission page plots, as JSON-able lists: the node
+    errors (``ground_track_error``: object_id, source, epoch as int ns UTC, error_m) and the products
+    (satellite, date, kind, released, verified)."""
+    gte = wh.read("ground_track_error", dates=[d], cache=True)
+    g = {c: gte.column(c).to_pylist() if c != "epoch_utc" else
+         gte.column(c).cast("int64").to_pylist() for c in _GTE_COLUMNS if c in gte.column_names}
+    prods = wh.read("products", dates=[d], cache=True)
+    prods = prods.select([c for c in _PRODUCT_COLUMNS if c in prods.column_names]).to_pylist()
+    return {"gte": g, "products": [{**r, "date": str(r["date"])[:10]} if "date" in r else r for r in prods]}
+
+
+def mission_history(wh) -> dict[str, dict]:
+    """{day: :func:`_day_history`} for every day holding a partition of ``MISSION_TABLES``. A day's
+    rows are a function of its partitions only, so they are kept in ``reports/.mission/<day>.json``
+    with the digest of the partitions' recorded sha256 (as the index's rows, :func:`_index`) and read
+    again while that digest is unchanged: the overview of day 365 in a fresh process reads 365 small
+    memos, not 730 partitions (1.5 s). A day whose partitions changed is read from them and its memo
+    rewritten; a day that cannot be read is left out (the page shows what could be read)."""
+    by_day = _records_by_day({t: wh._recorded(t) for t in MISSION_TABLES if t in schemas.all_tables()})
+    memo_dir = wh.root / "reports" / MISSION_MEMO
+    out = {}
+    for d in sorted(by_day):
+        key = _day_records_key([_MEMO_VERSION] + by_day[d])
+        memo = memo_dir / f"{d}.json"
+        try:
+            m = json.loads(memo.read_bytes())
+            if m.get("key") == key:
+                out[d] = m["rows"]
+                continue
+        except (OSError, ValueError):
+            pass
+        try:
+            rows = _day_history(wh, d)
+        except Exception:  # noqa: BLE001 — an unreadable day is missing from the overview, with its status
+            continue
+        with contextlib.suppress(OSError):    # a read-only warehouse: the page is still made
+            atomic_write_bytes(memo, json.dumps({"key": key, "rows": rows}, sort_keys=True).encode(), durable=False)
+        out[d] = rows
+    return out
+
+
+def _gte_arrays(history: dict, satellite: str) -> dict | None:
+    """The node errors of ``satellite`` over every day of ``history`` as arrays (source, epoch_utc
+    datetime64[ns], error_m), or None when there is none (a row with no object_id counts)."""
+    src, ep, err = [], [], []
+    for d in sorted(history):
+        g = history[d]["gte"]
+        n = len(g.get("error_m", []))
+        ids = g.get("object_id") or [None] * n
+        sources = g.get("source") or [None] * n
+        for k in range(n):
+            if ids[k] in (None, satellite):
+                src.append("ephemeris" if sources[k] is None else sources[k])
+                ep.append(g["epoch_utc"][k])
+                err.append(g["error_m"][k])
+    if not err:
+        return None
+    return {"source": np.array(src, dtype=object), "epoch_utc": np.array(ep, "int64").astype("datetime64[ns]"),
+            "error_m": np.array([np.nan if v is None else v for v in err], float)}
+
+
 def run(ctx: StageContext) -> StageResult:
     if not ctx.config["products"]["html"]:
         return StageResult("ok", message="HTML disabled by products.html = false")
@@ -507,6 +577,11 @@ def day_digest(date: str, att: dict | None, polys: list[dict], man: list[dict], 
                    "dv_mps": float(np.sqrt(sum((r.get(c) or 0.0) ** 2 for c in ("dv_r_mps", "dv_t_mps", "dv_n_mps")))),
                    "fuel_kg": r.get("fuel_kg"), "mass_after_kg": r.get("mass_after_kg"),
                    "verified": r.get("verified")} for r in man if r.get("ignition_utc") is not None]
+    # whether the day made a plan: a day waiting for a commanded maneuver (or whose plan failed) leaves
+    # the burns planned before it standing (mission_context)
+    from pipeline.stages.maneuver_plan import is_pending
+
+    d["plan_made"] = bool(man) and not any(is_pending(r) for r in man)
     d["products_released"] = sorted(p["kind"] for p in prods if p.get("released"))
     d["products_refused"] = sorted(p["kind"] for p in prods if not p.get("verified"))
     d["stages_not_ok"] = stage_problems({**runs, NAME: {"status": "ok"}})   # this stage is running now
@@ -533,8 +608,9 @@ def mission_context(ctx: StageContext) -> dict:
     against ±[control] band_m; worst roll-fit error per day against [pointing] tolerance_arcsec; products
     released per day (``products``); the burns (Δv, fuel left = [spacecraft] fuel_kg − the fuel of
     the burns listed), each as last planned before its ignition; β′ range per day against ±[attitude]
-    yaw_beta_threshold_deg and the yaw of the regime flown. Reads ``ground_track_error`` and ``products``
-    (cached history partitions) and the per-day digests."""
+    yaw_beta_threshold_deg and the yaw of the regime flown. Reads the rows of ``ground_track_error`` and
+    ``products`` (:func:`mission_history`: one memo per day, kept while the day's partitions are
+    unchanged) and the per-day digests."""
     wh, cfg = ctx.warehouse, ctx.config
     digests = {d["date"]: d for d in _read_digests(wh)}
     digests.setdefault(ctx.date, {"date": ctx.date})
@@ -547,17 +623,20 @@ def mission_context(ctx: StageContext) -> dict:
     sections, summary = [], []
 
     # ground-track error
-    gte = [r for r in _rows(wh, "ground_track_error", columns=("object_id", "source", "epoch_utc", "error_m"))
-           if r.get("object_id") in (None, ctx.satellite)]
+    history = mission_history(wh)
+    gte = _gte_arrays(history, ctx.satellite)
     sec = _table_section("Ground-track error at ascending nodes", [], empty="no node crossings")
-    if gte:
+    if gte is not None:
         series = []
-        day0 = dt.datetime.combine(first, dt.time(), dt.timezone.utc)
-        for src in sorted({r.get("source", "ephemeris") for r in gte}):
-            rs = sorted((r for r in gte if r.get("source", "ephemeris") == src), key=lambda r: r["epoch_utc"])
-            series.append({"x": [(r["epoch_utc"] - day0).total_seconds() / 86400 for r in rs],
-                           "y": [r["error_m"] for r in rs], "label": src, "markers": True})
-        err = np.array([r["error_m"] for r in gte], float)
+        day0 = np.datetime64(first.isoformat(), "us")
+        src_all = gte["source"]
+        for src in sorted(set(src_all)):
+            k = np.flatnonzero(src_all == src)
+            ep = gte["epoch_utc"][k].astype("datetime64[us]")
+            k = k[np.argsort(ep, kind="stable")]
+            series.append({"x": (gte["epoch_utc"][k].astype("datetime64[us]") - day0).astype(np.int64) / 86400e6,
+                           "y": gte["error_m"][k], "label": src, "markers": True})
+        err = np.asarray(gte["error_m"], float)
         out = int(np.sum(np.abs(err) > band))
         sec["note"] = (f"{err.size} ascending nodes: {np.nanmin(err):.0f} .. {np.nanmax(err):.0f} m; "
                        f"{out} outside the band ±{band:g} m")
@@ -582,8 +661,7 @@ def mission_context(ctx: StageContext) -> dict:
     sections.append(sec)
 
     # products
-    prods = [p for p in _rows(wh, "products", columns=("satellite", "date", "kind", "released", "verified"))
-             if p.get("satellite") in (None, ctx.satellite)]
+    prods = [p for d in sorted(history) for p in history[d]["products"] if p.get("satellite") in (None, ctx.satellite)]
     by_day: dict = {}
     for p in prods:
         by_day.setdefault(str(p["date"])[:10], []).append(p)
@@ -608,10 +686,13 @@ def mission_context(ctx: StageContext) -> dict:
     sections.append(sec)
 
     # maneuvers: a day's plan supersedes every earlier-planned burn not yet ignited on that day, so the
-    # list holds each burn as last planned before its ignition (the burns of the last day are pending)
+    # list holds each burn as last planned before its ignition (the burns of the last day are pending).
+    # A day that made no plan — a commanded maneuver pending (the burn day itself, usually), or no plan
+    # rows — supersedes nothing; a digest from before ``plan_made`` counts as a plan
     burns: list = []
     for d in dates:
-        burns = [b for b in burns if b["ignition_utc"][:10] < d]
+        if digests[d].get("plan_made", True):
+            burns = [b for b in burns if b["ignition_utc"][:10] < d]
         burns += [{**b, "planned_on": d} for b in digests[d].get("burns", []) if b.get("ignition_utc")
                   and b["ignition_utc"][:10] >= d]
     rows = sorted(burns, key=lambda b: (b["ignition_utc"], b.get("burn_index") or 0))

@@ -31,6 +31,28 @@ def _fmt(v: float) -> str:
     return f"{v:.4g}"
 
 
+MAX_POINTS = 2000    # per series on a page
+
+
+def thin(x: np.ndarray, y: np.ndarray, n: int = MAX_POINTS) -> tuple[np.ndarray, np.ndarray]:
+    """At most ``n`` of the points (x, y), in their order: the first and the last, and in each of
+    ``n // 2 - 1`` runs of consecutive points the one of the lowest and the one of the highest y — so
+    a plot keeps every run's extremes (an excursion beyond a band stays on the page), which evenly
+    spaced picks would drop. Fewer than ``n`` points: all of them."""
+    if len(x) <= n:
+        return x, y
+    runs = n // 2 - 1
+    b = np.linspace(1, len(x) - 1, runs + 1).astype(int)       # run k: points b[k] .. b[k+1]-1 (≥ 2 each)
+    yi = y[1:-1]
+    seg = np.repeat(np.arange(runs), np.diff(b))
+    idx = [0, len(x) - 1]
+    for ext in (np.minimum, np.maximum):                       # the first point at each run's extreme
+        hit = np.flatnonzero(yi == ext.reduceat(yi, b[:-1] - 1)[seg])
+        idx.append(hit[np.unique(seg[hit], return_index=True)[1]] + 1)
+    idx = np.unique(np.concatenate([np.asarray(idx[:2])] + idx[2:]))
+    return x[idx], y[idx]
+
+
 def line_plot(series: list[dict], *, title: str, xlabel: str, ylabel: str, width: int = 720,
               height: int = 260, hbands: list[tuple[float, float]] | None = None,
               step: bool = False) -> str:
@@ -79,16 +101,17 @@ def line_plot(series: list[dict], *, title: str, xlabel: str, ylabel: str, width
     out.append(f'<rect x="{pad_l}" y="{pad_t}" width="{pw}" height="{ph}" fill="none" stroke="#999"/>')
     for k, s in enumerate(series):
         x, y = np.asarray(s["x"], float), np.asarray(s["y"], float)
-        if len(x) > 2000:  # thin for the page, keeping extremes per bucket
-            idx = np.linspace(0, len(x) - 1, 2000).astype(int)
-            x, y = x[idx], y[idx]
         good = np.isfinite(x) & np.isfinite(y)
-        pts = " ".join(f"{sx(a):.1f},{sy(b):.1f}" for a, b in zip(x[good], y[good]))
+        x, y = thin(x[good], y[good])
         color = PALETTE[k % len(PALETTE)]
         if s.get("markers"):
-            out.extend(f'<circle cx="{sx(a):.1f}" cy="{sy(b):.1f}" r="2" fill="{color}"/>'
-                       for a, b in zip(x[good], y[good]))
+            # one path of zero-length segments drawn with round caps: a dot of diameter 4 px at each
+            # point (an SVG renderer caps a zero-length subpath; the same dots as r=2 circles), one
+            # element for the series instead of one per point (a year's node errors: 5500)
+            d = "".join(f"M{sx(a):.1f} {sy(b):.1f}h0" for a, b in zip(x, y))
+            out.append(f'<path fill="none" stroke="{color}" stroke-width="4" stroke-linecap="round" d="{d}"/>')
         else:
+            pts = " ".join(f"{sx(a):.1f},{sy(b):.1f}" for a, b in zip(x, y))
             out.append(f'<polyline fill="none" stroke="{color}" stroke-width="1.3" points="{pts}"/>')
         out.append(f'<text x="{pad_l + 8 + 150 * k}" y="{pad_t + 14}" font-size="11" font-family="sans-serif" '
                    f'fill="{color}">{escape(str(s.get("label", "")))}</text>')
