@@ -4,8 +4,9 @@ Layout under the warehouse root::
 
     <table>/date=YYYY-MM-DD/<part>.parquet    tables partitioned by UTC date
     <table>/<part>.parquet                    tables with partition "none" (ingest_log, runs, ...)
-    catalog.duckdb                            one view per table (paths relative to the root), rebuilt
-                                              after every write
+    catalog.duckdb                            one view per table (a glob relative to the root), checked
+                                              after every write and rebuilt when a view changes
+    .catalog.recipe                           the digest of the views catalog.duckdb holds
     quarantine/                               rejected input files with their reasons
 
 Writes go to a temporary file in the destination folder, are flushed and fsynced, then renamed over

@@ -40,6 +40,16 @@ def warehouse(tmp_path):
     return Warehouse(tmp_path / "wh")
 
 
+def pytest_configure(config):
+    """Collection order is the order xdist hands the tests out (:func:`_order`) only without its
+    default ``--loadscope-reorder``, which sorts the work units by size — the 91-test fuzz group first.
+    It did: the fuzz group ran first on one worker, left ``tracemalloc`` on (below), and every test
+    that worker ran after it paid for each allocation — the mission-year fixture 141 s of CPU
+    instead of 43 s, the whole suite ~8 minutes."""
+    if hasattr(config.option, "loadscopereorder"):
+        config.option.loadscopereorder = False
+
+
 @pytest.hookimpl(tryfirst=True)
 def pytest_collection_modifyitems(config, items):
     """The fuzz tests share one xdist worker: their memory measurement leaves tracemalloc running
@@ -98,27 +108,57 @@ def _demo_cfg():
     return cfgmod.load_mission(None, [f"mission.days={DEMO_DAYS}"])
 
 
+def _shared_once(tmp_path_factory, name: str, build) -> dict:
+    """``build(folder) -> dict`` (JSON) run once per test session across the xdist workers, in
+    ``<session basetemp>/shared-<name>``; the other workers wait for it and take its result (a flock on
+    a file beside it). Both workers built the demo's inputs and its first day before: ~15 s of CPU each
+    time. Only for fixtures its users never change (they copy first)."""
+    import fcntl
+    import json
+
+    base = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        base = base.parent                      # popen-gwN's parent: the session's, shared by the workers
+    folder, done = base / f"shared-{name}", base / f"shared-{name}.json"
+    with open(base / f"shared-{name}.lock", "a+") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if done.exists():
+            return json.loads(done.read_text())
+        if folder.exists():                     # a build that failed in another worker: start again
+            import shutil
+
+            shutil.rmtree(folder)
+        folder.mkdir()
+        result = build(folder)
+        done.write_text(json.dumps(result))
+        return result
+
+
 @pytest.fixture(scope="session")
 def demo_ingested(tmp_path_factory):
-    """A warehouse with the demo mission's generated inputs ingested (no batch run yet).
+    """A warehouse with the demo mission's generated inputs ingested (no batch run yet), built once per
+    session for both workers (:func:`_shared_once`).
 
     Returns (warehouse root, config, list of run dates). Tests copy it before changing it."""
-    from pipeline.demo import generate_inputs
-    from pipeline.ingest.base import IngestOptions
-    from pipeline.ingest.service import ingest_files
-    from pipeline.warehouse import Warehouse
+    def build(folder: Path) -> dict:
+        from pipeline.demo import generate_inputs
+        from pipeline.ingest.base import IngestOptions
+        from pipeline.ingest.service import ingest_files
+        from pipeline.warehouse import Warehouse
 
-    import numpy as np
+        import numpy as np
 
-    cfg = _demo_cfg()
-    root = tmp_path_factory.mktemp("demo") / "wh"
-    wh = Warehouse(root)
-    inputs = generate_inputs(root / "demo_inputs", cfg)
-    outcomes = ingest_files(wh, [str(p) for p in inputs.files], IngestOptions(satellite=cfg["mission"]["satellite"]))
-    assert all(o.status == "accepted" for o in outcomes), [(o.name, o.reason) for o in outcomes]
-    start = np.datetime64(cfg["mission"]["start_date"])
-    dates = [str(start + np.timedelta64(k, "D")) for k in range(DEMO_DAYS)]
-    return root, cfg, dates
+        cfg = _demo_cfg()
+        root = folder / "wh"
+        wh = Warehouse(root)
+        inputs = generate_inputs(root / "demo_inputs", cfg)
+        outcomes = ingest_files(wh, [str(p) for p in inputs.files], IngestOptions(satellite=cfg["mission"]["satellite"]))
+        assert all(o.status == "accepted" for o in outcomes), [(o.name, o.reason) for o in outcomes]
+        start = np.datetime64(cfg["mission"]["start_date"])
+        return {"root": str(root), "dates": [str(start + np.timedelta64(k, "D")) for k in range(DEMO_DAYS)]}
+
+    got = _shared_once(tmp_path_factory, "demo_ingested", build)
+    return Path(got["root"]), _demo_cfg(), got["dates"]
 
 
 @pytest.fixture(scope="session")
@@ -176,15 +216,23 @@ def writable_copy(src: Path, dst: Path) -> Path:
 
 @pytest.fixture(scope="session")
 def demo_day(demo_ingested, tmp_path_factory):
-    """The demo's first day run once per test session (per xdist worker) and left read-only, for the
-    tests that only read an undisturbed batch (its pages, its release, the bytes a faulted or resumed
-    run must reproduce). Returns (warehouse root, config, dates, stage outcomes, snapshot)."""
+    """The demo's first day run once per test session (for both workers, :func:`_shared_once`) and left
+    read-only, for the tests that only read an undisturbed batch (its pages, its release, the bytes a
+    faulted or resumed run must reproduce). Returns (warehouse root, config, dates, stage outcomes,
+    snapshot)."""
+    import dataclasses
+
     from pipeline import runner
 
     src, cfg, dates = demo_ingested
-    root = writable_copy(src, tmp_path_factory.mktemp("demo_day") / "wh")
-    outs = runner.run_batch(root, dates[:1], cfg)
-    assert all(o.status != "failed" for o in outs), [(o.stage, o.message) for o in outs]
-    snap = snapshot(root)
-    _read_only(root)
-    return root, cfg, dates, outs, snap
+
+    def build(folder: Path) -> dict:
+        root = writable_copy(src, folder / "wh")
+        outs = runner.run_batch(root, dates[:1], cfg)
+        assert all(o.status != "failed" for o in outs), [(o.stage, o.message) for o in outs]
+        _read_only(root)
+        return {"root": str(root), "outs": [dataclasses.asdict(o) for o in outs]}
+
+    got = _shared_once(tmp_path_factory, "demo_day", build)
+    root = Path(got["root"])
+    return root, cfg, dates, [runner.StageOutcome(**o) for o in got["outs"]], snapshot(root)

@@ -17,6 +17,10 @@ from pipeline.spaceweather_io import builtin_series
 
 DAYS = 40
 
+# one worker flies the 40 days once for every test of the module (xdist hands ungrouped tests out one by
+# one: both workers each flew them, 18 s apiece)
+pytestmark = pytest.mark.xdist_group("demo_flight")
+
 
 @pytest.fixture(scope="module")
 def flown():
