@@ -9,36 +9,19 @@ from __future__ import annotations
 from pathlib import Path
 
 import duckdb
-import numpy as np
 import pytest
 import pyarrow as pa
 import pyarrow.parquet as pq
 
 from pipeline.warehouse import Warehouse, parquet_bytes
-from schemas import base as schemas
+from tables import filled_rows
 
 TABLE = "coverage_summary"
 
 
 def _rows(n: int, date: str) -> pa.Table:
     """``n`` rows of ``coverage_summary`` for ``date`` (every column filled by type)."""
-    spec = schemas.get(TABLE)
-    cols = {}
-    for f in spec.schema:
-        t = f.type
-        if pa.types.is_timestamp(t):
-            cols[f.name] = pa.array(np.full(n, np.datetime64(f"{date}T06:00:00", "ns")), pa.timestamp("ns")).cast(t)
-        elif pa.types.is_floating(t):
-            cols[f.name] = pa.array(np.arange(n) + 0.5, t)
-        elif pa.types.is_integer(t):
-            cols[f.name] = pa.array(np.arange(n), t)
-        elif pa.types.is_boolean(t):
-            cols[f.name] = pa.array([True] * n, t)
-        elif pa.types.is_list(t):
-            cols[f.name] = pa.array([[1, 2]] * n, t)
-        else:
-            cols[f.name] = pa.array([date if f.name == "date" else "L99"] * n, t)
-    return spec.conform(pa.table(cols))
+    return filled_rows(TABLE, n, date)
 
 
 def _view_sql(root) -> str:

@@ -294,36 +294,6 @@ def test_mission_page_keeps_the_burns_of_a_pending_day(tmp_path):
     assert flags == [False, True, False]
 
 
-def _filled(table: str, n: int, date: str, **values):
-    """``n`` rows of ``table`` for ``date``, every column filled by type, some columns given."""
-    import numpy as np
-    import pyarrow as pa
-
-    from schemas import base as schemas
-
-    spec = schemas.get(table)
-    cols = {}
-    for f in spec.schema:
-        t = f.type
-        if f.name in values:
-            cols[f.name] = pa.array(values[f.name]).cast(t)
-        elif pa.types.is_timestamp(t):
-            cols[f.name] = pa.array(np.full(n, np.datetime64(f"{date}T06:00:00", "ns")), pa.timestamp("ns")).cast(t)
-        elif pa.types.is_floating(t):
-            cols[f.name] = pa.array(np.arange(n) + 0.5, t)
-        elif pa.types.is_integer(t):
-            cols[f.name] = pa.array(np.arange(n), t)
-        elif pa.types.is_boolean(t):
-            cols[f.name] = pa.array([True] * n, t)
-        elif pa.types.is_date(t):
-            cols[f.name] = pa.array([np.datetime64(date, "D")] * n).cast(t)
-        elif pa.types.is_list(t):
-            cols[f.name] = pa.array([[1, 2]] * n, t)
-        else:
-            cols[f.name] = pa.array([date if f.name == "date" else "L99"] * n, t)
-    return spec.conform(pa.table(cols))
-
-
 def test_mission_history_memos_follow_the_partitions(tmp_path):
     """The mission page's rows of ``ground_track_error`` and ``products`` come from one memo per day
     (``reports/.mission/<day>.json``) while that day's partitions are unchanged (the digest of their
@@ -333,11 +303,12 @@ def test_mission_history_memos_follow_the_partitions(tmp_path):
 
     from pipeline.stages import report
     from pipeline.warehouse import Warehouse
+    from tables import filled_rows
 
     wh = Warehouse(tmp_path / "wh", auto_refresh=False)
     for d, e in (("2025-10-01", [-120.5, 80.25]), ("2025-10-02", [300.0])):
-        wh.write("ground_track_error", _filled("ground_track_error", len(e), d, error_m=e), date=d)
-    wh.write("products", _filled("products", 1, "2025-10-02", kind=["roll_load"]), date="2025-10-02")
+        wh.write("ground_track_error", filled_rows("ground_track_error", len(e), d, error_m=e), date=d)
+    wh.write("products", filled_rows("products", 1, "2025-10-02", kind=["roll_load"]), date="2025-10-02")
     h = report.mission_history(wh)
     assert sorted(h) == ["2025-10-01", "2025-10-02"]
     assert h["2025-10-01"]["gte"]["error_m"] == [-120.5, 80.25] and h["2025-10-01"]["products"] == []
@@ -347,6 +318,6 @@ def test_mission_history_memos_follow_the_partitions(tmp_path):
     m["rows"]["gte"]["error_m"] = [1.0, 2.0]
     memo.write_text(json.dumps(m))
     assert report.mission_history(wh)["2025-10-01"]["gte"]["error_m"] == [1.0, 2.0]     # the memo, unchanged key
-    wh.write("ground_track_error", _filled("ground_track_error", 1, "2025-10-01", error_m=[-7.0]), date="2025-10-01")
+    wh.write("ground_track_error", filled_rows("ground_track_error", 1, "2025-10-01", error_m=[-7.0]), date="2025-10-01")
     h = report.mission_history(wh)
     assert h["2025-10-01"]["gte"]["error_m"] == [-7.0] and h["2025-10-02"]["gte"]["error_m"] == [300.0]
