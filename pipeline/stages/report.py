@@ -383,7 +383,7 @@ def _index(ctx: StageContext) -> str:
 
 MISSION_MEMO = ".mission"   # reports/.mission/<date>.json: a day's history rows for mission.html
 MISSION_TABLES = ("ground_track_error", "products")
-_MEMO_VERSION = 1
+_MEMO_VERSION = 1           # in each memo's key: bump it when a memo's content changes (e.g. epoch_utc's unit: int ns)
 _GTE_COLUMNS = ("object_id", "source", "epoch_utc", "error_m")
 _PRODUCT_COLUMNS = ("satellite", "date", "kind", "released", "verified")
 
