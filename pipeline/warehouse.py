@@ -26,6 +26,7 @@ import os
 import re
 import shutil
 import tempfile
+import time
 from pathlib import Path
 
 import duckdb
@@ -61,6 +62,12 @@ def _fsync_dir(path: Path) -> None:
             os.close(fd)
 
 
+def _json_key(p: Path, st: os.stat_result) -> tuple:
+    """What identifies one version of a record file for :data:`_SUMS_CACHE`: its records are replaced
+    by atomic renames, so a new version is a new inode (and usually size and mtime)."""
+    return str(p), st.st_size, st.st_mtime_ns, st.st_ino
+
+
 def _parsed_json(p: Path) -> dict:
     """The JSON object in ``p`` ({} when absent), parsed once per process while its (size, mtime_ns,
     inode) are unchanged (the warehouse's records are replaced by atomic renames: a new inode)."""
@@ -68,7 +75,7 @@ def _parsed_json(p: Path) -> dict:
         st = p.stat()
     except FileNotFoundError:
         return {}
-    key = (str(p), st.st_size, st.st_mtime_ns, st.st_ino)
+    key = _json_key(p, st)
     hit = _SUMS_CACHE.get(str(p))
     if hit is None or hit[0] != key:
         hit = (key, json.loads(p.read_bytes()))
@@ -84,7 +91,7 @@ def _remember_json(p: Path, obj: dict) -> None:
     with contextlib.suppress(OSError):
         st = p.stat()
         # in key order, as json.loads gives the file written with sort_keys
-        _SUMS_CACHE[str(p)] = ((str(p), st.st_size, st.st_mtime_ns, st.st_ino), {k: obj[k] for k in sorted(obj)})
+        _SUMS_CACHE[str(p)] = (_json_key(p, st), {k: obj[k] for k in sorted(obj)})
 
 
 def schema_id(schema: pa.Schema) -> str:
@@ -167,13 +174,11 @@ def _listing(folder: str) -> tuple[list[str], list[str]]:
     when the folder's mtime is at least :data:`LISTING_SETTLED_S` old when it is read — file-system
     timestamps are coarse (a clock tick), and a change within the tick of the listing would otherwise
     leave the mtime, and a stale listing, in place."""
-    import time as _time
-
     st = os.stat(folder)
     hit = _LISTINGS.get(folder)
     if hit is not None and hit[0] == st.st_mtime_ns and hit[1] == st.st_ino:
         return hit[2], hit[3]
-    now = _time.time()
+    now = time.time()
     walk, other = [], []
     with os.scandir(folder) as it:
         for e in it:
@@ -400,14 +405,12 @@ class Warehouse:
     def sweep_temp_files(self, min_age_s: float = 600.0) -> list[Path]:
         """Remove the temp files (``.tmp-*``) an interrupted atomic write left behind (a SIGKILL between
         the temp write and the rename) when older than ``min_age_s`` — a write in flight takes seconds,
-        so a younger one may belong to a live writer. Readers never see them (they are not ``*.parquet``
-        names and the catalog lists only recorded partitions); this only reclaims the space. Returns the
+        so a younger one may belong to a live writer. Readers never see them (dot-names, which neither the listings nor the
+        catalog's globs take); this only reclaims the space. Returns the
         removed paths."""
-        import time as _time
-
         if not self.root.exists():
             return []
-        now, gone = _time.time(), []
+        now, gone = time.time(), []
         for p in _walk(self.root, lambda n: n.startswith(".tmp-")):
             with contextlib.suppress(FileNotFoundError):
                 if p.is_file() and now - p.stat().st_mtime > min_age_s:

@@ -63,16 +63,12 @@ OK_STATUSES = ("ok", "skipped")
 STAGE_NAMES = STAGES                    # the stage graph (pipeline.runner), each day's index row checks all
 
 
-def _rows(wh, table: str, dates=None, columns=None) -> list[dict]:
-    """The table's rows as dicts (``columns``: only those, the ones it has — the mission page's history
-    reads need 4-5 columns of every day's rows, not all 15)."""
+def _rows(wh, table: str, dates=None) -> list[dict]:
+    """The table's rows as dicts."""
     if table not in schemas.all_tables():
         return []
     try:
-        t = wh.read(table, dates=dates, cache=table in HISTORY_TABLES)
-        if columns is not None:
-            t = t.select([c for c in columns if c in t.column_names])
-        return t.to_pylist()
+        return wh.read(table, dates=dates, cache=table in HISTORY_TABLES).to_pylist()
     except Exception:  # a missing or unreadable table shows as empty on the page, with the stage status
         return []
 
@@ -350,6 +346,27 @@ def _day_records_key(records: list) -> str:
     return hashlib.sha256(json.dumps(records).encode()).hexdigest()
 
 
+_NO_MEMO = object()
+
+
+def _memo_get(memo, key: str, field: str):
+    """``memo``'s ``field`` (a JSON file ``{"key": ..., field: ...}``) while its key is ``key``, else
+    ``_NO_MEMO`` (missing, torn or out of date): the memos of the index's rows and of the mission
+    page's history, each keyed on the digest of a day's recorded partitions (:func:`_day_records_key`)."""
+    try:
+        m = json.loads(memo.read_bytes())
+        if m.get("key") == key and field in m:
+            return m[field]
+    except (OSError, ValueError):
+        pass
+    return _NO_MEMO
+
+
+def _memo_put(memo, key: str, field: str, value, durable: bool = True) -> None:
+    """Keep ``value`` in ``memo`` under ``key`` (:func:`_memo_get`)."""
+    atomic_write_bytes(memo, json.dumps({"key": key, field: value}, sort_keys=True).encode(), durable=durable)
+
+
 def _index(ctx: StageContext) -> str:
     """``index.html``: one row per day. A day's row is a function of its ``runs`` and ``products``
     partitions only, so it is kept in ``reports/.index/<day>.json`` with the digest of the partitions'
@@ -366,17 +383,11 @@ def _index(ctx: StageContext) -> str:
         current = d == ctx.date
         key = _day_records_key(by_day.get(d, []))
         memo = memo_dir / f"{d}.json"
-        if not current:
-            try:
-                m = json.loads(memo.read_bytes())
-                if m.get("key") == key:
-                    days.append(m["row"])
-                    continue
-            except (OSError, ValueError):
-                pass
-        row = _index_row(wh, d, _rows(wh, "runs", [d]), _rows(wh, "products", [d]), current)
-        if not current:
-            atomic_write_bytes(memo, json.dumps({"key": key, "row": row}, sort_keys=True).encode())
+        row = _NO_MEMO if current else _memo_get(memo, key, "row")
+        if row is _NO_MEMO:
+            row = _index_row(wh, d, _rows(wh, "runs", [d]), _rows(wh, "products", [d]), current)
+            if not current:
+                _memo_put(memo, key, "row", row)
         days.append(row)
     return render.render_index({"mission": ctx.config["mission"]["name"], "satellite": ctx.satellite, "days": days})
 
@@ -413,19 +424,14 @@ def mission_history(wh) -> dict[str, dict]:
     for d in sorted(by_day):
         key = _day_records_key([_MEMO_VERSION] + by_day[d])
         memo = memo_dir / f"{d}.json"
-        try:
-            m = json.loads(memo.read_bytes())
-            if m.get("key") == key:
-                out[d] = m["rows"]
+        rows = _memo_get(memo, key, "rows")
+        if rows is _NO_MEMO:
+            try:
+                rows = _day_history(wh, d)
+            except Exception:  # noqa: BLE001 — an unreadable day is missing from the overview, with its status
                 continue
-        except (OSError, ValueError):
-            pass
-        try:
-            rows = _day_history(wh, d)
-        except Exception:  # noqa: BLE001 — an unreadable day is missing from the overview, with its status
-            continue
-        with contextlib.suppress(OSError):    # a read-only warehouse: the page is still made
-            atomic_write_bytes(memo, json.dumps({"key": key, "rows": rows}, sort_keys=True).encode(), durable=False)
+            with contextlib.suppress(OSError):    # a read-only warehouse: the page is still made
+                _memo_put(memo, key, "rows", rows, durable=False)
         out[d] = rows
     return out
 
@@ -633,9 +639,9 @@ def mission_context(ctx: StageContext) -> dict:
         for src in sorted(set(src_all)):
             k = np.flatnonzero(src_all == src)
             ep = gte["epoch_utc"][k].astype("datetime64[us]")
-            k = k[np.argsort(ep, kind="stable")]
-            series.append({"x": (gte["epoch_utc"][k].astype("datetime64[us]") - day0).astype(np.int64) / 86400e6,
-                           "y": gte["error_m"][k], "label": src, "markers": True})
+            o = np.argsort(ep, kind="stable")
+            series.append({"x": (ep[o] - day0).astype(np.int64) / 86400e6,
+                           "y": gte["error_m"][k[o]], "label": src, "markers": True})
         err = np.asarray(gte["error_m"], float)
         out = int(np.sum(np.abs(err) > band))
         sec["note"] = (f"{err.size} ascending nodes: {np.nanmin(err):.0f} .. {np.nanmax(err):.0f} m; "

@@ -45,11 +45,11 @@ def thin(x: np.ndarray, y: np.ndarray, n: int = MAX_POINTS) -> tuple[np.ndarray,
     b = np.linspace(1, len(x) - 1, runs + 1).astype(int)       # run k: points b[k] .. b[k+1]-1 (≥ 2 each)
     yi = y[1:-1]
     seg = np.repeat(np.arange(runs), np.diff(b))
-    idx = [0, len(x) - 1]
+    idx = [np.array([0, len(x) - 1])]
     for ext in (np.minimum, np.maximum):                       # the first point at each run's extreme
         hit = np.flatnonzero(yi == ext.reduceat(yi, b[:-1] - 1)[seg])
         idx.append(hit[np.unique(seg[hit], return_index=True)[1]] + 1)
-    idx = np.unique(np.concatenate([np.asarray(idx[:2])] + idx[2:]))
+    idx = np.unique(np.concatenate(idx))
     return x[idx], y[idx]
 
 
