@@ -270,16 +270,23 @@ class RGTSet:
     cycle_s: float
 
 
+TRACKS_MARGIN_REV = 0.1     # 565 s for ICESat-2; the design's steps are at most 300 s (pipeline.rgt)
+
+
 def sample_rgt_set(orbit: ReferenceOrbit, trajectory_fn, step_s: float, tracks: int | None = None) -> RGTSet:
     """Sample the reference orbit over one cycle (or its first ``tracks`` RGTs) every ``step_s`` and cut
     it at its ascending nodes.
 
     ``trajectory_fn(t0, r0, v0, t_out) -> (r_gcrf, v_gcrf, node_t_tt_s)``: the propagation with the
     ascending-node events. Each RGT starts with its node (an exact vertex at the node epoch) and holds
-    the samples up to the next node; the sub-satellite points are geodetic on WGS84 (height 0)."""
+    the samples up to the next node; the sub-satellite points are geodetic on WGS84 (height 0).
+
+    With ``tracks`` the propagation ends ``TRACKS_MARGIN_REV`` past the last track's end: more than one
+    integration step (the last step is cut to the end time), so every point of those tracks comes from
+    the same steps as in the whole cycle's sampling and is the same to the bit."""
     r0, v0 = orbit.state_inertial()
     t1, T = orbit.t1_tt_s, orbit.cycle_s
-    span = T if tracks is None else min(T, (tracks + 0.02) * T / orbit.revs)
+    span = T if tracks is None else min(T, (tracks + TRACKS_MARGIN_REV) * T / orbit.revs)
     grid = t1 + np.arange(0.0, span, step_s)
     r, v, tn = trajectory_fn(t1, r0, v0, grid)
     tn = np.asarray(tn, float)

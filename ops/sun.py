@@ -8,7 +8,8 @@
 - Many epochs: ``epv00`` is evaluated exactly on a grid (``GRID_STEP_S``, 600 s) and interpolated with a
   cubic Hermite through the grid positions and ERFA's velocities; the interpolation error is under
   1 m (the Earth's orbital acceleration over 10 min bends the path by ~2 km; cubic Hermite leaves
-  < 1e-6 of it).
+  < 1e-6 of it). Epochs sparser than the grid (fewer epochs than grid points over their span, e.g.
+  97 over 8 years: a 420 000-point grid, 14 s) are evaluated exactly, each once.
 - Beta angle (DESIGN.md "Sun beta angle"): ``β′ = asin(ĥ · ŝ)``, ``h = r × v`` in GCRF, ``ŝ`` the unit
   geometric geocentric Sun direction; positive when the Sun is on the orbit-normal side.
 
@@ -45,6 +46,8 @@ def sun_position_gcrf(t_tt_s) -> np.ndarray:
         return _epv00_sun(t)[0]
     t0 = np.floor(t.min() / GRID_STEP_S) * GRID_STEP_S
     t1 = np.ceil(t.max() / GRID_STEP_S) * GRID_STEP_S
+    if (t1 - t0) / GRID_STEP_S + 1 >= t.size:       # the grid would cost more epv00 calls than the epochs
+        return _epv00_sun(t)[0]
     grid = np.arange(t0, t1 + 0.5 * GRID_STEP_S, GRID_STEP_S)
     if grid.size < 2:
         grid = np.array([t0, t0 + GRID_STEP_S])

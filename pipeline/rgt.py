@@ -22,7 +22,6 @@ and :func:`cycle_length_s` the shift that maps its time tags into any cycle.
 """
 from __future__ import annotations
 
-import datetime as _dt
 from pathlib import Path
 
 import numpy as np
@@ -150,9 +149,17 @@ def track_csv(s: ops_rgt.RGTSet, tracks, cycle_shift_s: float = 0.0, comments=()
                      _labels(s.t_tt_s[k] + cycle_shift_s), comments=comments)
 
 
-def _kml_time(label) -> str:
-    d = _dt.datetime.fromisoformat(ts.format_iso_utc(np.asarray([label]), 0)[0].replace("Z", ""))
-    return d.strftime("%d-%b-%Y %H:%M:%S"), d.timetuple().tm_yday
+_MONTHS = ("Jan", "Feb", "Mar", "Apr", "May", "Jun", "Jul", "Aug", "Sep", "Oct", "Nov", "Dec")
+
+
+def _kml_times(seconds) -> tuple[list[str], np.ndarray]:
+    """``dd-Mon-yyyy hh:mm:ss`` (English month names, as the ICESat-2 files) and day of year of
+    ``datetime64[s]`` UTC labels, all at once."""
+    sec = np.asarray(seconds, "datetime64[s]")
+    doy = (sec.astype("datetime64[D]") - sec.astype("datetime64[Y]").astype("datetime64[D]")).astype(np.int64) + 1
+    when = [f"{x[8:10]}-{_MONTHS[int(x[5:7]) - 1]}-{x[:4]} {x[11:19]}"
+            for x in np.datetime_as_string(sec, unit="s").tolist()]
+    return when, doy
 
 
 def track_kml(s: ops_rgt.RGTSet, track: int, cycle: int, cycle_shift_s: float = 0.0,
@@ -171,16 +178,15 @@ def track_kml(s: ops_rgt.RGTSet, track: int, cycle: int, cycle_shift_s: float = 
            f"<name>IS2-layout RGT {track} cycle {cycle} (rgtops design rgt)</name>",
            f"<Placemark><name>RGT {track}</name><LineString><altitudeMode>clampToGround</altitudeMode>"
            f"<coordinates>{coords}</coordinates></LineString></Placemark>"]
-    labels = _labels(t)
     # one tag a tag_every_s from the node, on a vertex; the layout's descriptions carry whole UTC seconds,
     # so the tag's time is the vertex epoch rounded to the second (the CSV keeps microseconds)
-    last = -np.inf
+    tags, last = [], -np.inf
     for i in range(k.size):
-        if t[i] - last < tag_every_s - 1e-6:
-            continue
-        last = t[i]
-        lab = (np.asarray(labels[i], "datetime64[ns]") + np.timedelta64(500, "ms")).astype("datetime64[s]")
-        when, doy = _kml_time(lab)
+        if not t[i] - last < tag_every_s - 1e-6:
+            tags.append(i)
+            last = t[i]
+    lab = np.asarray(_labels(t[tags]), "datetime64[ns]") + np.timedelta64(500, "ms")
+    for i, when, doy in zip(tags, *_kml_times(lab.astype("datetime64[s]"))):
         desc = f"RGT {track}\n{when}\nDOY {doy:03d}\nCycle {cycle}"
         out.append(f"<Folder><Placemark><description>{escape(desc)}</description><Point>"
                    f"<altitudeMode>clampToGround</altitudeMode><coordinates>{float(lon[i])!r},{float(lat[i])!r},0</coordinates>"
@@ -202,29 +208,21 @@ def write_set(out: Path, s: ops_rgt.RGTSet, cycle: int, set_cycle: int, mission:
     """Write the set's files under ``out`` (epochs of mission cycle ``cycle``; the set's own epochs are
     of ``set_cycle``): ``rgt_set.csv`` (every RGT), ``rgt_index.csv``, and per RGT ``RGT_nnnn.csv`` and
     ``RGT_nnnn.kml`` when ``per_track`` (the index only ``with_index``). Atomic writes."""
-    from pipeline.warehouse import atomic_write_bytes
+    from pipeline.warehouse import atomic_write_files
 
     out.mkdir(parents=True, exist_ok=True)
     shift = (int(cycle) - int(set_cycle)) * s.cycle_s
-    files = []
     note = (f"{mission} reference ground track set, cycle {cycle} epochs, {s.node_t_tt_s.size} RGTs, "
             f"cycle {s.cycle_s:.3f} s (rgtops design rgt)",)
-    p = out / "rgt_set.csv"
-    atomic_write_bytes(p, track_csv(s, range(1, s.node_t_tt_s.size + 1), shift, note))
-    files.append(p)
+    items = [(out / "rgt_set.csv", track_csv(s, range(1, s.node_t_tt_s.size + 1), shift, note))]
     if with_index:
-        p = out / "rgt_index.csv"
-        atomic_write_bytes(p, index_csv(s, cycle, shift))
-        files.append(p)
+        items.append((out / "rgt_index.csv", index_csv(s, cycle, shift)))
     if per_track:
         for k in range(1, s.node_t_tt_s.size + 1):
-            p = out / f"RGT_{k:04d}.csv"
-            atomic_write_bytes(p, track_csv(s, [k], shift, note))
-            files.append(p)
-            p = out / f"RGT_{k:04d}.kml"
-            atomic_write_bytes(p, track_kml(s, k, cycle, shift))
-            files.append(p)
-    return files
+            items.append((out / f"RGT_{k:04d}.csv", track_csv(s, [k], shift, note)))
+            items.append((out / f"RGT_{k:04d}.kml", track_kml(s, k, cycle, shift)))
+    atomic_write_files(items)
+    return [p for p, _ in items]
 
 
 # --- the stored set in the warehouse ---------------------------------------------------------------

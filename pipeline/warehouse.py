@@ -119,6 +119,33 @@ def atomic_write_bytes(path: Path, data: bytes, durable: bool = True) -> None:
     _fsync_dir(path.parent)
 
 
+def atomic_write_files(items) -> None:
+    """Write many ``(path, bytes)`` files atomically with one flush to disk: each to a temp file in its
+    folder, then one ``os.sync()``, then each renamed into place and each folder fsynced once. An fsync
+    per file (:func:`atomic_write_bytes`) waits for one journal commit each: 4.5 s for the 2776 files
+    of an RGT set. A crash leaves each file whole or as it was; no temp file is renamed unflushed."""
+    items = list(items)
+    staged: list[tuple[str, Path]] = []
+    try:
+        for path, data in items:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=path.parent)
+            staged.append((tmp, path))
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(data)
+            os.chmod(tmp, 0o644)
+        os.sync()
+        for tmp, path in staged:
+            os.replace(tmp, path)
+    except BaseException:
+        for tmp, _ in staged:                   # the ones already renamed are gone
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(tmp)
+        raise
+    for folder in sorted({p.parent for p, _ in items}):
+        _fsync_dir(folder)
+
+
 def column_encodings(schema: pa.Schema) -> tuple[list[str], dict[str, str]]:
     """Parquet encoding per column: dictionary for strings, BYTE_STREAM_SPLIT for floats (the bytes of
     smooth float64 series regrouped by significance, which zstd then compresses ~2x better),

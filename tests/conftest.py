@@ -52,28 +52,34 @@ def pytest_configure(config):
 
 @pytest.hookimpl(tryfirst=True)
 def pytest_collection_modifyitems(config, items):
-    """The fuzz tests share one xdist worker: their memory measurement leaves tracemalloc running
-    (stopping it while another thread allocates crashes CPython 3.11), and that slows what runs after."""
+    """Each fuzz module is one xdist work unit (``fuzz_<module>``), handed out last: their memory
+    measurement leaves tracemalloc running (stopping it while another thread allocates crashes CPython
+    3.11), which slows whatever runs after them on that worker. One unit per module, not one for all,
+    so both workers end on fuzz tests: as one 66 s unit, the other worker sat idle for it."""
     for item in items:
         if item.fspath.basename.startswith("test_fuzz"):
-            item.add_marker(pytest.mark.xdist_group("fuzz"))
+            item.add_marker(pytest.mark.xdist_group("fuzz_" + item.fspath.purebasename[len("test_fuzz_"):]))
     _order(items)
     _group_nodeids(config, items)
 
 
 FIRST_GROUPS = ("mission_year",)   # the long pole (one 64-day demo): started first, beside everything else
-LAST_GROUPS = ("fuzz",)            # tracemalloc stays on in their worker: nothing should run after them
+LAST_PREFIX = "fuzz"               # tracemalloc stays on in their worker: nothing should run after them
+LAST_LONGEST = ("fuzz_spaceweather", "fuzz_ephemeris")   # ~23 s, ~19 s of CPU: handed out first of the fuzz units
 
 
 def _order(items) -> None:
     """Collection order = the order xdist hands tests out: the long pole first, so one worker starts it
-    while the other works through the rest (longest first), and the fuzz group last — their memory
-    measurement leaves tracemalloc running (above), which taxes every allocation of whatever that worker
-    runs next. Modules stay contiguous; the
-    order inside each part is unchanged."""
+    while the other works through the rest, and the fuzz units last, the two longest first — their
+    memory measurement leaves tracemalloc running (above), which taxes every allocation of whatever that
+    worker runs next. Modules stay contiguous; the order inside each part is unchanged."""
     def rank(item) -> int:
         groups = {str(m.args[0] if m.args else m.kwargs.get("name", "")) for m in item.iter_markers("xdist_group")}
-        return 0 if groups & set(FIRST_GROUPS) else 2 if groups & set(LAST_GROUPS) else 1
+        if groups & set(FIRST_GROUPS):
+            return 0
+        if any(g.startswith(LAST_PREFIX) for g in groups):
+            return 2 if groups & set(LAST_LONGEST) else 3
+        return 1
     items.sort(key=rank)         # stable: everything else keeps its order
 
 
@@ -164,18 +170,23 @@ def demo_ingested(tmp_path_factory):
 @pytest.fixture(scope="session")
 def demo_run(demo_ingested, tmp_path_factory):
     """A copy of ``demo_ingested`` with the daily batch run on its DEMO_DAYS dates (reports, products,
-    releases written). Returns (warehouse root, config, dates). Read-only for tests: copy to change it."""
-    import shutil
-
+    releases written), built once per session for both workers (:func:`_shared_once`) and left
+    read-only. Returns (warehouse root, config, dates); tests that change it take
+    :func:`writable_copy`."""
     from pipeline import runner
 
     src, cfg, dates = demo_ingested
-    root = tmp_path_factory.mktemp("demo_run") / "wh"
-    shutil.copytree(src, root)
-    outcomes = runner.run_batch(root, dates, cfg)
-    assert runner.exit_status(outcomes) == 0, [(o.date, o.stage, o.status, o.message) for o in outcomes
-                                               if o.status not in ("ok", "skipped")]
-    return root, cfg, dates
+
+    def build(folder: Path) -> dict:
+        root = writable_copy(src, folder / "wh")
+        outcomes = runner.run_batch(root, dates, cfg)
+        assert runner.exit_status(outcomes) == 0, [(o.date, o.stage, o.status, o.message) for o in outcomes
+                                                   if o.status not in ("ok", "skipped")]
+        _read_only(root)
+        return {"root": str(root)}
+
+    got = _shared_once(tmp_path_factory, "demo_run", build)
+    return Path(got["root"]), cfg, dates
 
 
 def snapshot(root, skip=("runs", "ingest_log", "catalog.duckdb", ".run.lock", ".write.lock", "reports")):
@@ -236,3 +247,46 @@ def demo_day(demo_ingested, tmp_path_factory):
     got = _shared_once(tmp_path_factory, "demo_day", build)
     root = Path(got["root"])
     return root, cfg, dates, [runner.StageOutcome(**o) for o in got["outs"]], snapshot(root)
+
+
+@pytest.fixture(scope="session")
+def _airflow_db(tmp_path_factory) -> Path:
+    """The Airflow metadata database (sqlite) migrated once per session for both workers
+    (:func:`_shared_once`): ``airflow db migrate`` takes ~3.6 s, and four tests each ran it."""
+    import subprocess
+    import sys
+
+    from ci import require_module
+
+    require_module("airflow", "apache-airflow is not installed (dependency group 'airflow')")
+
+    def build(folder: Path) -> dict:
+        env = dict(os.environ, AIRFLOW_HOME=str(folder / "airflow"), AIRFLOW__CORE__LOAD_EXAMPLES="False")
+        subprocess.run([str(Path(sys.executable).parent / "airflow"), "db", "migrate"], env=env, check=True,
+                       stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, timeout=300)
+        return {"db": str(folder / "airflow" / "airflow.db")}
+
+    return Path(_shared_once(tmp_path_factory, "airflow_db", build)["db"])
+
+
+@pytest.fixture
+def airflow_env(_airflow_db, tmp_path):
+    """``make(**variables) -> env``: the environment of an Airflow process (``dag.test()``) with its own
+    ``AIRFLOW_HOME`` (``tmp_path/airflow``) holding a copy of the session's migrated database, the
+    project's ``dags/``, no examples, and the given variables (e.g. ``RGTOPS_WAREHOUSE``)."""
+    import shutil
+
+    root = Path(__file__).resolve().parents[1]
+
+    def make(**variables) -> dict:
+        home = tmp_path / "airflow"
+        home.mkdir(exist_ok=True)
+        shutil.copyfile(_airflow_db, home / "airflow.db")
+        env = dict(os.environ)
+        env.update(AIRFLOW_HOME=str(home), AIRFLOW__CORE__LOAD_EXAMPLES="False",
+                   AIRFLOW__CORE__DAGS_FOLDER=str(root / "dags"), AIRFLOW__CORE__UNIT_TEST_MODE="False",
+                   PYTHONPATH=str(root))
+        env.update({k: str(v) for k, v in variables.items()})
+        return env
+
+    return make

@@ -180,7 +180,6 @@ def test_compact_aem_gives_the_one_hertz_attitude_back_in_orekit(tmp_path):
     assert checked >= t.size and worst < 1e-4
 
 
-@pytest.mark.xdist_group("demo")          # with the other readers of the shared demo day (one batch per worker)
 def test_demo_days_aem_gives_its_stored_attitude_back_in_orekit(demo_day):
     """The AEM the batch released for the demo's first day, read by Orekit's parser and interpolated by
     Orekit's attitude provider at every 7th second of the day (12 343 epochs), against the stored

@@ -21,6 +21,7 @@ from scipy.spatial.transform import Rotation
 
 from pipeline import api
 from pipeline.warehouse import Warehouse
+from conftest import writable_copy
 from schemas import base as schemas
 
 ARCSEC_PER_RAD = 180.0 * 3600.0 / np.pi
@@ -121,7 +122,6 @@ def test_connect_refuses_a_corrupt_partition(tmp_path):
 
 # ---------------------------------------------------------------------------------- on a demo day
 @pytest.mark.slow
-@pytest.mark.xdist_group("demo")
 def test_query_and_table_dataframes(demo_run):
     """A query's DataFrame equals the partition files read with pyarrow; ``table`` keeps the schema's
     units, frames and time scales and reads only the requested days."""
@@ -151,7 +151,6 @@ def test_query_and_table_dataframes(demo_run):
 
 
 @pytest.mark.slow
-@pytest.mark.xdist_group("demo")
 def test_readme_api_example_prints_what_the_demo_gives(demo_run):
     """A documentation check, not an accuracy check: the README's Python-API example (section "The
     Python API") shows the demo's output — 15 nodes on each of 2025-10-01 / 02 with their error range, and
@@ -175,7 +174,6 @@ def test_readme_api_example_prints_what_the_demo_gives(demo_run):
 
 
 @pytest.mark.slow
-@pytest.mark.xdist_group("demo")
 def test_products_load_back(demo_run):
     """Products parsed back by the project's parsers, as DataFrames, against independent arithmetic:
     the roll load's Chebyshev coefficients evaluated with numpy reproduce the 1 Hz truth within the
@@ -229,13 +227,11 @@ def test_products_load_back(demo_run):
 
 
 @pytest.mark.slow
-@pytest.mark.xdist_group("demo")
 def test_run_stage_is_rgtops_run(demo_run, tmp_path):
     """``run_stage`` goes through the runner: a forced stage is re-run and recorded in ``runs`` with the
     runner's reason; unforced and unchanged it is skipped (the fingerprint); an unknown stage is refused."""
     root, cfg, dates = demo_run
-    wh = tmp_path / "wh"
-    shutil.copytree(root, wh)
+    wh = writable_copy(root, tmp_path / "wh")
     out = api.run_stage(wh, "coverage", dates[-1], cfg, force=True)
     assert out[["stage", "status", "reason"]].values.tolist() == [["coverage", "ok", "forced (--force)"]]
     runs = api.table(wh, "runs", start=dates[-1], end=dates[-1])

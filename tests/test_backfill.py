@@ -57,27 +57,12 @@ def test_constellation_needs_one_warehouse_per_satellite(tmp_path, capsys):
     assert rc == 1 and "{satellite}" in capsys.readouterr().err
 
 
-def _airflow_env(tmp_path, **extra):
-    from ci import require_module
-
-    require_module("airflow", "apache-airflow is not installed (dependency group 'airflow')")
-    import os
-
-    env = dict(os.environ)
-    env.update(AIRFLOW_HOME=str(tmp_path / "airflow"), AIRFLOW__CORE__LOAD_EXAMPLES="False",
-               AIRFLOW__CORE__DAGS_FOLDER=str(ROOT / "dags"), AIRFLOW__CORE__UNIT_TEST_MODE="False",
-               PYTHONPATH=str(ROOT), **extra)
-    subprocess.run([str(Path(sys.executable).parent / "airflow"), "db", "migrate"], env=env, check=True,
-                   stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, timeout=300)
-    return env
-
-
 @pytest.mark.slow
 @pytest.mark.xdist_group("airflow")
-def test_backfill_dag_imports_and_runs_two_satellites(tmp_path):
+def test_backfill_dag_imports_and_runs_two_satellites(tmp_path, airflow_env):
     mission = tmp_path / "const.toml"
     mission.write_text('[mission]\nsatellites = ["L98", "L99"]\n')
-    env = _airflow_env(tmp_path, RGTOPS_MISSION=str(mission), RGTOPS_WAREHOUSE=str(tmp_path / "wh-{satellite}"))
+    env = airflow_env(RGTOPS_MISSION=mission, RGTOPS_WAREHOUSE=tmp_path / "wh-{satellite}")
     code = f"""
 import datetime as dt, json
 from airflow.dag_processing.dagbag import DagBag

@@ -17,7 +17,7 @@ from conftest import snapshot
 from pipeline import runner
 from pipeline.warehouse import Warehouse
 
-pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("demo")]
+pytestmark = pytest.mark.slow
 
 
 def _copy(src: Path, dst: Path) -> Path:

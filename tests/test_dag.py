@@ -3,7 +3,6 @@ succeeds and produces the same tables and products as ``rgtops run`` for that da
 from __future__ import annotations
 
 import json
-import os
 import shutil
 import subprocess
 import sys
@@ -18,27 +17,8 @@ ROOT = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.xdist_group("airflow")
 
 
-def _airflow_env(tmp_path: Path, warehouse: Path | None = None) -> dict:
-    from ci import require_module
-
-    require_module("airflow", "apache-airflow is not installed (dependency group 'airflow')")
-    env = dict(os.environ)
-    env.update(AIRFLOW_HOME=str(tmp_path / "airflow"), AIRFLOW__CORE__LOAD_EXAMPLES="False",
-               AIRFLOW__CORE__DAGS_FOLDER=str(ROOT / "dags"), AIRFLOW__CORE__UNIT_TEST_MODE="False",
-               PYTHONPATH=str(ROOT))
-    if warehouse:
-        env["RGTOPS_WAREHOUSE"] = str(warehouse)
-    return env
-
-
-def _migrate(env) -> None:
-    subprocess.run([str(Path(sys.executable).parent / "airflow"), "db", "migrate"], env=env, check=True,
-                   stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, timeout=300)
-
-
-def test_dagbag_imports_without_errors(tmp_path):
-    env = _airflow_env(tmp_path)
-    _migrate(env)
+def test_dagbag_imports_without_errors(airflow_env):
+    env = airflow_env()
     code = ("import json; from airflow.dag_processing.dagbag import DagBag; b = DagBag(dag_folder=%r); "
             "d = b.dags['rgtops_daily']; print(json.dumps({'errors': {k: str(v) for k, v in b.import_errors.items()}, "
             "'tasks': [t.task_id for t in d.tasks], 'catchup': d.catchup, 'schedule': str(d.schedule)}))"
@@ -52,16 +32,14 @@ def test_dagbag_imports_without_errors(tmp_path):
 
 
 @pytest.mark.slow
-def test_dag_test_of_demo_day_equals_cli_run(demo_ingested, demo_day, tmp_path):
+def test_dag_test_of_demo_day_equals_cli_run(demo_ingested, demo_day, tmp_path, airflow_env):
     src, cfg, dates = demo_ingested
     cli_wh = demo_day[0]      # the CLI code path's run of the day (session-shared, read-only)
     dag_wh = tmp_path / "dag"
     shutil.copytree(src, dag_wh)
-    env = _airflow_env(tmp_path, dag_wh)
     mission = tmp_path / "mission.toml"  # the same config as the CLI run (demo defaults + the fixture's days)
     mission.write_text(f"[mission]\ndays = {cfg['mission']['days']}\n")
-    env["RGTOPS_MISSION"] = str(mission)
-    _migrate(env)
+    env = airflow_env(RGTOPS_WAREHOUSE=dag_wh, RGTOPS_MISSION=mission)
     code = f"""
 import datetime as dt, json, sys
 sys.path.insert(0, {str(ROOT)!r})

@@ -31,7 +31,7 @@ from pipeline import runner
 from pipeline.warehouse import CorruptPartitionError, Warehouse
 from schemas import base as schemas
 
-pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("demo")]
+pytestmark = pytest.mark.slow
 ROOT = Path(__file__).resolve().parents[1]
 
 # the child: wrap atomic_write_bytes, then run the CLI. H9_KILL = "mode:pattern:n"
@@ -344,3 +344,21 @@ def test_runs_record_renamed_but_not_checksummed_means_run_again(tmp_path):
     runner._record(wh, "r2", orbit_fit, "2025-10-01", "L99", res, "re-run", [], "fp2", "cfg", t, t + 1)
     rows = wh.read("runs").to_pylist()                 # trusted again: one fresh record
     assert [r["run_id"] for r in rows] == ["r2"]
+
+
+def test_many_files_written_at_once_are_all_or_none_visible(tmp_path):
+    """``atomic_write_files`` (an RGT set's 2776 files with one flush to disk): a write that fails part
+    way leaves the files that were there unchanged and no temp file; a whole batch lands complete."""
+    from pipeline.warehouse import atomic_write_files
+
+    out = tmp_path / "set"
+    out.mkdir()
+    (out / "a.csv").write_bytes(b"old a\n")
+    (tmp_path / "not_a_folder").write_bytes(b"")
+    with pytest.raises(OSError):
+        atomic_write_files([(out / "a.csv", b"new a\n"), (out / "b.csv", b"new b\n"),
+                            (tmp_path / "not_a_folder" / "c.csv", b"c\n")])
+    assert sorted(p.name for p in out.iterdir()) == ["a.csv"] and (out / "a.csv").read_bytes() == b"old a\n"
+    atomic_write_files([(out / "a.csv", b"new a\n"), (out / "b.csv", b"new b\n")])
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == {"a.csv": b"new a\n", "b.csv": b"new b\n"}
+    assert oct((out / "b.csv").stat().st_mode & 0o777) == "0o644"

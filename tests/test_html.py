@@ -61,7 +61,6 @@ def _assert_fits(page: Path, width: int, *, must_fit: bool) -> dict:
 
 @pytest.mark.browser
 @pytest.mark.slow
-@pytest.mark.xdist_group("demo")
 def test_demo_pages_in_browser(demo_run):
     """The daily page, the index and the mission overview of a three-day demo run, in headless Chromium at
     1400 px: self-contained (no script, no network), every table's last column on screen (before issue 18
@@ -117,7 +116,6 @@ def test_index_problems_name_every_stage_not_ok():
     assert report.stage_problems(runs) == ["orbit_fit failed", "products partial"]
 
 
-@pytest.mark.xdist_group("demo")
 def test_ground_track_map_distance_on_the_demos_third_day(demo_run):
     """The map note of the demo's third day (README "HTML": largest distance 0.31 km, median 0.08 km)
     against the same distance computed here from the tables with astropy (``EarthLocation`` geodetic of

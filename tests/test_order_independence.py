@@ -21,7 +21,6 @@ not results, and are left out.
 from __future__ import annotations
 
 import json
-import os
 import random
 import shutil
 import subprocess
@@ -30,7 +29,6 @@ from pathlib import Path
 
 import pytest
 
-from ci import require_module
 from pipeline import config as cfgmod
 from pipeline import orchestration, runner
 from pipeline.warehouse import Warehouse
@@ -214,23 +212,12 @@ def test_fingerprints_cover_the_earlier_days_read_and_a_changed_day_reruns_the_n
     assert runner.exit_status([out]) == 3
 
 
-def _airflow_env(tmp_path: Path, warehouse: Path, mission: Path) -> dict:
-    require_module("airflow", "apache-airflow is not installed (dependency group 'airflow')")
-    env = dict(os.environ)
-    env.update(AIRFLOW_HOME=str(tmp_path / "airflow"), AIRFLOW__CORE__LOAD_EXAMPLES="False",
-               AIRFLOW__CORE__DAGS_FOLDER=str(ROOT / "dags"), AIRFLOW__CORE__UNIT_TEST_MODE="False",
-               PYTHONPATH=str(ROOT), RGTOPS_WAREHOUSE=str(warehouse), RGTOPS_MISSION=str(mission))
-    subprocess.run([str(Path(sys.executable).parent / "airflow"), "db", "migrate"], env=env, check=True,
-                   stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, timeout=300)
-    return env
-
-
 @pytest.mark.slow
-def test_dag_catchup_of_three_days_equals_sequential_run(light, tmp_path):
+def test_dag_catchup_of_three_days_equals_sequential_run(light, tmp_path, airflow_env):
     src, mission, cfg, ref = light
     wh = tmp_path / "dag"
     shutil.copytree(src, wh)
-    env = _airflow_env(tmp_path, wh, mission)
+    env = airflow_env(RGTOPS_WAREHOUSE=wh, RGTOPS_MISSION=mission)
     code = f"""
 import datetime as dt, json
 from airflow.dag_processing.dagbag import DagBag

@@ -10,7 +10,7 @@ from conftest import writable_copy
 from pipeline.cli import main
 from pipeline.release import verify_release
 
-pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("demo")]
+pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="module")

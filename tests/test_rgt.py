@@ -96,7 +96,8 @@ def test_stored_reference_orbits_close(mission, limit_m, limit_mps):
 def test_design_rgt_cli_prints_and_writes(tmp_path, capsys):
     """``rgtops design rgt``: ``--track K --cycle C --format csv`` prints RGT K with cycle-C epochs (one
     cycle T later than cycle C − 1, to the microsecond), ``--format json`` the same points, ``--out`` the
-    whole set (1387 RGT files + KML, the set, the index)."""
+    whole set (1387 RGT files + KML, the set, the index), whose RGT K has the points ``--track K``
+    printed (lat/lon to the last digit: ``--track`` propagates only up to its track)."""
     from pipeline.cli import main
 
     mission = "pipeline/missions/icesat2.toml"
@@ -126,6 +127,9 @@ def test_design_rgt_cli_prints_and_writes(tmp_path, capsys):
     assert len(list(out.glob("RGT_*.csv"))) == 1387 and len(list(out.glob("RGT_*.kml"))) == 1387
     idx = (out / "rgt_index.csv").read_text().splitlines()
     assert idx[0] == prgt.INDEX_COLUMNS and len(idx) == 1388
+    # --track samples the orbit up to that track only: the same points as the whole set's, to the bit
+    body = [r for r in (out / "RGT_0002.csv").read_text().splitlines() if not r.startswith("#")][1:]
+    assert [r.split(",")[2:] for r in body] == [r.split(",")[2:] for r in rows34]
     # the written KML is what the ICESat-2 reader ingests: RGT 5 round-trips through pipeline.ingest
     from pipeline.ingest import kml_rgt
     from pipeline.ingest.base import SourceFile

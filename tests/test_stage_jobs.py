@@ -132,7 +132,6 @@ def _processes_naming(path: str) -> list[int]:
 
 
 @pytest.mark.slow
-@pytest.mark.xdist_group("demo")
 def test_sigkill_of_the_batch_takes_its_worker_and_resumes_to_the_same_bytes(demo_ingested, demo_day, tmp_path):
     """``rgtops run --stage-jobs 2`` killed (SIGKILL) while maneuver_plan runs in its worker: the worker
     dies with it (PR_SET_PDEATHSIG — nothing keeps writing behind a dead batch), and the day run again

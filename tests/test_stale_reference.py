@@ -151,7 +151,6 @@ def _stale_space_weather(root, last_observed: str) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.xdist_group("demo")
 def test_warnings_and_refusal_recorded_in_runs_and_shown_on_the_page(demo_ingested, tmp_path, monkeypatch):
     from pipeline import runner
     from pipeline.warehouse import Warehouse

@@ -52,6 +52,13 @@ def test_grid_interpolation_matches_exact_epv00():
     assert err < 0.012  # module doc claim < 1 m (1e-11 rad of direction); measured 5.8 mm: 2x
 
 
+def test_sparse_epochs_are_exact_not_gridded():
+    """97 epochs over 8 years: each evaluated exactly (a 600 s grid over the span would be 420 000 epv00
+    calls, 14 s); the same values as exact epv00 to the bit."""
+    t = T0 + np.linspace(0.0, 8 * 365.25 * 86400.0, 97)
+    assert np.array_equal(sun.sun_position_gcrf(t), sun._epv00_sun(t)[0])
+
+
 def test_sun_direction_vs_skyfield_de430():
     from skyfield.api import load_file
 

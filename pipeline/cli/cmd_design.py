@@ -104,7 +104,9 @@ def run_rgt(args) -> int:
             for k, v in solution.items():
                 print(f"{k} = {v!r}")
         return 0
-    rset = prgt.rgt_set(cfg, orbit, args.step_s)
+    # one track alone: the orbit sampled up to that track's end, not over the whole cycle (the same
+    # propagation from the same node state, so the same points as the set's: tests/test_rgt.py)
+    rset = prgt.rgt_set(cfg, orbit, args.step_s, None if args.out else args.track)
     shift = (args.cycle - set_cycle) * rset.cycle_s
     if args.out:
         files = prgt.write_set(out, rset, args.cycle, set_cycle, cfg["mission"]["name"])
