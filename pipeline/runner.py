@@ -63,8 +63,12 @@ from pipeline.stages.base import StageContext, StageResult
 from pipeline.warehouse import CorruptPartitionError, Warehouse
 from schemas import base as schemas
 
-STAGES = ["nodes", "orbit_fit", "prediction", "prediction_check", "roll_profile", "roll_polynomials", "attitude",
-          "maneuver_plan", "coverage", "products", "report"]
+# The order the batch takes them in (and the DAG's chain). ``nodes`` and ``coverage`` (the flown track:
+# they read no table of the pointing chain) come after ``maneuver_plan``: with two stage jobs they fill
+# the batch process's wait while the worker's plan is still running, instead of delaying the chain
+# that the plan runs beside (``_run_date``).
+STAGES = ["orbit_fit", "prediction", "prediction_check", "roll_profile", "roll_polynomials", "attitude",
+          "maneuver_plan", "nodes", "coverage", "products", "report"]
 DEFAULT_INPUT_DAYS = (-1, 1)
 
 

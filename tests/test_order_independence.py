@@ -162,8 +162,9 @@ def test_shuffled_stage_tasks_with_retries_equal_sequential_run(light, tmp_path,
         order.append((date, stage, out["status"]))
         queues[date].pop(0)
     print(f"{len(order)} tasks, {len(deferred)} deferred attempts; first: {deferred[0][2][:240]}")
-    # really out of order: D3's cross-day stages were tried before their earlier days were final
-    assert {(d, s) for d, s, _ in deferred} >= {(d3, "nodes")}
+    # really out of order: D3's cross-day stages were tried before their earlier days were final (the
+    # first of them in DAG order, prediction_check, reads D2's prediction)
+    assert {(d, s) for d, s, _ in deferred} >= {(d3, "prediction_check")}
     assert all("waits for earlier days" in m and "run them first" in m for _, _, m in deferred)
     assert [s for d, s, st in order if d == d3 and st == "skipped"] == ["orbit_fit", "prediction", "roll_profile",
                                                                      "roll_polynomials", "maneuver_plan"]
