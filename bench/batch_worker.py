@@ -54,6 +54,17 @@ def _cpu_with_children() -> float:
     return t.user + t.system + t.children_user + t.children_system
 
 
+def _burn_planned(root, date: str) -> bool:
+    """Whether the day's ``maneuver_plan`` planned a burn (and so propagated its verification arc): the
+    flight's own share of a day's cost, read after the day's timing."""
+    from pipeline.warehouse import Warehouse
+
+    wh = Warehouse(root)
+    if date not in wh.dates("maneuver_plan"):
+        return False
+    return "maintenance" in wh.read("maneuver_plan", [date]).column("kind").to_pylist()
+
+
 def _rss_now_mib() -> float:
     """The process's resident set now (Linux /proc/self/statm; ru_maxrss is the peak so far)."""
     try:
@@ -115,9 +126,10 @@ def main(argv: list[str]) -> int:
                 s = io.StringIO()
                 pstats.Stats(prof, stream=s).sort_stats("tottime").print_stats(15)
                 res["profile"] = s.getvalue()
-            res["per_day"].append({"date": date, "wall_s": time.perf_counter() - t,
-                                   "cpu_s": _cpu_with_children() - c, "stages": stages,
-                                   "profiled": prof is not None, "rss_mib": _rss_now_mib()})
+            wall, cpu = time.perf_counter() - t, _cpu_with_children() - c
+            res["per_day"].append({"date": date, "wall_s": wall, "cpu_s": cpu, "stages": stages,
+                                   "profiled": prof is not None, "rss_mib": _rss_now_mib(),
+                                   "burn_planned": _burn_planned(root, date)})
             print(f"  [{src.name}] {date}: {res['per_day'][-1]['wall_s']:.2f} s wall, "
                   f"{res['per_day'][-1]['cpu_s']:.2f} s CPU", flush=True)
         res["peak_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024

@@ -38,12 +38,24 @@ def summary(res: dict) -> dict:
             "median_cpu_s": statistics.median(cpus), "first_wall_s": walls[0], "max_wall_s": max(walls),
             "flat_cpu": statistics.mean(d["cpu_s"] for d in last10) / statistics.mean(d["cpu_s"] for d in first10),
             "flat_wall": statistics.mean(d["wall_s"] for d in last10) / statistics.mean(d["wall_s"] for d in first10),
+            "flat_like": {kind: _flat(later, kind) for kind in (False, True)},
             "stage_cpu_s": {s: statistics.mean(v) for s, v in by_stage.items()},
             "mib_per_day": {k_: v / 2**20 / len(days) for k_, v in res["bytes_per_folder"].items()},
             "peak_rss_mib": res["peak_rss_mib"], "statuses": _statuses(days),
             "rss_inputs_mib": res.get("rss_before_batches_mib", float("nan")),
             "rss_after_day_max_mib": max((d.get("rss_mib", float("nan")) for d in days), default=float("nan")),
             "rss_worker_mib": res.get("peak_rss_worker_mib", float("nan"))}
+
+
+def _flat(days, burn: bool):
+    """(last-10 / first-10 CPU of the days that planned a burn, or of those that did not; n days): the
+    warehouse's age with the flight's mix taken out (a burn day also propagates its verification arc)."""
+    like = [d for d in days if d.get("burn_planned") is burn]
+    k = min(10, len(like) // 2)
+    if k == 0:
+        return float("nan"), len(like)
+    return (statistics.mean(d["cpu_s"] for d in like[-k:]) / statistics.mean(d["cpu_s"] for d in like[:k]),
+            len(like))
 
 
 def _statuses(days) -> dict:
@@ -59,6 +71,9 @@ def show(name: str, s: dict) -> None:
     print(f"[{name}] {s['n']} daily batches: {s['total_wall_s']:.1f} s wall; per day median {s['median_wall_s']:.2f} s "
           f"wall / {s['median_cpu_s']:.2f} s CPU (first {s['first_wall_s']:.2f}, max {s['max_wall_s']:.2f}); "
           f"last-10 / first-10 days: CPU {s['flat_cpu']:.2f}x, wall {s['flat_wall']:.2f}x; statuses {s['statuses']}")
+    (fn, nn), (fb, nb) = s["flat_like"][False], s["flat_like"][True]
+    print(f"[{name}] like days, last-10 / first-10 CPU: {fn:.2f}x over the {nn} days planning no burn, {fb:.2f}x "
+          f"over the {nb} planning one (the flight's mix taken out)")
     print(f"[{name}] per-day stage CPU (s): " + ", ".join(
         f"{k} {v:.2f}" for k, v in sorted(s["stage_cpu_s"].items(), key=lambda kv: -kv[1])))
     print(f"[{name}] stored {tot:.2f} MiB/day (" + ", ".join(
