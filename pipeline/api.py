@@ -32,7 +32,7 @@ import pyarrow as pa
 
 from pipeline import runner
 from pipeline import sql as _sql
-from pipeline.warehouse import Warehouse
+from pipeline.warehouse import Warehouse, not_a_warehouse
 from schemas import base as schemas
 
 __all__ = ["connect", "table", "run_stage", "run_day", "load_product", "units_of", "DeskConnection"]
@@ -49,8 +49,9 @@ class DeskConnection:
 
     def __init__(self, warehouse: str | os.PathLike):
         self.warehouse = Warehouse(warehouse)
-        if not self.warehouse.root.is_dir():
-            raise FileNotFoundError(f"no warehouse at {self.warehouse.root}")
+        why = not_a_warehouse(self.warehouse.root)      # as rgtops sql: a typo is not an empty warehouse
+        if why:
+            raise FileNotFoundError(f"{self.warehouse.root}: {why}")
         self._con = self.warehouse.connect_readonly()
         _sql.lock_down(self._con, self.warehouse)
 
@@ -136,6 +137,9 @@ def table(warehouse: str | os.PathLike, name: str, start=None, end=None, columns
     ``units``, ``frames``, ``time_scales``."""
     spec = schemas.get(name)          # KeyError-like ValueError for an unknown table, from the registry
     wh = Warehouse(warehouse)
+    why = not_a_warehouse(wh.root)
+    if why:
+        raise FileNotFoundError(f"{wh.root}: {why}")
     lo, hi = _day(start, "start"), _day(end, "end")
     if spec.partition == "date":
         dates = [d for d in wh.dates(name) if (lo is None or d >= lo) and (hi is None or d <= hi)]

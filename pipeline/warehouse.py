@@ -53,6 +53,26 @@ class CorruptPartitionError(RuntimeError):
     """A Parquet file's bytes no longer match the checksum recorded when it was written."""
 
 
+def is_warehouse(root) -> bool:
+    """A folder an rgtops ``ingest``/``demo``/``run --create`` has written: its DuckDB catalog or at
+    least one table's ``_checksums.json`` (the CLI and the Python API refuse any other folder: a typo
+    must not become an empty warehouse, nor read as 'no data')."""
+    p = Path(root)
+    if not p.is_dir():
+        return False
+    return (p / CATALOG).is_file() or any(p.glob("*/_checksums.json"))
+
+
+def not_a_warehouse(root) -> str | None:
+    """Why ``root`` is not a warehouse ('does not exist', 'is not a folder', 'is not an rgtops warehouse
+    (no catalog, no tables)'), or None when it is one."""
+    if is_warehouse(root):
+        return None
+    p = Path(root)
+    return ("does not exist" if not p.exists() else "is not a folder" if not p.is_dir()
+            else "is not an rgtops warehouse (no catalog, no tables)")
+
+
 def _fsync_dir(path: Path) -> None:
     with contextlib.suppress(OSError):
         fd = os.open(path, os.O_RDONLY)

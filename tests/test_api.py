@@ -87,6 +87,19 @@ def test_catalog_with_absolute_paths_is_rebuilt(tmp_path):
     assert str(wh.root) not in sql and "'runs/date=*/[!.]*.parquet'" in sql      # relative (Warehouse.refresh_catalog)
 
 
+def test_a_folder_that_is_not_a_warehouse_is_refused_and_left_alone(tmp_path):
+    """``connect`` and ``table`` on an empty folder (a typo in a notebook) refuse it as ``rgtops sql``
+    does, with the reason, and write nothing into it (before: a new catalog there, and 'no rows')."""
+    folder = tmp_path / "not_a_warehouse"
+    folder.mkdir()
+    for call in (lambda: api.connect(folder), lambda: api.table(folder, "runs")):
+        with pytest.raises(FileNotFoundError, match="is not an rgtops warehouse"):
+            call()
+    assert list(folder.iterdir()) == []
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        api.connect(tmp_path / "nowhere")
+
+
 def test_connect_is_read_only(tmp_path):
     """No statement through the desk connection writes the catalog or any file, and nothing outside the
     warehouse is read: each is refused before it runs (the rules of ``rgtops sql``)."""

@@ -48,25 +48,22 @@ class _WarehouseAction(argparse.Action):
 
 
 def is_warehouse(root) -> bool:
-    """A folder an rgtops ``ingest``/``demo``/``run --create`` has written: its DuckDB catalog or at
-    least one table's ``_checksums.json``."""
-    from pipeline.warehouse import CATALOG
+    """:func:`pipeline.warehouse.is_warehouse` (imported when called: ``--help`` stays light)."""
+    from pipeline.warehouse import is_warehouse as check
 
-    p = Path(root)
-    if not p.is_dir():
-        return False
-    return (p / CATALOG).is_file() or any(p.glob("*/_checksums.json"))
+    return check(root)
 
 
 def require_warehouse(args, what: str = "this command") -> str:
     """``args.warehouse`` when it is a warehouse, else a one-line user error naming ``--warehouse``
     (a typo must not become an empty warehouse, nor read as 'no data')."""
+    from pipeline.warehouse import not_a_warehouse
+
     root = str(args.warehouse)
     if "{satellite}" in root:
         return root
-    if not is_warehouse(root):
-        state = "does not exist" if not Path(root).exists() else \
-            ("is not a folder" if not Path(root).is_dir() else "is not an rgtops warehouse (no catalog, no tables)")
+    state = not_a_warehouse(root)
+    if state:
         raise UserError(f"--warehouse {root}: {state}; {what} reads an existing warehouse "
                         "(rgtops ingest or rgtops demo make one)")
     return root
