@@ -96,9 +96,25 @@ def stored_orbit(cfg: dict) -> ops_rgt.ReferenceOrbit | None:
                                   float(r["cycle_length_s"]), int(o["repeat_revs"]), int(o["repeat_days"]))
 
 
+_ORBITS: dict = {}      # reference_orbit's results in this process, by the config sections they depend on
+
+
 def reference_orbit(cfg: dict, solve: bool = False, progress=None) -> ops_rgt.ReferenceOrbit:
     """The mission's exact-repeat reference orbit with its closure measured (one propagation over the
-    cycle): the stored solution, or solved when ``solve`` or when the config has none."""
+    cycle): the stored solution, or solved when ``solve`` or when the config has none. A pure function
+    of ``[rgt]``, ``[orbit]`` and ``[force_model]``: kept per process, so a process that designs or
+    generates several times (the demo's inputs, ``design rgt`` from the API) propagates the cycle once
+    (a copy is returned)."""
+    import copy
+    import json
+
+    key = json.dumps([cfg["rgt"], cfg["orbit"], cfg["force_model"], bool(solve)], sort_keys=True, default=str)
+    if key not in _ORBITS:
+        _ORBITS[key] = _reference_orbit(cfg, solve, progress)
+    return copy.deepcopy(_ORBITS[key])
+
+
+def _reference_orbit(cfg: dict, solve: bool, progress) -> ops_rgt.ReferenceOrbit:
     fn, _, node = _propagate_fn(cfg)
     orb = None if solve else stored_orbit(cfg)
     if orb is None:
