@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import snapshot
+from conftest import snapshot, writable_copy
 from pipeline import runner
 from pipeline.warehouse import Warehouse
 
@@ -39,12 +39,13 @@ print(json.dumps([[o.stage, o.status, o.message, o.cpu_s] for o in outs]))
 """
 
 
-def test_rerun_changes_no_byte(demo_ingested, tmp_path):
+def test_rerun_changes_no_byte(demo_day, tmp_path):
     """Same inputs, same bytes — and one stage at a time (stage_jobs=1) or two at once (stage_jobs=2,
-    maneuver_plan in a forked worker beside the pointing chain) make the same tables and products."""
-    src, cfg, dates = demo_ingested
-    root = _copy(src, tmp_path / "wh")
-    first = runner.run_batch(root, dates[:1], cfg, stage_jobs=1)
+    maneuver_plan in a forked worker beside the pointing chain) make the same tables and products. The
+    serial run is the session's shared demo day (conftest ``demo_day``: RGTOPS_STAGE_JOBS=1), copied; the
+    last assertion checks that it did run one stage at a time."""
+    src, cfg, dates, first, _ = demo_day
+    root = writable_copy(src, tmp_path / "wh")
     assert runner.exit_status(first) in (0, 3), [(o.stage, o.status, o.message) for o in first]
     serial = _runs_rows(root, dates[0])
     before = snapshot(root)
