@@ -130,8 +130,7 @@ def main(argv: list[str]) -> int:
             res["per_day"].append({"date": date, "wall_s": wall, "cpu_s": cpu, "stages": stages,
                                    "profiled": prof is not None, "rss_mib": _rss_now_mib(),
                                    "burn_planned": _burn_planned(root, date)})
-            print(f"  [{src.name}] {date}: {res['per_day'][-1]['wall_s']:.2f} s wall, "
-                  f"{res['per_day'][-1]['cpu_s']:.2f} s CPU", flush=True)
+            print(f"  [{src.name}] {date}: {wall:.2f} s wall, {cpu:.2f} s CPU", flush=True)
         res["peak_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
         # the largest forked stage worker (its resident set counts the pages it shares with this process)
         res["peak_rss_worker_mib"] = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024

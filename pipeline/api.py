@@ -38,6 +38,16 @@ from schemas import base as schemas
 __all__ = ["connect", "table", "run_stage", "run_day", "load_product", "units_of", "DeskConnection"]
 
 
+def _existing(warehouse: str | os.PathLike) -> Warehouse:
+    """The warehouse at ``warehouse``, refused with ``FileNotFoundError`` saying why when the folder is
+    not one (as ``rgtops sql`` refuses it: a typo is not an empty warehouse)."""
+    wh = Warehouse(warehouse)
+    why = not_a_warehouse(wh.root)
+    if why:
+        raise FileNotFoundError(f"{wh.root}: {why}")
+    return wh
+
+
 class DeskConnection:
     """A read-only DuckDB connection to a warehouse's catalog: every table is a view (``tables()``).
 
@@ -48,10 +58,7 @@ class DeskConnection:
     connection is not handed out, so no unchecked statement reaches it."""
 
     def __init__(self, warehouse: str | os.PathLike):
-        self.warehouse = Warehouse(warehouse)
-        why = not_a_warehouse(self.warehouse.root)      # as rgtops sql: a typo is not an empty warehouse
-        if why:
-            raise FileNotFoundError(f"{self.warehouse.root}: {why}")
+        self.warehouse = _existing(warehouse)
         self._con = self.warehouse.connect_readonly()
         _sql.lock_down(self._con, self.warehouse)
 
@@ -136,10 +143,7 @@ def table(warehouse: str | os.PathLike, name: str, start=None, end=None, columns
     one. Checksums are verified (:meth:`Warehouse.read`). ``df.attrs``: ``table``, ``schema_version``,
     ``units``, ``frames``, ``time_scales``."""
     spec = schemas.get(name)          # KeyError-like ValueError for an unknown table, from the registry
-    wh = Warehouse(warehouse)
-    why = not_a_warehouse(wh.root)
-    if why:
-        raise FileNotFoundError(f"{wh.root}: {why}")
+    wh = _existing(warehouse)
     lo, hi = _day(start, "start"), _day(end, "end")
     if spec.partition == "date":
         dates = [d for d in wh.dates(name) if (lo is None or d >= lo) and (hi is None or d <= hi)]

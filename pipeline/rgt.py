@@ -230,15 +230,17 @@ def write_set(out: Path, s: ops_rgt.RGTSet, cycle: int, set_cycle: int, mission:
     shift = (int(cycle) - int(set_cycle)) * s.cycle_s
     note = (f"{mission} reference ground track set, cycle {cycle} epochs, {s.node_t_tt_s.size} RGTs, "
             f"cycle {s.cycle_s:.3f} s (rgtops design rgt)",)
-    items = [(out / "rgt_set.csv", track_csv(s, range(1, s.node_t_tt_s.size + 1), shift, note))]
-    if with_index:
-        items.append((out / "rgt_index.csv", index_csv(s, cycle, shift)))
-    if per_track:
-        for k in range(1, s.node_t_tt_s.size + 1):
-            items.append((out / f"RGT_{k:04d}.csv", track_csv(s, [k], shift, note)))
-            items.append((out / f"RGT_{k:04d}.kml", track_kml(s, k, cycle, shift)))
-    atomic_write_files(items)
-    return [p for p, _ in items]
+
+    def files():                                  # rendered one at a time as they are written
+        yield out / "rgt_set.csv", track_csv(s, range(1, s.node_t_tt_s.size + 1), shift, note)
+        if with_index:
+            yield out / "rgt_index.csv", index_csv(s, cycle, shift)
+        if per_track:
+            for k in range(1, s.node_t_tt_s.size + 1):
+                yield out / f"RGT_{k:04d}.csv", track_csv(s, [k], shift, note)
+                yield out / f"RGT_{k:04d}.kml", track_kml(s, k, cycle, shift)
+
+    return atomic_write_files(files())
 
 
 # --- the stored set in the warehouse ---------------------------------------------------------------

@@ -119,9 +119,9 @@ def schema_id(schema: pa.Schema) -> str:
     return hashlib.sha256(schema.serialize().to_pybytes()).hexdigest()[:16]
 
 
-def atomic_write_bytes(path: Path, data: bytes, durable: bool = True) -> None:
-    """Write ``data`` to ``path`` atomically (temp file in the same folder, fsync, rename); ``durable``
-    false skips the fsync (a cache that is rebuilt when lost)."""
+def _write_temp(path: Path, data: bytes, durable: bool) -> str:
+    """``data`` in a new temp file beside ``path`` (``.tmp-*``, mode 0644, fsynced when ``durable``);
+    returns its name. Nothing is left behind when this fails."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=path.parent)
     try:
@@ -131,6 +131,18 @@ def atomic_write_bytes(path: Path, data: bytes, durable: bool = True) -> None:
             if durable:
                 os.fsync(fh.fileno())
         os.chmod(tmp, 0o644)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+    return tmp
+
+
+def atomic_write_bytes(path: Path, data: bytes, durable: bool = True) -> None:
+    """Write ``data`` to ``path`` atomically (temp file in the same folder, fsync, rename); ``durable``
+    false skips the fsync (a cache that is rebuilt when lost)."""
+    tmp = _write_temp(path, data, durable)
+    try:
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
@@ -139,21 +151,17 @@ def atomic_write_bytes(path: Path, data: bytes, durable: bool = True) -> None:
     _fsync_dir(path.parent)
 
 
-def atomic_write_files(items) -> None:
-    """Write many ``(path, bytes)`` files atomically with one flush to disk: each to a temp file in its
-    folder, then one ``os.sync()``, then each renamed into place and each folder fsynced once. An fsync
-    per file (:func:`atomic_write_bytes`) waits for one journal commit each: 4.5 s for the 2776 files
-    of an RGT set. A crash leaves each file whole or as it was; no temp file is renamed unflushed."""
-    items = list(items)
+def atomic_write_files(items) -> list[Path]:
+    """Write many ``(path, bytes)`` files (any iterable: each is staged as it comes, so a generator's
+    bytes are not all held at once) atomically with one flush to disk: each to a temp file in its folder
+    (:func:`_write_temp`, not fsynced), then one ``os.sync()``, then each renamed into place and each
+    folder fsynced once; returns the paths. An fsync per file (:func:`atomic_write_bytes`) waits for one
+    journal commit each: 4.5 s for the 2776 files of an RGT set. A crash leaves each file whole or as it
+    was; no temp file is renamed unflushed."""
     staged: list[tuple[str, Path]] = []
     try:
         for path, data in items:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=path.parent)
-            staged.append((tmp, path))
-            with os.fdopen(fd, "wb") as fh:
-                fh.write(data)
-            os.chmod(tmp, 0o644)
+            staged.append((_write_temp(path, data, durable=False), path))
         os.sync()
         for tmp, path in staged:
             os.replace(tmp, path)
@@ -162,8 +170,9 @@ def atomic_write_files(items) -> None:
             with contextlib.suppress(FileNotFoundError):
                 os.unlink(tmp)
         raise
-    for folder in sorted({p.parent for p, _ in items}):
+    for folder in sorted({p.parent for _, p in staged}):
         _fsync_dir(folder)
+    return [p for _, p in staged]
 
 
 def column_encodings(schema: pa.Schema) -> tuple[list[str], dict[str, str]]:
